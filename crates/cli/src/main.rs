@@ -1,0 +1,2 @@
+//! The `kinedec` command line.
+fn main() {}

@@ -1,0 +1,1 @@
+//! kinedec-core (under construction).

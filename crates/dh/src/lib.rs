@@ -1,0 +1,1 @@
+//! kinedec-dh (under construction).

@@ -1,0 +1,1 @@
+//! kinedec-experiments (under construction).

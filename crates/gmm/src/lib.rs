@@ -1,0 +1,1 @@
+//! kinedec-gmm (under construction).

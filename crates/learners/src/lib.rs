@@ -1,0 +1,1 @@
+//! kinedec-learners (under construction).

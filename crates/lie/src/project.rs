@@ -1,0 +1,99 @@
+//! Projections of raw 3×3 blocks onto SO(3): Gram–Schmidt (the paper's) and polar (SVD).
+
+use nalgebra::{Matrix3, Vector3};
+
+/// How a raw, learner-predicted 3×3 block is turned into a rotation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Projection {
+    /// Gram–Schmidt on the columns x, y, z in that order (the paper's choice, the default).
+    #[default]
+    GramSchmidt,
+    /// The nearest rotation in the Frobenius norm, from the SVD (polar decomposition).
+    Polar,
+}
+
+impl Projection {
+    /// Projects `m` onto SO(3) with this method.
+    pub fn apply(self, m: &Matrix3<f64>) -> Matrix3<f64> {
+        match self {
+            Projection::GramSchmidt => gram_schmidt(m),
+            Projection::Polar => polar(m),
+        }
+    }
+}
+
+const TINY: f64 = 1e-12;
+
+/// Any unit vector orthogonal to the unit vector `x`.
+fn any_orthogonal(x: &Vector3<f64>) -> Vector3<f64> {
+    // Cross with the basis axis least aligned with x.
+    let axis = if x.x.abs() <= x.y.abs() && x.x.abs() <= x.z.abs() {
+        Vector3::x()
+    } else if x.y.abs() <= x.z.abs() {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    x.cross(&axis).normalize()
+}
+
+/// Gram–Schmidt orthonormalisation of the columns x, y, z, in that order.
+///
+/// `x` is normalised; `y` loses its component along `x` and is normalised; `z` is then the
+/// unique unit vector completing a right-handed frame, `x × y`. For any input whose third column
+/// has a positive component along `x × y` this is exactly classical Gram–Schmidt; it always
+/// returns a rotation (determinant +1), so a learner's sign error on `z` cannot produce a
+/// reflection.
+///
+/// Degenerate input never gives NaN: a (near-)zero or non-finite `x` column is replaced by the
+/// unit x axis, and a `y` column (near-)parallel to `x` by a fixed unit vector orthogonal to `x`.
+///
+/// ```
+/// use kinedec_lie::{gram_schmidt, Matrix3};
+/// let r = gram_schmidt(&Matrix3::new(2.0, 0.1, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 3.0));
+/// assert!((r.determinant() - 1.0).abs() < 1e-12);
+/// assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-12);
+/// ```
+pub fn gram_schmidt(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let cx: Vector3<f64> = m.column(0).into_owned();
+    let cy: Vector3<f64> = m.column(1).into_owned();
+    let nx = cx.norm();
+    let x = if nx > TINY && nx.is_finite() {
+        cx / nx
+    } else {
+        Vector3::x()
+    };
+    let y_raw = cy - x * x.dot(&cy);
+    let ny = y_raw.norm();
+    let y = if ny > TINY * nx.max(1.0) && ny.is_finite() {
+        y_raw / ny
+    } else {
+        any_orthogonal(&x)
+    };
+    let z = x.cross(&y);
+    Matrix3::from_columns(&[x, y, z])
+}
+
+/// The rotation nearest to `m` in the Frobenius norm (polar decomposition via SVD).
+///
+/// `R = U · diag(1, 1, det(U Vᵀ)) · Vᵀ`, so the result is a proper rotation even when `m` is
+/// closer to a reflection. Non-finite input yields the identity; a rank-deficient `m` yields
+/// one of the (then non-unique) nearest rotations.
+pub fn polar(m: &Matrix3<f64>) -> Matrix3<f64> {
+    if !m.iter().all(|v| v.is_finite()) {
+        return Matrix3::identity();
+    }
+    let svd = m.svd(true, true);
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+        return gram_schmidt(m);
+    };
+    let d = (u * v_t).determinant().signum();
+    let d = if d == 0.0 { 1.0 } else { d };
+    let r = u * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * v_t;
+    if r.iter().all(|v| v.is_finite()) {
+        r
+    } else {
+        gram_schmidt(m)
+    }
+}

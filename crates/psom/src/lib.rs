@@ -1,0 +1,1 @@
+//! kinedec-psom (under construction).
