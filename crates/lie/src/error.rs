@@ -30,6 +30,14 @@ pub enum LieError {
         /// The row as given.
         row: [f64; 4],
     },
+    /// The real part of a raw dual quaternion was (near) zero, so it cannot be normalised.
+    #[error(
+        "dual quaternion real part has norm {real_norm:e}: cannot normalise (need a norm above 1e-12)"
+    )]
+    DegenerateDualQuaternion {
+        /// The norm of the real part as given.
+        real_norm: f64,
+    },
     /// A slice had the wrong number of entries.
     #[error("wrong length: expected {expected} entries, got {got}")]
     WrongLength {

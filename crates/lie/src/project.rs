@@ -3,6 +3,27 @@
 use nalgebra::{Matrix3, Vector3};
 
 /// How a raw, learner-predicted 3×3 block is turned into a rotation.
+///
+/// Both methods always return a proper rotation (orthonormal, determinant +1), leave a rotation
+/// unchanged (to rounding: they are idempotent) and are invariant to a positive scale of the
+/// input. Degenerate input never produces NaN; the documented fallbacks are:
+///
+/// * [`Projection::GramSchmidt`] ([`gram_schmidt`]): a zero `x` column (relative to the
+///   largest entry) becomes the unit x axis; a `y` column parallel to `x` becomes a fixed unit
+///   vector orthogonal to `x`; the `z` column is never used except through `x × y`.
+/// * [`Projection::Polar`] ([`polar`]): a reflection-like input gets its smallest singular
+///   direction flipped (`U diag(1, 1, −1) Vᵀ`); a rank-deficient input yields one of the (then
+///   non-unique) nearest rotations; the zero matrix and non-finite input yield the identity.
+///
+/// ```
+/// use kinedec_lie::{Matrix3, Projection};
+/// let raw = Matrix3::new(1.0, 1e-13, 0.0, 0.0, 1e-13, 0.0, 0.0, 0.0, 0.0); // rank one
+/// for p in [Projection::GramSchmidt, Projection::Polar] {
+///     let r = p.apply(&raw);
+///     assert!((r.determinant() - 1.0).abs() < 1e-12);
+///     assert!((p.apply(&r) - r).norm() < 1e-14);
+/// }
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Projection {
@@ -25,6 +46,13 @@ impl Projection {
 
 const TINY: f64 = 1e-12;
 
+/// `m` divided by its largest absolute entry (when that is positive and finite), so that huge
+/// or tiny inputs neither overflow nor underflow; both projections are scale-invariant.
+fn rescaled(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let s = m.amax();
+    if s > 0.0 && s.is_finite() { m / s } else { *m }
+}
+
 /// Any unit vector orthogonal to the unit vector `x`.
 fn any_orthogonal(x: &Vector3<f64>) -> Vector3<f64> {
     // Cross with the basis axis least aligned with x.
@@ -46,8 +74,10 @@ fn any_orthogonal(x: &Vector3<f64>) -> Vector3<f64> {
 /// returns a rotation (determinant +1), so a learner's sign error on `z` cannot produce a
 /// reflection.
 ///
-/// Degenerate input never gives NaN: a (near-)zero or non-finite `x` column is replaced by the
-/// unit x axis, and a `y` column (near-)parallel to `x` by a fixed unit vector orthogonal to `x`.
+/// Degenerate input never gives NaN: the input is first divided by its largest absolute entry
+/// (so huge or tiny inputs neither overflow nor underflow); then an `x` column of norm ≤ 1e-12
+/// (or a non-finite one) is replaced by the unit x axis, and a `y` column whose part
+/// orthogonal to `x` has norm ≤ 1e-12 by a fixed unit vector orthogonal to `x`.
 ///
 /// ```
 /// use kinedec_lie::{gram_schmidt, Matrix3};
@@ -56,6 +86,7 @@ fn any_orthogonal(x: &Vector3<f64>) -> Vector3<f64> {
 /// assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-12);
 /// ```
 pub fn gram_schmidt(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let m = &rescaled(m);
     let cx: Vector3<f64> = m.column(0).into_owned();
     let cy: Vector3<f64> = m.column(1).into_owned();
     let nx = cx.norm();
@@ -82,6 +113,10 @@ pub fn gram_schmidt(m: &Matrix3<f64>) -> Matrix3<f64> {
 /// one of the (then non-unique) nearest rotations.
 pub fn polar(m: &Matrix3<f64>) -> Matrix3<f64> {
     if !m.iter().all(|v| v.is_finite()) {
+        return Matrix3::identity();
+    }
+    let m = &rescaled(m);
+    if m.iter().all(|&v| v == 0.0) {
         return Matrix3::identity();
     }
     let svd = m.svd(true, true);
