@@ -1,0 +1,189 @@
+//! The FK inner loop: 3×4 affine products specialised to the DH structure, one `sin_cos` per
+//! revolute joint, twist sines and cosines precomputed.
+
+use kinedec_lie::{Matrix3, Se3, Vector3};
+
+use crate::joint::{Convention, Joint, JointKind};
+
+/// A rigid motion as three rotation columns and a translation (no checks, no nalgebra).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Affine {
+    /// Rotation columns x, y, z.
+    pub c: [[f64; 3]; 3],
+    /// Translation.
+    pub p: [f64; 3],
+}
+
+impl Affine {
+    pub fn from_se3(t: &Se3) -> Self {
+        let r = t.rotation();
+        let p = t.translation();
+        Affine {
+            c: std::array::from_fn(|j| std::array::from_fn(|i| r[(i, j)])),
+            p: [p.x, p.y, p.z],
+        }
+    }
+
+    pub fn to_se3(self) -> Se3 {
+        let [x, y, z] = self.c;
+        Se3::from_parts_unchecked(
+            Matrix3::new(
+                x[0], y[0], z[0], //
+                x[1], y[1], z[1], //
+                x[2], y[2], z[2],
+            ),
+            Vector3::new(self.p[0], self.p[1], self.p[2]),
+        )
+    }
+
+    /// `self · other`.
+    #[inline(always)]
+    pub fn mul(&self, other: &Affine) -> Affine {
+        let apply = |v: &[f64; 3]| -> [f64; 3] {
+            std::array::from_fn(|i| self.c[0][i] * v[0] + self.c[1][i] * v[1] + self.c[2][i] * v[2])
+        };
+        let c = [apply(&other.c[0]), apply(&other.c[1]), apply(&other.c[2])];
+        let q = apply(&other.p);
+        Affine {
+            c,
+            p: [q[0] + self.p[0], q[1] + self.p[1], q[2] + self.p[2]],
+        }
+    }
+}
+
+/// One joint's constants, ready for the inner loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Step {
+    revolute: bool,
+    cos_alpha: f64,
+    sin_alpha: f64,
+    a: f64,
+    offset: f64,
+    /// `d` of a revolute joint.
+    d: f64,
+    /// `cos θ`, `sin θ` of a prismatic joint.
+    cos_theta: f64,
+    sin_theta: f64,
+}
+
+impl Step {
+    pub fn new(j: &Joint) -> Self {
+        let (sin_alpha, cos_alpha) = j.alpha.sin_cos();
+        let (revolute, d, theta) = match j.kind {
+            JointKind::Revolute { d } => (true, d, 0.0),
+            JointKind::Prismatic { theta } => (false, 0.0, theta),
+        };
+        let (sin_theta, cos_theta) = theta.sin_cos();
+        Step {
+            revolute,
+            cos_alpha,
+            sin_alpha,
+            a: j.a,
+            offset: j.offset,
+            d,
+            cos_theta,
+            sin_theta,
+        }
+    }
+
+    /// `(sin θ, cos θ, d)` at joint value `q`.
+    #[inline(always)]
+    fn sin_cos_d(&self, q: f64) -> (f64, f64, f64) {
+        if self.revolute {
+            let (s, c) = (q + self.offset).sin_cos();
+            (s, c, self.d)
+        } else {
+            (self.sin_theta, self.cos_theta, q + self.offset)
+        }
+    }
+
+    /// `t ← t · A(q)` in the standard convention, `A = Rz(θ)·Tz(d)·Tx(a)·Rx(α)`.
+    #[inline(always)]
+    fn apply_standard(&self, t: &mut Affine, q: f64) {
+        let (s, c, d) = self.sin_cos_d(q);
+        let [x, y, z] = t.c;
+        let (ca, sa, a) = (self.cos_alpha, self.sin_alpha, self.a);
+        for i in 0..3 {
+            let u = c * x[i] + s * y[i];
+            let v = c * y[i] - s * x[i];
+            t.p[i] += a * u + d * z[i];
+            t.c[0][i] = u;
+            t.c[1][i] = ca * v + sa * z[i];
+            t.c[2][i] = ca * z[i] - sa * v;
+        }
+    }
+
+    /// `t ← t · A(q)` in the modified convention, `A = Rx(α)·Tx(a)·Rz(θ)·Tz(d)`.
+    #[inline(always)]
+    fn apply_modified(&self, t: &mut Affine, q: f64) {
+        let (s, c, d) = self.sin_cos_d(q);
+        let [x, y, z] = t.c;
+        let (ca, sa, a) = (self.cos_alpha, self.sin_alpha, self.a);
+        for i in 0..3 {
+            let w1 = ca * y[i] + sa * z[i];
+            let w2 = ca * z[i] - sa * y[i];
+            t.p[i] += a * x[i] + d * w2;
+            t.c[0][i] = c * x[i] + s * w1;
+            t.c[1][i] = c * w1 - s * x[i];
+            t.c[2][i] = w2;
+        }
+    }
+
+    /// `t ← t · A(q)` in `convention`.
+    #[inline(always)]
+    pub fn apply(&self, convention: Convention, t: &mut Affine, q: f64) {
+        match convention {
+            Convention::Standard => self.apply_standard(t, q),
+            Convention::Modified => self.apply_modified(t, q),
+        }
+    }
+}
+
+/// A compiled chain: everything the inner loop needs.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Chain {
+    pub convention: Convention,
+    pub steps: Vec<Step>,
+    pub base: Affine,
+    pub tool: Affine,
+    pub tool_is_identity: bool,
+}
+
+impl Chain {
+    pub fn new(convention: Convention, joints: &[Joint], base: &Se3, tool: &Se3) -> Self {
+        Chain {
+            convention,
+            steps: joints.iter().map(Step::new).collect(),
+            base: Affine::from_se3(base),
+            tool: Affine::from_se3(tool),
+            tool_is_identity: *tool == Se3::identity(),
+        }
+    }
+
+    /// `base · A1(q1) ⋯ An(qn) · tool`; `q.len()` must equal the number of steps.
+    #[inline]
+    pub fn fk(&self, q: &[f64]) -> Affine {
+        debug_assert_eq!(q.len(), self.steps.len());
+        match self.convention {
+            Convention::Standard => self.fk_with::<true>(q),
+            Convention::Modified => self.fk_with::<false>(q),
+        }
+    }
+
+    #[inline(always)]
+    fn fk_with<const STANDARD: bool>(&self, q: &[f64]) -> Affine {
+        let mut t = self.base;
+        for (step, &qi) in self.steps.iter().zip(q) {
+            if STANDARD {
+                step.apply_standard(&mut t, qi);
+            } else {
+                step.apply_modified(&mut t, qi);
+            }
+        }
+        if self.tool_is_identity {
+            t
+        } else {
+            t.mul(&self.tool)
+        }
+    }
+}

@@ -1,0 +1,176 @@
+//! [`SimulatedRobot`]: a DH robot behind the [`Robot`] trait, with limits, optional Gaussian
+//! observation noise from a seeded generator, and a movement counter.
+
+use kinedec_lie::{Matrix3, Se3, Vector3};
+use kinedec_robot::{Robot, RobotError, check_joints};
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::{DhError, DhRobot};
+
+/// Gaussian observation noise on the end-effector pose.
+///
+/// The observed pose is `(R · exp([σ_o n_o]×), t + σ_p n_p)` with `n_p, n_o ~ N(0, I₃)`:
+/// `position_sigma` (metres) per axis of the world frame, `orientation_sigma` (radians) per
+/// axis of a small rotation applied in the end-effector frame (right perturbation).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ObservationNoise {
+    /// Standard deviation of each position coordinate, metres.
+    pub position_sigma: f64,
+    /// Standard deviation of each rotation-vector component, radians.
+    pub orientation_sigma: f64,
+}
+
+impl ObservationNoise {
+    /// No noise.
+    pub const NONE: ObservationNoise = ObservationNoise {
+        position_sigma: 0.0,
+        orientation_sigma: 0.0,
+    };
+
+    fn is_none(&self) -> bool {
+        self.position_sigma == 0.0 && self.orientation_sigma == 0.0
+    }
+}
+
+/// `exp([w]×)` by Rodrigues' formula (series near zero).
+fn so3_exp(w: &Vector3<f64>) -> Matrix3<f64> {
+    let theta2 = w.norm_squared();
+    let k = Matrix3::new(0.0, -w.z, w.y, w.z, 0.0, -w.x, -w.y, w.x, 0.0);
+    let (a, b) = if theta2 < 1e-12 {
+        (1.0 - theta2 / 6.0, 0.5 - theta2 / 24.0)
+    } else {
+        let theta = theta2.sqrt();
+        (theta.sin() / theta, (1.0 - theta.cos()) / theta2)
+    };
+    Matrix3::identity() + k * a + k * k * b
+}
+
+/// A simulated robot: moves within its limits and reports only the end-effector pose.
+///
+/// Each successful [`Robot::move_and_observe`] counts one movement; a rejected one (wrong
+/// length, non-finite or out-of-limits joint) moves nothing and counts nothing. With noise,
+/// the draws come from a `Xoshiro256PlusPlus` seeded by the caller, so the same seed and the
+/// same sequence of movements give the same observations.
+///
+/// ```
+/// use kinedec_dh::{presets, SimulatedRobot};
+/// use kinedec_robot::Robot;
+/// let mut robot = SimulatedRobot::new(presets::paper_arm(5)?);
+/// let pose = robot.move_and_observe(&[0.1, 0.2, 0.3, 0.4, 0.5]).unwrap();
+/// assert!(robot.move_and_observe(&[1.0, 0.0, 0.0, 0.0, 0.0]).is_err()); // beyond 45°
+/// assert_eq!(robot.movements(), 1);
+/// # Ok::<(), kinedec_dh::DhError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct SimulatedRobot {
+    robot: DhRobot,
+    limits: Vec<(f64, f64)>,
+    noise: ObservationNoise,
+    rng: Xoshiro256PlusPlus,
+    movements: usize,
+}
+
+impl SimulatedRobot {
+    /// A noise-free simulated robot.
+    pub fn new(robot: DhRobot) -> Self {
+        SimulatedRobot {
+            limits: robot.limits(),
+            robot,
+            noise: ObservationNoise::NONE,
+            rng: Xoshiro256PlusPlus::seed_from_u64(0),
+            movements: 0,
+        }
+    }
+
+    /// A simulated robot whose observations carry `noise`, drawn from a generator seeded with
+    /// `seed`. Negative or non-finite standard deviations are an error.
+    pub fn with_noise(robot: DhRobot, noise: ObservationNoise, seed: u64) -> Result<Self, DhError> {
+        for (name, value) in [
+            ("position_sigma", noise.position_sigma),
+            ("orientation_sigma", noise.orientation_sigma),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(DhError::InvalidParameter {
+                    name,
+                    value,
+                    reason: "a standard deviation must be finite and ≥ 0",
+                });
+            }
+        }
+        Ok(SimulatedRobot {
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
+            noise,
+            ..SimulatedRobot::new(robot)
+        })
+    }
+
+    /// The robot being simulated (its true kinematics).
+    pub fn robot(&self) -> &DhRobot {
+        &self.robot
+    }
+
+    /// The observation noise.
+    pub fn noise(&self) -> ObservationNoise {
+        self.noise
+    }
+
+    /// A joint vector uniform inside the limits (see [`DhRobot::random_configuration`]).
+    pub fn random_configuration<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<Vec<f64>, DhError> {
+        self.robot.random_configuration(rng)
+    }
+
+    fn observe(&mut self, pose: Se3) -> Se3 {
+        if self.noise.is_none() {
+            return pose;
+        }
+        let mut normal3 = |sigma: f64| {
+            let mut v = [0.0; 3];
+            for x in &mut v {
+                let z: f64 = StandardNormal.sample(&mut self.rng);
+                *x = sigma * z;
+            }
+            Vector3::from(v)
+        };
+        let dp = normal3(self.noise.position_sigma);
+        let dw = normal3(self.noise.orientation_sigma);
+        Se3::from_parts_unchecked(pose.rotation() * so3_exp(&dw), pose.translation() + dp)
+    }
+}
+
+impl Robot for SimulatedRobot {
+    fn dof(&self) -> usize {
+        self.robot.dof()
+    }
+
+    fn limits(&self) -> Vec<(f64, f64)> {
+        self.limits.clone()
+    }
+
+    fn move_and_observe(&mut self, q: &[f64]) -> Result<Se3, RobotError> {
+        check_joints(q, &self.limits)?;
+        let pose = self.robot.fk_unchecked(q);
+        self.movements += 1;
+        Ok(self.observe(pose))
+    }
+
+    fn movements(&self) -> usize {
+        self.movements
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn so3_exp_is_a_rotation_about_its_axis() {
+        let w = Vector3::new(0.0, 0.0, 0.3);
+        let r = so3_exp(&w);
+        let expected = Se3::from_rotation_z(0.3);
+        assert!((r - expected.rotation()).norm() < 1e-15);
+        let tiny = so3_exp(&Vector3::new(1e-8, -2e-8, 0.0));
+        assert!((tiny.transpose() * tiny - Matrix3::identity()).norm() < 1e-15);
+    }
+}
