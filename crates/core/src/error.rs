@@ -1,0 +1,132 @@
+//! The error type of the decomposition core.
+
+use kinedec_lie::LieError;
+use kinedec_robot::RobotError;
+
+/// Everything that can go wrong while learning, composing, adapting or inverting a
+/// decomposed model.
+///
+/// Errors raised inside one block or for one sample are wrapped in [`CoreError::InBlock`] /
+/// [`CoreError::AtSample`] so the message says where it happened.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CoreError {
+    /// The robot refused a movement or an observation.
+    #[error("robot: {0}")]
+    Robot(#[from] RobotError),
+    /// A pose could not be built (non-finite learner output, ...).
+    #[error("pose: {0}")]
+    Pose(#[from] LieError),
+    /// A learner failed (fit, prediction, update); the message comes from the learner crate.
+    #[error("learner: {0}")]
+    Learner(Box<dyn std::error::Error + Send + Sync>),
+    /// An error inside the sub-model of one block.
+    #[error("block {block}: {source}")]
+    InBlock {
+        /// Block index, from 0.
+        block: usize,
+        /// What went wrong.
+        source: Box<CoreError>,
+    },
+    /// An error while handling one sample (training, online or test).
+    #[error("sample {sample}: {source}")]
+    AtSample {
+        /// Sample index, from 0.
+        sample: usize,
+        /// What went wrong.
+        source: Box<CoreError>,
+    },
+    /// A vector had the wrong number of entries.
+    #[error("{what} has {got} entries, expected {expected}")]
+    WrongLength {
+        /// What the vector is ("joint vector", "reference", ...).
+        what: String,
+        /// Entries given.
+        got: usize,
+        /// Entries expected.
+        expected: usize,
+    },
+    /// A value was NaN or infinite.
+    #[error("{what} is not finite ({value})")]
+    NonFinite {
+        /// What the value is ("joint 3 of the reference", ...).
+        what: String,
+        /// The value.
+        value: f64,
+    },
+    /// A joint value lies outside the range used for learning.
+    #[error("{what}: joint {joint} = {value} is outside its range [{min}, {max}]")]
+    OutOfRange {
+        /// Which vector ("reference", "prefix", "training input 4 of block 1", ...).
+        what: String,
+        /// Joint index, from 0 (over the whole robot unless stated otherwise).
+        joint: usize,
+        /// The value.
+        value: f64,
+        /// Lower end of the range.
+        min: f64,
+        /// Upper end of the range.
+        max: f64,
+    },
+    /// A joint has infinite limits, so no training range is known.
+    #[error(
+        "joint {joint} has limits [{min}, {max}]; learning needs finite ranges, give them explicitly (e.g. --ranges)"
+    )]
+    UnboundedJoint {
+        /// Joint index, from 0.
+        joint: usize,
+        /// Lower limit.
+        min: f64,
+        /// Upper limit.
+        max: f64,
+    },
+    /// A block split is invalid.
+    #[error("invalid blocks: {0}")]
+    InvalidBlocks(String),
+    /// Learning rates that are out of range or overshoot.
+    #[error("invalid rates: {0}")]
+    InvalidRates(String),
+    /// Any other invalid option or parameter.
+    #[error("invalid parameter: {0}")]
+    InvalidParameter(String),
+    /// The learner of a block cannot be updated online.
+    #[error("this learner does not support online updates")]
+    UpdateUnsupported,
+    /// A model file is inconsistent or has an unknown version.
+    #[error("invalid model: {0}")]
+    InvalidModel(String),
+    /// A model file could not be read or written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+impl CoreError {
+    /// Wraps a learner crate's error.
+    pub fn learner(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        CoreError::Learner(Box::new(e))
+    }
+
+    /// Adds the block index as context.
+    pub fn in_block(self, block: usize) -> Self {
+        CoreError::InBlock {
+            block,
+            source: Box::new(self),
+        }
+    }
+
+    /// Adds the sample index as context.
+    pub fn at_sample(self, sample: usize) -> Self {
+        CoreError::AtSample {
+            sample,
+            source: Box::new(self),
+        }
+    }
+}
+
+/// Result alias of this crate.
+pub type Result<T, E = CoreError> = std::result::Result<T, E>;

@@ -1,0 +1,207 @@
+//! Evaluation: seeded uniform test sets and error statistics of a model against the truth.
+
+use kinedec_lie::Se3;
+use kinedec_robot::Robot;
+use rand::Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::blocks::check_ranges;
+use crate::learn::uniform_in;
+use crate::model::PoseModel;
+use crate::{CoreError, Decomposed, Result};
+
+/// `count` joint vectors drawn uniformly inside `ranges` (finite) from `rng`.
+pub fn uniform_configs(
+    ranges: &[(f64, f64)],
+    count: usize,
+    rng: &mut dyn Rng,
+) -> Result<Vec<Vec<f64>>> {
+    check_ranges(ranges)?;
+    Ok((0..count).map(|_| uniform_in(ranges, rng)).collect())
+}
+
+/// Error statistics of predicted poses against true ones, in SI units (metres, radians).
+/// [`ErrorStats::report`] gives millimetres and degrees for people.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ErrorStats {
+    /// Number of test configurations.
+    pub count: usize,
+    /// Mean position error (m) — the paper's "precision".
+    pub position_mean: f64,
+    /// Standard deviation of the position error (m, population).
+    pub position_std: f64,
+    /// 95 % quantile of the position error (m, linear interpolation).
+    pub position_q95: f64,
+    /// Largest position error (m).
+    pub position_max: f64,
+    /// Mean orientation error (rad, geodesic angle).
+    pub orientation_mean: f64,
+    /// 95 % quantile of the orientation error (rad).
+    pub orientation_q95: f64,
+    /// Largest orientation error (rad).
+    pub orientation_max: f64,
+}
+
+/// [`ErrorStats`] in millimetres and degrees (the JSON the command line prints).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ErrorReport {
+    /// Number of test configurations.
+    pub count: usize,
+    /// Mean position error (mm).
+    pub position_mean_mm: f64,
+    /// Standard deviation of the position error (mm).
+    pub position_std_mm: f64,
+    /// 95 % quantile of the position error (mm).
+    pub position_q95_mm: f64,
+    /// Largest position error (mm).
+    pub position_max_mm: f64,
+    /// Mean orientation error (degrees).
+    pub orientation_mean_deg: f64,
+    /// 95 % quantile of the orientation error (degrees).
+    pub orientation_q95_deg: f64,
+    /// Largest orientation error (degrees).
+    pub orientation_max_deg: f64,
+}
+
+/// The `p`-quantile of sorted values with linear interpolation (numpy's default).
+fn quantile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let pos = p * (sorted.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = pos.ceil() as usize;
+    let w = pos - lo as f64;
+    sorted[lo] * (1.0 - w) + sorted[hi] * w
+}
+
+impl ErrorStats {
+    /// Statistics of per-sample position (m) and orientation (rad) errors.
+    pub fn from_errors(position: &[f64], orientation: &[f64]) -> Result<Self> {
+        if position.is_empty() || position.len() != orientation.len() {
+            return Err(CoreError::InvalidParameter(format!(
+                "need the same, non-zero number of position and orientation errors (got {} and {})",
+                position.len(),
+                orientation.len()
+            )));
+        }
+        let n = position.len() as f64;
+        let mean = position.iter().sum::<f64>() / n;
+        let var = position.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / n;
+        let mut p = position.to_vec();
+        p.sort_by(f64::total_cmp);
+        let mut o = orientation.to_vec();
+        o.sort_by(f64::total_cmp);
+        Ok(Self {
+            count: position.len(),
+            position_mean: mean,
+            position_std: var.sqrt(),
+            position_q95: quantile(&p, 0.95),
+            position_max: p[p.len() - 1],
+            orientation_mean: o.iter().sum::<f64>() / n,
+            orientation_q95: quantile(&o, 0.95),
+            orientation_max: o[o.len() - 1],
+        })
+    }
+
+    /// Statistics of `predicted[i]` against `truth[i]`.
+    pub fn from_poses(predicted: &[Se3], truth: &[Se3]) -> Result<Self> {
+        if predicted.len() != truth.len() {
+            return Err(CoreError::WrongLength {
+                what: "predicted poses".into(),
+                got: predicted.len(),
+                expected: truth.len(),
+            });
+        }
+        let (p, o): (Vec<f64>, Vec<f64>) = predicted
+            .iter()
+            .zip(truth)
+            .map(|(a, b)| (a.translation_distance(b), a.rotation_angle(b)))
+            .unzip();
+        Self::from_errors(&p, &o)
+    }
+
+    /// Mean position error in millimetres.
+    pub fn position_mean_mm(&self) -> f64 {
+        self.position_mean * 1e3
+    }
+    /// 95 % quantile of the position error in millimetres.
+    pub fn position_q95_mm(&self) -> f64 {
+        self.position_q95 * 1e3
+    }
+    /// Largest position error in millimetres.
+    pub fn position_max_mm(&self) -> f64 {
+        self.position_max * 1e3
+    }
+    /// Mean orientation error in degrees.
+    pub fn orientation_mean_deg(&self) -> f64 {
+        self.orientation_mean.to_degrees()
+    }
+
+    /// The statistics in millimetres and degrees.
+    pub fn report(&self) -> ErrorReport {
+        ErrorReport {
+            count: self.count,
+            position_mean_mm: self.position_mean * 1e3,
+            position_std_mm: self.position_std * 1e3,
+            position_q95_mm: self.position_q95 * 1e3,
+            position_max_mm: self.position_max * 1e3,
+            orientation_mean_deg: self.orientation_mean.to_degrees(),
+            orientation_q95_deg: self.orientation_q95.to_degrees(),
+            orientation_max_deg: self.orientation_max.to_degrees(),
+        }
+    }
+}
+
+/// Errors of `model` against any ground truth function on `configs` (evaluated in parallel).
+pub fn evaluate<M, F>(model: &Decomposed<M>, truth: F, configs: &[Vec<f64>]) -> Result<ErrorStats>
+where
+    M: PoseModel,
+    F: Fn(&[f64]) -> Result<Se3> + Sync,
+{
+    let predicted = model.predict_batch(configs)?;
+    let truth: Vec<Se3> = configs
+        .par_iter()
+        .enumerate()
+        .map(|(i, q)| truth(q).map_err(|e| e.at_sample(i)))
+        .collect::<Result<_>>()?;
+    ErrorStats::from_poses(&predicted, &truth)
+}
+
+/// Errors of `model` against a robot's observed poses on `configs` (the test movements count on
+/// the robot's movement counter but not as training samples).
+pub fn evaluate_robot<M: PoseModel, R: Robot + ?Sized>(
+    model: &Decomposed<M>,
+    robot: &mut R,
+    configs: &[Vec<f64>],
+) -> Result<ErrorStats> {
+    let truth: Vec<Se3> = configs
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            robot
+                .move_and_observe(q)
+                .map_err(|e| CoreError::from(e).at_sample(i))
+        })
+        .collect::<Result<_>>()?;
+    let predicted = model.predict_batch(configs)?;
+    ErrorStats::from_poses(&predicted, &truth)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statistics_match_hand_computed_values() {
+        let s = ErrorStats::from_errors(&[0.001, 0.002, 0.003, 0.004, 0.010], &[0.0; 5]).unwrap();
+        assert!((s.position_mean - 0.004).abs() < 1e-15);
+        let var: f64 = [9.0, 4.0, 1.0, 0.0, 36.0].iter().sum::<f64>() / 5.0 * 1e-6;
+        assert!((s.position_std - var.sqrt()).abs() < 1e-15);
+        // numpy.quantile([1,2,3,4,10], 0.95) = 8.8
+        assert!((s.position_q95_mm() - 8.8).abs() < 1e-12);
+        assert!((s.position_max_mm() - 10.0).abs() < 1e-12);
+        assert!(ErrorStats::from_errors(&[], &[]).is_err());
+    }
+}

@@ -1,0 +1,124 @@
+//! The learner seam: [`PoseModel`] (a fitted map from joints to a raw pose 12-vector) and
+//! [`LearnerSpec`] (the hyper-parameters that are fitted into one).
+
+use kinedec_lie::Vec12;
+use rand::Rng;
+
+use crate::{CoreError, Result};
+
+/// A raw 12-vector and its derivatives with respect to the `k` inputs of a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawJacobian {
+    /// The raw output (rotation row-major, then translation; not projected).
+    pub value: Vec12,
+    /// `∂value/∂q`, 12 × k, row-major: entry `(r, c)` is `jacobian[r * k + c]`.
+    pub jacobian: Vec<f64>,
+}
+
+impl RawJacobian {
+    /// Entry `(row, col)` (`row` in `0..12`, `col` in `0..k`).
+    pub fn get(&self, row: usize, col: usize) -> f64 {
+        let k = self.jacobian.len() / 12;
+        self.jacobian[row * k + col]
+    }
+
+    /// The column `∂value/∂q_col` as a 12-vector.
+    pub fn column(&self, col: usize) -> Vec12 {
+        let k = self.jacobian.len() / 12;
+        std::array::from_fn(|r| self.jacobian[r * k + col])
+    }
+}
+
+/// A learned map `R^k → R^12` from the joints of one block to the raw 12 entries of a pose
+/// (rotation row-major, then translation, [`kinedec_lie::Vec12`]).
+///
+/// Implementations know nothing of robots: they are fitted from (input, pose) pairs by a
+/// [`LearnerSpec`]. The core projects the raw output onto SE(3) before any product or inverse.
+pub trait PoseModel: Send + Sync {
+    /// Number of inputs `k`.
+    fn dof(&self) -> usize;
+
+    /// The raw 12-vector at `q` (`q.len() == dof()`).
+    fn predict_raw(&self, q: &[f64]) -> Result<Vec12>;
+
+    /// The raw 12-vector and its 12 × k Jacobian at `q`.
+    fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian>;
+
+    /// Raw predictions for many inputs; the default loops over [`PoseModel::predict_raw`].
+    fn predict_raw_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vec12>> {
+        qs.iter()
+            .enumerate()
+            .map(|(i, q)| self.predict_raw(q).map_err(|e| e.at_sample(i)))
+            .collect()
+    }
+
+    /// Online learning: moves the output at `q` towards `target` with step `rate ∈ (0, 1]`
+    /// (`rate = 1` should reproduce `target` at `q`). Offline-only learners keep the default,
+    /// which returns [`CoreError::UpdateUnsupported`].
+    fn update(&mut self, q: &[f64], target: &Vec12, rate: f64) -> Result<()> {
+        let _ = (q, target, rate);
+        Err(CoreError::UpdateUnsupported)
+    }
+}
+
+/// Hyper-parameters of a learner: what is fitted into a [`PoseModel`] (linfa style).
+///
+/// The learner decides where the robot must go ([`LearnerSpec::training_inputs`]: grid nodes
+/// for a PSOM, any set for a GMM); the core moves the robot there, turns the end-effector
+/// observations into targets for the block, and calls [`LearnerSpec::fit`]. The learner sees
+/// joint values of its own block and target poses, never the robot.
+pub trait LearnerSpec: Send + Sync {
+    /// The fitted model.
+    type Model: PoseModel;
+
+    /// The inputs (each of length `ranges.len()`, inside `ranges`) the learner wants samples at.
+    fn training_inputs(&self, ranges: &[(f64, f64)], rng: &mut dyn Rng) -> Result<Vec<Vec<f64>>>;
+
+    /// Fits a model from `targets[i]` observed at `inputs[i]` (the inputs returned by
+    /// [`LearnerSpec::training_inputs`] for the same `ranges`).
+    fn fit(
+        &self,
+        ranges: &[(f64, f64)],
+        inputs: &[Vec<f64>],
+        targets: &[Vec12],
+        rng: &mut dyn Rng,
+    ) -> Result<Self::Model>;
+}
+
+impl<M: PoseModel + ?Sized> PoseModel for Box<M> {
+    fn dof(&self) -> usize {
+        (**self).dof()
+    }
+    fn predict_raw(&self, q: &[f64]) -> Result<Vec12> {
+        (**self).predict_raw(q)
+    }
+    fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
+        (**self).jacobian_raw(q)
+    }
+    fn predict_raw_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vec12>> {
+        (**self).predict_raw_batch(qs)
+    }
+    fn update(&mut self, q: &[f64], target: &Vec12, rate: f64) -> Result<()> {
+        (**self).update(q, target, rate)
+    }
+}
+
+/// Checks that `q` has `expected` finite entries; a helper for [`PoseModel`] implementors.
+pub fn check_input(q: &[f64], expected: usize) -> Result<()> {
+    if q.len() != expected {
+        return Err(CoreError::WrongLength {
+            what: "model input".into(),
+            got: q.len(),
+            expected,
+        });
+    }
+    for (i, &v) in q.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(CoreError::NonFinite {
+                what: format!("model input {i}"),
+                value: v,
+            });
+        }
+    }
+    Ok(())
+}
