@@ -1,1 +1,57 @@
-//! kinedec-psom (under construction).
+//! Parameterized Self-Organizing Maps (PSOM): fast tensor-product grid interpolators.
+//!
+//! A PSOM (Ritter, Walter) is the learner of the kinematics-decomposition paper: a rectangular
+//! grid of nodes in the input space, one weight vector per node, and a *continuous* map
+//! `w(s) = Σₐ Hₐ(s)·wₐ` built from products of one-dimensional cardinal basis functions. Offline
+//! training is one sample per node — which is exactly why the number of samples grows like `qⁿ`
+//! and why decomposing a robot into shorter chains pays off. This crate knows nothing of robots:
+//! inputs are `dims` numbers, outputs are `outputs` numbers (12 for a pose).
+//!
+//! Why a crate of its own, with this much care for speed: the paper's experiments evaluate maps
+//! of up to 5⁸ = 390 625 nodes × 12 outputs at thousands of points. Evaluation therefore contracts
+//! one dimension at a time (about one multiply-add per weight per query, never the `Πq` products
+//! of `n` factors), and [`Psom::eval_batch`] turns the bulk of that work into a single dense
+//! matrix product (faer GEMM) over half of the dimensions.
+//!
+//! What is here:
+//! * [`Grid`] / [`Axis`] / [`AxisKind`]: equidistant nodes (the paper's PSOM), Chebyshev zeros
+//!   (C-PSOM), or an exact trigonometric basis (3 nodes represent any `1, cos, sin` function).
+//! * [`Psom`]: construction from node values ([`Psom::from_values`], [`Psom::from_fn`]),
+//!   evaluation, Jacobians and Hessians exact on grid lines, batched evaluation.
+//! * Online learning: [`Psom::update_nlms`] (SPEC §5, normalised Widrow–Hoff) and
+//!   [`Psom::update_walter`].
+//! * Associative completion: [`Psom::best_match`] (Levenberg–Marquardt from the best node).
+//! * Local PSOM: [`Psom::eval_local`] on an `m`-per-axis window, cost independent of grid size.
+//! * Persistence: serde (JSON via [`Psom::to_json`]/[`Psom::from_json`]) and a compact
+//!   little-endian binary form ([`Psom::to_bytes`]/[`Psom::from_bytes`]), both validated.
+//!
+//! Points outside the grid are allowed everywhere: the basis polynomials simply extrapolate.
+//!
+//! ```
+//! use kinedec_psom::{Axis, Grid, Psom};
+//! let grid = Grid::new(vec![Axis::trigonometric(-1.0, 1.0, 3); 2])?;
+//! let f = |s: &[f64], out: &mut [f64]| out[0] = s[0].cos() * s[1].sin() + 0.5 * s[1].cos();
+//! let psom = Psom::from_fn(grid, 1, f)?;
+//! let (s, mut got, mut want) = ([0.31, -0.77], [0.0], [0.0]);
+//! psom.eval(&s, &mut got)?;
+//! f(&s, &mut want);
+//! assert!((got[0] - want[0]).abs() < 1e-13); // exact, from 9 samples
+//! # Ok::<(), kinedec_psom::PsomError>(())
+//! ```
+#![deny(missing_docs)]
+// Index loops over several parallel per-dimension arrays read better than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
+mod basis;
+mod batch;
+mod contract;
+mod error;
+mod grid;
+mod io;
+mod online;
+mod psom;
+
+pub use batch::BatchWorkspace;
+pub use error::PsomError;
+pub use grid::{Axis, AxisKind, Grid};
+pub use psom::{Psom, Workspace};

@@ -1,0 +1,163 @@
+//! Criterion benchmarks of PSOM evaluation, plus a printed GEMM-rate comparison with faer.
+//!
+//! Run with `cargo bench -p kinedec-psom`. Before the criterion groups, the bench prints the
+//! multiply-add rate of [`Psom::eval_batch`] on a 5⁸-node, 12-output map at 1000 points and the
+//! rate of faer's own matrix product on the same GEMM shape and on a square product, and the
+//! ratio (target ≥ 0.5).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, Par};
+use kinedec_psom::{Axis, BatchWorkspace, Grid, Psom, Workspace};
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::hint::black_box;
+use std::time::Instant;
+
+fn big_map(q: usize, dims: usize) -> Psom {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let grid = Grid::uniform(dims, Axis::equidistant(-0.8, 0.8, q)).expect("valid grid");
+    let vals: Vec<f64> = (0..grid.len() * 12)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    Psom::from_values(grid, 12, vals).expect("valid map")
+}
+
+fn points(n: usize, dims: usize) -> Vec<f64> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    (0..n * dims).map(|_| rng.random_range(-0.8..0.8)).collect()
+}
+
+/// Best wall time of `reps` runs of `f`, seconds.
+fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    (0..reps)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn faer_rate(m: usize, k: usize, n: usize) -> f64 {
+    let a = Mat::<f64>::from_fn(m, k, |i, j| ((i * 7 + j * 3) % 11) as f64 * 0.1);
+    let b = Mat::<f64>::from_fn(k, n, |i, j| ((i * 5 + j) % 13) as f64 * 0.1);
+    let mut c = Mat::<f64>::zeros(m, n);
+    let t = best_of(5, || {
+        matmul(
+            c.as_mut(),
+            Accum::Replace,
+            a.as_ref(),
+            b.as_ref(),
+            1.0,
+            Par::rayon(0),
+        );
+        black_box(&c);
+    });
+    (m * k * n) as f64 / t
+}
+
+fn report() {
+    let (q, dims, nq) = (5, 8, 1000);
+    let psom = big_map(q, dims);
+    let pts = points(nq, dims);
+    let mut out = vec![0.0; nq * 12];
+    let mut ws = BatchWorkspace::new();
+    let t = best_of(5, || {
+        psom.eval_batch_with(&mut ws, &pts, &mut out).expect("eval")
+    });
+    let fma = (psom.weights().len() * nq) as f64;
+    let rate = fma / t;
+    let k = psom.batch_split();
+    let a: usize = psom.grid().shape()[..k].iter().product();
+    let r = psom.weights().len() / a;
+    let same = faer_rate(r, a, nq);
+    let square = faer_rate(1536, 1536, 1536);
+    let faer_best = same.max(square);
+    println!(
+        "eval_batch 5^8 x 12 at {nq} points: {:.4} s, {:.2} GFMA/s (split k = {k}: {a} x {r})",
+        t,
+        rate * 1e-9
+    );
+    println!(
+        "faer matmul: same shape {:.2} GFMA/s, square 1536^3 {:.2} GFMA/s; ratio eval/faer = {:.2}",
+        same * 1e-9,
+        square * 1e-9,
+        rate / faer_best
+    );
+    for kk in 3..=7 {
+        ws.set_split(Some(kk));
+        let t = best_of(3, || {
+            psom.eval_batch_with(&mut ws, &pts, &mut out).expect("eval")
+        });
+        println!("  split k = {kk}: {:.4} s", t);
+    }
+    ws.set_split(None);
+    let mut sws = Workspace::new();
+    let (mut v, mut j, mut h) = (
+        vec![0.0; 12],
+        vec![0.0; 12 * dims],
+        vec![0.0; 12 * dims * dims],
+    );
+    let s = &pts[..dims];
+    let te = best_of(10, || psom.eval_with(&mut sws, s, &mut v).expect("eval"));
+    let tj = best_of(10, || {
+        psom.jacobian_with(&mut sws, s, &mut v, &mut j)
+            .expect("jac")
+    });
+    let th = best_of(10, || {
+        psom.hessian_with(&mut sws, s, &mut v, &mut j, &mut h)
+            .expect("hess")
+    });
+    println!(
+        "single point 5^8 x 12: eval {:.2} ms, jacobian {:.2} ms ({:.2}x), hessian {:.2} ms ({:.2}x)",
+        te * 1e3,
+        tj * 1e3,
+        tj / te,
+        th * 1e3,
+        th / te
+    );
+}
+
+fn benches(c: &mut Criterion) {
+    report();
+    let psom = big_map(5, 8);
+    let pts = points(1000, 8);
+    let mut out = vec![0.0; 1000 * 12];
+    let mut ws = BatchWorkspace::new();
+    let mut g = c.benchmark_group("psom_5^8x12");
+    g.sample_size(10);
+    g.bench_function("eval_batch_1000", |b| {
+        b.iter(|| psom.eval_batch_with(&mut ws, &pts, &mut out).expect("eval"))
+    });
+    let mut sws = Workspace::new();
+    let mut v = vec![0.0; 12];
+    let mut j = vec![0.0; 96];
+    g.bench_function("eval_single", |b| {
+        b.iter(|| psom.eval_with(&mut sws, &pts[..8], &mut v).expect("eval"))
+    });
+    g.bench_function("jacobian_single", |b| {
+        b.iter(|| {
+            psom.jacobian_with(&mut sws, &pts[..8], &mut v, &mut j)
+                .expect("jac")
+        })
+    });
+    g.finish();
+    let small = big_map(4, 4);
+    let mut g = c.benchmark_group("psom_4^4x12");
+    g.bench_function("eval_single", |b| {
+        b.iter(|| small.eval_with(&mut sws, &pts[..4], &mut v).expect("eval"))
+    });
+    g.bench_function("jacobian_single", |b| {
+        b.iter(|| {
+            small
+                .jacobian_with(&mut sws, &pts[..4], &mut v, &mut j[..48])
+                .expect("jac")
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(psom, benches);
+criterion_main!(psom);
