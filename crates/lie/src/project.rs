@@ -9,8 +9,9 @@ use nalgebra::{Matrix3, Vector3};
 /// input. Degenerate input never produces NaN; the documented fallbacks are:
 ///
 /// * [`Projection::GramSchmidt`] ([`gram_schmidt`]): a zero `x` column (relative to the
-///   largest entry) becomes the unit x axis; a `y` column parallel to `x` becomes a fixed unit
-///   vector orthogonal to `x`; the `z` column is never used except through `x × y`.
+///   largest entry of the `x` and `y` columns) becomes the unit x axis; a `y` column parallel
+///   to `x` becomes a fixed unit vector orthogonal to `x`; the raw `z` column is not read
+///   (`z = x × y`).
 /// * [`Projection::Polar`] ([`polar`]): a reflection-like input gets its smallest singular
 ///   direction flipped (`U diag(1, 1, −1) Vᵀ`); a rank-deficient input yields one of the (then
 ///   non-unique) nearest rotations; the zero matrix and non-finite input yield the identity.
@@ -74,10 +75,11 @@ fn any_orthogonal(x: &Vector3<f64>) -> Vector3<f64> {
 /// returns a rotation (determinant +1), so a learner's sign error on `z` cannot produce a
 /// reflection.
 ///
-/// Degenerate input never gives NaN: the input is first divided by its largest absolute entry
-/// (so huge or tiny inputs neither overflow nor underflow); then an `x` column of norm ≤ 1e-12
-/// (or a non-finite one) is replaced by the unit x axis, and a `y` column whose part
-/// orthogonal to `x` has norm ≤ 1e-12 by a fixed unit vector orthogonal to `x`.
+/// The third column is not read. Degenerate input never gives NaN: with `s` the largest
+/// absolute entry of the `x` and `y` columns, an `x` column of norm ≤ 1e-12·s (or a
+/// non-finite one) is replaced by the unit x axis, and a `y` column whose part orthogonal to
+/// `x` has norm ≤ 1e-12·s by a fixed unit vector orthogonal to `x`. Inputs of huge or tiny
+/// magnitude are rescaled first, so they neither overflow nor underflow.
 ///
 /// ```
 /// use kinedec_lie::{gram_schmidt, Matrix3};
@@ -86,19 +88,26 @@ fn any_orthogonal(x: &Vector3<f64>) -> Vector3<f64> {
 /// assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-12);
 /// ```
 pub fn gram_schmidt(m: &Matrix3<f64>) -> Matrix3<f64> {
-    let m = &rescaled(m);
-    let cx: Vector3<f64> = m.column(0).into_owned();
-    let cy: Vector3<f64> = m.column(1).into_owned();
+    let mut cx: Vector3<f64> = m.column(0).into_owned();
+    let mut cy: Vector3<f64> = m.column(1).into_owned();
+    // The magnitude of the input; rescale only when it could overflow or underflow.
+    let mut s = cx.amax().max(cy.amax());
+    if s.is_finite() && s > 0.0 && !(1e-150..=1e150).contains(&s) {
+        let k = 1.0 / s;
+        cx *= k;
+        cy *= k;
+        s = 1.0;
+    }
     let nx = cx.norm();
-    let x = if nx > TINY && nx.is_finite() {
-        cx / nx
+    let x = if nx > TINY * s && nx.is_finite() {
+        cx * (1.0 / nx)
     } else {
         Vector3::x()
     };
     let y_raw = cy - x * x.dot(&cy);
     let ny = y_raw.norm();
-    let y = if ny > TINY * nx.max(1.0) && ny.is_finite() {
-        y_raw / ny
+    let y = if ny > TINY * s && ny.is_finite() {
+        y_raw * (1.0 / ny)
     } else {
         any_orthogonal(&x)
     };

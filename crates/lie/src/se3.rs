@@ -232,7 +232,9 @@ impl Se3 {
     /// The translation is taken as is; the 3×3 block is projected onto SO(3). Non-finite
     /// entries are an error (a projection of NaN would hide a broken learner).
     pub fn from_vec12(v: &Vec12, projection: Projection) -> Result<Self, LieError> {
-        check_finite(v.iter(), |i| format!("entry {i}"))?;
+        if !v.iter().all(|x| x.is_finite()) {
+            check_finite(v.iter(), |i| format!("entry {i}"))?;
+        }
         let raw = raw_rotation(v);
         Ok(Self {
             rotation: projection.apply(&raw),

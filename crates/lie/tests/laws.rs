@@ -513,6 +513,10 @@ fn gram_schmidt_keeps_the_x_column_direction_and_the_xy_plane() {
     // The y column stays in the span of the raw x and y columns.
     let normal = x.cross(&m.column(1).into_owned()).normalize();
     assert!(r.column(1).dot(&normal).abs() < 1e-15);
+    // The raw z column is not read, whatever its size.
+    let mut huge_z = m;
+    huge_z.set_column(2, &Vector3::new(1e12, -3e11, 5e13));
+    assert_eq!(Projection::GramSchmidt.apply(&huge_z), r);
 }
 
 #[test]
