@@ -1,0 +1,65 @@
+//! The harness's error type.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in the harness.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A grid specification could not be parsed or is empty.
+    #[error("grid '{grid}' is invalid: {reason}")]
+    BadGrid {
+        /// The offending specification.
+        grid: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// An experiment configuration is inconsistent.
+    #[error("experiment {id}: {reason}")]
+    BadConfig {
+        /// Experiment id, e.g. `E1`.
+        id: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// `--only` named an experiment the plan does not contain.
+    #[error("unknown experiment '{id}' (the plan has {known})")]
+    UnknownExperiment {
+        /// The requested id.
+        id: String,
+        /// The ids available, comma-separated.
+        known: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A result or config file is not valid JSON of the expected shape.
+    #[error("{path}: {source}")]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: serde_json::Error,
+    },
+    /// A figure could not be drawn.
+    #[error("figure {path}: {reason}")]
+    Plot {
+        /// The figure file.
+        path: PathBuf,
+        /// The backend's message.
+        reason: String,
+    },
+    /// Building, learning or evaluating a model failed in a library crate.
+    #[error("experiment {id}: {reason}")]
+    Learning {
+        /// Experiment id.
+        id: String,
+        /// The library's message.
+        reason: String,
+    },
+}

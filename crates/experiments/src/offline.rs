@@ -1,0 +1,166 @@
+//! Grid studies (E1, E2, T1): offline precision against samples, single learner against a
+//! decomposition, both learned and scored through the decomposition core.
+
+use kinedec_core::{Blocks, LearnOptions, LearnerSpec, learn};
+use kinedec_dh::{DhRobot, SimulatedRobot};
+use rayon::prelude::*;
+
+use crate::Error;
+use crate::config::{GridBasis, GridStudy};
+use crate::grid::{Grid, blocks_label};
+use crate::hypothesis::{self, CurvePoint, samples_at_precision};
+use crate::progress::Task;
+use crate::results::{BestMatch, GridPoint, GridStudyResult};
+use crate::seeds::task_rng;
+use crate::testset::{TestSet, learning_error};
+
+/// Builds the learner spec of one block from its grid.
+pub trait SpecMaker: Sync {
+    /// The learner spec type.
+    type Spec: LearnerSpec;
+    /// The spec of a grid learner with `basis` and node counts `grid`.
+    fn grid(&self, id: &str, basis: GridBasis, grid: &Grid) -> Result<Self::Spec, Error>;
+}
+
+/// Learns a model with one grid per block on a fresh simulated copy of `robot` and scores it.
+pub(crate) fn learn_point<S: SpecMaker>(
+    id: &str,
+    maker: &S,
+    basis: GridBasis,
+    robot: &DhRobot,
+    grids: &[Grid],
+    test: &TestSet,
+    seed: u64,
+) -> Result<GridPoint, Error> {
+    let (model, samples) = learn_grids(id, maker, basis, robot, grids, seed)?;
+    Ok(GridPoint {
+        label: if grids.len() == 1 {
+            grids[0].label()
+        } else {
+            blocks_label(grids)
+        },
+        grids: grids.to_vec(),
+        samples,
+        stats: test.evaluate(id, &model)?,
+    })
+}
+
+/// A learned model and the robot movements it took.
+pub(crate) type Learned<S> = (
+    kinedec_core::Decomposed<<<S as SpecMaker>::Spec as LearnerSpec>::Model>,
+    usize,
+);
+
+/// Learns (offline, Algorithms 1 and 2) a model with one grid per block.
+pub(crate) fn learn_grids<S: SpecMaker>(
+    id: &str,
+    maker: &S,
+    basis: GridBasis,
+    robot: &DhRobot,
+    grids: &[Grid],
+    seed: u64,
+) -> Result<Learned<S>, Error> {
+    let sizes: Vec<usize> = grids.iter().map(Grid::dof).collect();
+    let blocks = Blocks::from_sizes(&sizes).map_err(|e| learning_error(id, e))?;
+    let specs = grids
+        .iter()
+        .map(|g| maker.grid(id, basis, g))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut sim = SimulatedRobot::new(robot.clone());
+    let mut rng = task_rng(seed, &format!("{id}/learn"), 0);
+    let model = learn(&mut sim, &specs, &LearnOptions::new(blocks), &mut rng)
+        .map_err(|e| learning_error(id, e))?;
+    let samples = model.samples();
+    Ok((model, samples))
+}
+
+/// Rough cost of learning and testing a model, for progress and scheduling.
+fn cost(grids: &[Grid], test_points: usize) -> u64 {
+    let nodes: usize = grids.iter().map(Grid::size).sum();
+    let eval: usize = grids.iter().map(Grid::size).max().unwrap_or(1);
+    (nodes as u64 + (eval as u64).saturating_mul(test_points as u64) / 200).max(1)
+}
+
+/// Runs a grid study: every model is an independent task (largest first, in parallel); the
+/// result lists them in configuration order.
+pub fn run<S: SpecMaker>(
+    id: &str,
+    study: &GridStudy,
+    robot: &DhRobot,
+    maker: &S,
+    master: u64,
+    task_for: impl FnOnce(u64) -> Task,
+) -> Result<GridStudyResult, Error> {
+    let test = TestSet::new(id, robot, study.test_points, master, &format!("{id}/test"))?;
+    let jobs: Vec<(bool, Vec<Grid>)> = study
+        .single
+        .iter()
+        .map(|g| (true, vec![g.clone()]))
+        .chain(study.decomposed.iter().map(|gs| (false, gs.clone())))
+        .collect();
+    let costs: Vec<u64> = jobs
+        .iter()
+        .map(|(_, g)| cost(g, study.test_points))
+        .collect();
+    let task = task_for(costs.iter().sum());
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by(|&a, &b| costs[b].cmp(&costs[a]).then(a.cmp(&b)));
+    let mut done: Vec<(usize, GridPoint)> = order
+        .par_iter()
+        .with_max_len(1)
+        .map(|&i| {
+            let point = learn_point(id, maker, study.basis, robot, &jobs[i].1, &test, master)?;
+            task.inc(
+                costs[i],
+                &format!(
+                    "{} ({} samples): {} mm",
+                    point.label,
+                    point.samples,
+                    crate::report::mm(point.stats.mean_mm)
+                ),
+            );
+            Ok((i, point))
+        })
+        .collect::<Result<_, Error>>()?;
+    done.sort_by_key(|(i, _)| *i);
+    let (mut single, mut decomposed) = (Vec::new(), Vec::new());
+    for (i, p) in done {
+        if jobs[i].0 {
+            single.push(p);
+        } else {
+            decomposed.push(p);
+        }
+    }
+    let curve: Vec<CurvePoint> = decomposed
+        .iter()
+        .map(|p| CurvePoint {
+            samples: p.samples as f64,
+            precision_mm: p.stats.mean_mm,
+        })
+        .collect();
+    let d = study.decomposed.first().map_or(2, Vec::len) as f64;
+    let hypothesis = study.hypothesis.as_ref().map(|h| {
+        let singles: Vec<(String, f64, f64)> = single
+            .iter()
+            .map(|p| (p.label.clone(), p.samples as f64, p.stats.mean_mm))
+            .collect();
+        hypothesis::check(&singles, &curve, d, h.min_ns, h.band, h.min_rows)
+    });
+    let best_match = single
+        .iter()
+        .min_by(|a, b| a.stats.mean_mm.total_cmp(&b.stats.mean_mm))
+        .filter(|_| !curve.is_empty())
+        .map(|b| BestMatch {
+            grid: b.label.clone(),
+            ns: b.samples,
+            precision_mm: b.stats.mean_mm,
+            nd: samples_at_precision(&curve, b.stats.mean_mm),
+        });
+    task.finish();
+    Ok(GridStudyResult {
+        single,
+        decomposed,
+        hypothesis,
+        best_match,
+    })
+}

@@ -1,0 +1,302 @@
+//! Online studies (E3, E4): Algorithm 3 after a deformation, against the single PSOM's NLMS.
+
+use kinedec_core::{Decomposed, OnlineOptions, PoseModel, adapt_on};
+use kinedec_dh::{DhRobot, SimulatedRobot};
+use rayon::prelude::*;
+
+use crate::Error;
+use crate::config::{Deformation, GridBasis, OnlineStudy};
+use crate::grid::blocks_label;
+use crate::offline::{SpecMaker, learn_grids};
+use crate::progress::Task;
+use crate::results::{Claim, GridPoint, OnlineCurve, OnlineResult};
+use crate::seeds::task_rng;
+use crate::stats::mean_std;
+use crate::testset::{TestSet, learning_error};
+
+/// One adaptation mode: which model, which blocks learn, at which rates.
+#[derive(Debug, Clone)]
+struct Mode {
+    method: &'static str,
+    single: bool,
+    only: Option<Vec<usize>>,
+    rates: Vec<f64>,
+}
+
+fn modes(study: &OnlineStudy) -> Vec<Mode> {
+    let mut v = vec![Mode {
+        method: "decomposition",
+        single: false,
+        only: None,
+        rates: study.rates.clone(),
+    }];
+    let d = study.decomposed.len();
+    for j in 0..d {
+        for &r in &study.only_rates {
+            v.push(Mode {
+                method: ONLY_NAMES.get(j).copied().unwrap_or("one block only"),
+                single: false,
+                only: Some(vec![j]),
+                rates: vec![r],
+            });
+        }
+    }
+    for &r in &study.single_rates {
+        v.push(Mode {
+            method: "single",
+            single: true,
+            only: None,
+            rates: vec![r],
+        });
+    }
+    v
+}
+
+const ONLY_NAMES: [&str; 4] = ["N1 only", "N2 only", "N3 only", "N4 only"];
+
+/// The deformed robot.
+pub(crate) fn deform(id: &str, robot: &DhRobot, d: Deformation) -> Result<DhRobot, Error> {
+    match d {
+        Deformation::ToolExtension { metres } => robot.with_tool_extension(metres),
+        Deformation::EncoderOffsets { radians } => robot.with_uniform_encoder_offset(radians),
+    }
+    .map_err(|e| learning_error(id, e))
+}
+
+/// One run: adapt a copy of `model` on `configs` and record the test error at checkpoints.
+fn run_one<M: PoseModel + Clone>(
+    id: &str,
+    model: &Decomposed<M>,
+    deformed: &DhRobot,
+    configs: &[Vec<f64>],
+    mode: &Mode,
+    test: &TestSet,
+    every: usize,
+) -> Result<Vec<f64>, Error> {
+    let mut model = model.clone();
+    let mut curve = vec![test.mean_mm(id, &model)?];
+    let mut robot = SimulatedRobot::new(deformed.clone());
+    let mut options = OnlineOptions::new().rates(mode.rates.clone());
+    if let Some(only) = &mode.only {
+        options = options.only(only.clone());
+    }
+    let mut failure: Option<Error> = None;
+    adapt_on(&mut model, &mut robot, configs, &options, |step| {
+        if (step.sample + 1) % every == 0 {
+            match test.mean_mm(id, step.model) {
+                Ok(e) => curve.push(e),
+                Err(e) => failure = Some(e),
+            }
+        }
+        Ok(())
+    })
+    .map_err(|e| learning_error(id, e))?;
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(curve),
+    }
+}
+
+/// First checkpoint at which `curve` is at or below `level`.
+fn reach(checkpoints: &[usize], curve: &[f64], level: f64) -> Option<usize> {
+    checkpoints
+        .iter()
+        .zip(curve)
+        .find(|(_, e)| **e <= level)
+        .map(|(n, _)| *n)
+}
+
+fn fmt_reach(n: Option<usize>, max: usize) -> String {
+    n.map_or(format!("not within {max}"), |n| n.to_string())
+}
+
+fn claims(study: &OnlineStudy, checkpoints: &[usize], curves: &[OnlineCurve]) -> Vec<Claim> {
+    let chosen = |m: &str| curves.iter().find(|c| c.chosen && c.method == m);
+    let mut out = Vec::new();
+    let last = checkpoints.len() - 1;
+    let max = checkpoints[last];
+    if let (Some(dec), Some(single)) = (chosen("decomposition"), chosen("single")) {
+        // Samples each method needs to reach the single map's final error.
+        let level = single.mean_mm[last];
+        let nd = reach(checkpoints, &dec.mean_mm, level);
+        let ns = reach(checkpoints, &single.mean_mm, level);
+        let holds = match (nd, ns) {
+            (Some(a), Some(b)) => 3 * a.max(1) <= b,
+            _ => false,
+        };
+        out.push(Claim {
+            claim: "the decomposition converges much faster than the single PSOM".into(),
+            holds,
+            evidence: format!(
+                "to reach the single PSOM's final {} mm the decomposition needs {} samples, \
+                 the single PSOM (best rate {}) {}; after {max} samples {} ± {} mm against {} ± {} mm",
+                crate::report::mm(level),
+                fmt_reach(nd, max),
+                single.rates[0],
+                fmt_reach(ns, max),
+                crate::report::mm(dec.mean_mm[last]),
+                crate::report::mm(dec.std_mm[last]),
+                crate::report::mm(single.mean_mm[last]),
+                crate::report::mm(single.std_mm[last]),
+            ),
+        });
+    }
+    if matches!(study.deformation, Deformation::ToolExtension { .. }) {
+        let third = checkpoints
+            .iter()
+            .position(|&n| n >= max / 3)
+            .unwrap_or(last);
+        if let (Some(dec), Some(n2)) = (chosen("decomposition"), chosen("N2 only")) {
+            out.push(Claim {
+                claim: format!(
+                    "N2 alone after {} samples beats both networks after {max}",
+                    checkpoints[third]
+                ),
+                holds: n2.mean_mm[third] < dec.mean_mm[last],
+                evidence: format!(
+                    "N2 only (rate {}) {} ± {} mm after {}; both networks {} ± {} mm after {max}",
+                    n2.rates[0],
+                    crate::report::mm(n2.mean_mm[third]),
+                    crate::report::mm(n2.std_mm[third]),
+                    checkpoints[third],
+                    crate::report::mm(dec.mean_mm[last]),
+                    crate::report::mm(dec.std_mm[last]),
+                ),
+            });
+        }
+        if let (Some(n1), Some(n2)) = (chosen("N1 only"), chosen("N2 only")) {
+            out.push(Claim {
+                claim: "N1 alone cannot compensate the longer tool".into(),
+                holds: n1.mean_mm[last] > 5.0 * n2.mean_mm[last]
+                    && n1.mean_mm[last] > 0.05 * n1.mean_mm[0],
+                evidence: format!(
+                    "after {max} samples N1 only (best rate {}) {} mm (from {} mm) against N2 only {} mm",
+                    n1.rates[0],
+                    crate::report::mm(n1.mean_mm[last]),
+                    crate::report::mm(n1.mean_mm[0]),
+                    crate::report::mm(n2.mean_mm[last]),
+                ),
+            });
+        }
+    }
+    out
+}
+
+/// Runs an online study.
+pub fn run<S: SpecMaker>(
+    id: &str,
+    study: &OnlineStudy,
+    robot: &DhRobot,
+    maker: &S,
+    master: u64,
+    task_for: impl FnOnce(u64) -> Task,
+) -> Result<OnlineResult, Error>
+where
+    <S::Spec as kinedec_core::LearnerSpec>::Model: Clone,
+{
+    let basis = GridBasis::Equidistant;
+    let intact_test = TestSet::new(id, robot, study.test_points, master, &format!("{id}/test"))?;
+    let single_grids = vec![study.single.clone()];
+    let (single, ns) = learn_grids(id, maker, basis, robot, &single_grids, master)?;
+    let (decomposed, nd) = learn_grids(id, maker, basis, robot, &study.decomposed, master)?;
+    let intact_single = GridPoint {
+        label: study.single.label(),
+        grids: single_grids,
+        samples: ns,
+        stats: intact_test.evaluate(id, &single)?,
+    };
+    let intact_decomposed = GridPoint {
+        label: blocks_label(&study.decomposed),
+        grids: study.decomposed.clone(),
+        samples: nd,
+        stats: intact_test.evaluate(id, &decomposed)?,
+    };
+    let deformed = deform(id, robot, study.deformation)?;
+    let test = intact_test.with_robot(id, &deformed)?;
+    let sequences: Vec<Vec<Vec<f64>>> = (0..study.seeds)
+        .map(|s| {
+            let mut rng = task_rng(master, &format!("{id}/samples"), s as u64);
+            robot
+                .random_configurations(study.samples, &mut rng)
+                .map_err(|e| learning_error(id, e))
+        })
+        .collect::<Result<_, _>>()?;
+    let modes = modes(study);
+    let jobs: Vec<(usize, usize)> = (0..modes.len())
+        .flat_map(|m| (0..study.seeds).map(move |s| (m, s)))
+        .collect();
+    let task = task_for(jobs.len() as u64);
+    let runs: Vec<Vec<f64>> = jobs
+        .par_iter()
+        .with_max_len(1)
+        .map(|&(m, s)| {
+            let mode = &modes[m];
+            let model = if mode.single { &single } else { &decomposed };
+            let curve = run_one(
+                id,
+                model,
+                &deformed,
+                &sequences[s],
+                mode,
+                &test,
+                study.eval_every,
+            );
+            task.inc(1, &format!("{} rate {:?} run {s}", mode.method, mode.rates));
+            curve
+        })
+        .collect::<Result<_, Error>>()?;
+    let checkpoints: Vec<usize> = (0..=study.samples / study.eval_every)
+        .map(|k| k * study.eval_every)
+        .collect();
+    let mut curves: Vec<OnlineCurve> = modes
+        .iter()
+        .enumerate()
+        .map(|(m, mode)| {
+            let mine: Vec<&Vec<f64>> = jobs
+                .iter()
+                .zip(&runs)
+                .filter(|((mm, _), _)| *mm == m)
+                .map(|(_, r)| r)
+                .collect();
+            let (mean_mm, std_mm): (Vec<f64>, Vec<f64>) = (0..checkpoints.len())
+                .map(|k| {
+                    let xs: Vec<f64> = mine.iter().filter_map(|r| r.get(k).copied()).collect();
+                    mean_std(&xs)
+                })
+                .unzip();
+            OnlineCurve {
+                method: mode.method.to_owned(),
+                rates: mode.rates.clone(),
+                chosen: false,
+                mean_mm,
+                std_mm,
+            }
+        })
+        .collect();
+    // Per method, the rate with the lowest final mean error is the one shown.
+    let methods: Vec<String> = curves.iter().map(|c| c.method.clone()).collect();
+    for method in &methods {
+        let best = curves
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| &c.method == method)
+            .min_by(|(_, a), (_, b)| {
+                let fa = a.mean_mm.last().copied().unwrap_or(f64::INFINITY);
+                let fb = b.mean_mm.last().copied().unwrap_or(f64::INFINITY);
+                fa.total_cmp(&fb)
+            })
+            .map(|(i, _)| i);
+        if let Some(i) = best {
+            curves[i].chosen = true;
+        }
+    }
+    let claims = claims(study, &checkpoints, &curves);
+    task.finish();
+    Ok(OnlineResult {
+        intact_single,
+        intact_decomposed,
+        checkpoints,
+        curves,
+        claims,
+    })
+}

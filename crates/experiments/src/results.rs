@@ -1,0 +1,301 @@
+//! What an experiment produces: serde result types, written as JSON and CSV per experiment.
+//!
+//! The result files are the single source of the figures and the report: `report` reads them
+//! back and regenerates everything else without re-running anything.
+
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::Error;
+use crate::config::Experiment;
+use crate::grid::Grid;
+use crate::hypothesis::{HypothesisCheck, Matched};
+use crate::stats::ErrorStats;
+
+/// One experiment's results with the configuration that produced them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResultFile {
+    /// The plan's name (`full`, `quick`, …).
+    pub plan: String,
+    /// The master seed.
+    pub seed: u64,
+    /// The experiment's configuration.
+    pub experiment: Experiment,
+    /// What it measured.
+    pub result: ExperimentResult,
+}
+
+/// The measured results, by experiment kind.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExperimentResult {
+    /// Precision against samples (E1, E2, T1).
+    GridStudy(GridStudyResult),
+    /// Online learning curves (E3, E4).
+    Online(OnlineResult),
+    /// GMM precision against samples (E5).
+    Gmm(GmmResult),
+}
+
+/// One learned model and its test error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridPoint {
+    /// Label, e.g. `5⁵·4³` or `4⁴+4⁴`.
+    pub label: String,
+    /// The grids, one per block (one for the single learner).
+    pub grids: Vec<Grid>,
+    /// Robot movements used, reference movements included.
+    pub samples: usize,
+    /// Test error.
+    pub stats: ErrorStats,
+}
+
+/// The samples the decomposition needs for the single learner's best precision.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BestMatch {
+    /// The single learner's most precise grid.
+    pub grid: String,
+    /// Its samples.
+    pub ns: usize,
+    /// Its precision, mm.
+    pub precision_mm: f64,
+    /// Where that precision falls on the decomposition's curve.
+    pub nd: Matched,
+}
+
+/// Results of a grid study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridStudyResult {
+    /// Single-learner points, in config order.
+    pub single: Vec<GridPoint>,
+    /// Decomposition points, in config order.
+    pub decomposed: Vec<GridPoint>,
+    /// The hypothesis check, when configured.
+    pub hypothesis: Option<HypothesisCheck>,
+    /// The decomposition's samples at the single learner's best precision.
+    pub best_match: Option<BestMatch>,
+}
+
+/// One learning curve: mean ± std over the runs at each checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OnlineCurve {
+    /// `decomposition`, `N1 only`, `N2 only`, `single` …
+    pub method: String,
+    /// Per-block (or the single learner's) rates.
+    pub rates: Vec<f64>,
+    /// Whether this is the rate chosen (best final error) for its method.
+    pub chosen: bool,
+    /// Mean over runs of the test mean position error, mm, per checkpoint.
+    pub mean_mm: Vec<f64>,
+    /// Standard deviation over runs, mm, per checkpoint.
+    pub std_mm: Vec<f64>,
+}
+
+/// A qualitative claim of the paper and whether our numbers support it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Claim {
+    /// The claim.
+    pub claim: String,
+    /// Whether it holds here.
+    pub holds: bool,
+    /// The numbers behind the verdict.
+    pub evidence: String,
+}
+
+/// Results of an online study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OnlineResult {
+    /// Offline model of the intact robot, tested on the intact robot: single.
+    pub intact_single: GridPoint,
+    /// Offline model of the intact robot, tested on the intact robot: decomposition.
+    pub intact_decomposed: GridPoint,
+    /// Online samples at each checkpoint (0 = before adaptation, on the deformed robot).
+    pub checkpoints: Vec<usize>,
+    /// The curves.
+    pub curves: Vec<OnlineCurve>,
+    /// The paper's claims checked.
+    pub claims: Vec<Claim>,
+}
+
+/// One GMM model and its test error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GmmPoint {
+    /// `single` or `decomposition`.
+    pub method: String,
+    /// `grid` or `random`.
+    pub arrangement: String,
+    /// Label: grid(s) or sample counts.
+    pub label: String,
+    /// Robot movements used.
+    pub samples: usize,
+    /// Components chosen by validation, per block.
+    pub components: Vec<usize>,
+    /// Validation mean position error of the chosen count, mm.
+    pub validation_mm: f64,
+    /// Test error.
+    pub stats: ErrorStats,
+}
+
+/// Results of a GMM study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GmmResult {
+    /// All points.
+    pub points: Vec<GmmPoint>,
+}
+
+fn stats_header() -> &'static str {
+    "mean_mm,std_mm,p95_mm,max_mm,mean_deg,p95_deg"
+}
+
+fn stats_csv(s: &ErrorStats) -> String {
+    format!(
+        "{},{},{},{},{},{}",
+        s.mean_mm, s.std_mm, s.p95_mm, s.max_mm, s.mean_deg, s.p95_deg
+    )
+}
+
+impl ResultFile {
+    /// The CSV form: one row per model (grid studies, GMM) or per checkpoint and curve (online).
+    pub fn to_csv(&self) -> String {
+        let mut out = String::new();
+        match &self.result {
+            ExperimentResult::GridStudy(r) => {
+                let _ = writeln!(out, "method,grids,samples,{}", stats_header());
+                for (method, pts) in [("single", &r.single), ("decomposition", &r.decomposed)] {
+                    for p in pts {
+                        let grids: Vec<String> = p.grids.iter().map(Grid::to_string).collect();
+                        let _ = writeln!(
+                            out,
+                            "{method},{},{},{}",
+                            grids.join("+"),
+                            p.samples,
+                            stats_csv(&p.stats)
+                        );
+                    }
+                }
+            }
+            ExperimentResult::Online(r) => {
+                let _ = writeln!(out, "method,rates,chosen,samples,mean_mm,std_mm");
+                for c in &r.curves {
+                    let rates: Vec<String> = c.rates.iter().map(f64::to_string).collect();
+                    for (i, n) in r.checkpoints.iter().enumerate() {
+                        let _ = writeln!(
+                            out,
+                            "{},{},{},{n},{},{}",
+                            c.method,
+                            rates.join("/"),
+                            c.chosen,
+                            c.mean_mm.get(i).copied().unwrap_or(f64::NAN),
+                            c.std_mm.get(i).copied().unwrap_or(f64::NAN)
+                        );
+                    }
+                }
+            }
+            ExperimentResult::Gmm(r) => {
+                let _ = writeln!(
+                    out,
+                    "method,arrangement,label,samples,components,validation_mm,{}",
+                    stats_header()
+                );
+                for p in &r.points {
+                    let k: Vec<String> = p.components.iter().map(usize::to_string).collect();
+                    let _ = writeln!(
+                        out,
+                        "{},{},{},{},{},{},{}",
+                        p.method,
+                        p.arrangement,
+                        p.label,
+                        p.samples,
+                        k.join("+"),
+                        p.validation_mm,
+                        stats_csv(&p.stats)
+                    );
+                }
+            }
+        }
+        out
+    }
+
+    /// Writes `<id>.json` and `<id>.csv` into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<(), Error> {
+        let id = &self.experiment.id;
+        write_json(&dir.join(format!("{id}.json")), self)?;
+        write_text(&dir.join(format!("{id}.csv")), &self.to_csv())
+    }
+
+    /// Reads every `E*.json` / `T*.json` result file in `dir`, sorted by file name.
+    pub fn read_all(dir: &Path) -> Result<Vec<ResultFile>, Error> {
+        let entries = std::fs::read_dir(dir).map_err(|source| Error::Io {
+            path: dir.to_owned(),
+            source,
+        })?;
+        let mut paths: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| {
+                p.extension().is_some_and(|x| x == "json")
+                    && p.file_stem()
+                        .and_then(|s| s.to_str())
+                        .is_some_and(is_result_stem)
+            })
+            .collect();
+        paths.sort();
+        paths
+            .iter()
+            .map(|p| {
+                let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
+                    path: p.clone(),
+                    source,
+                })?;
+                serde_json::from_str(&text).map_err(|source| Error::Json {
+                    path: p.clone(),
+                    source,
+                })
+            })
+            .collect()
+    }
+}
+
+/// Result files are named after experiment ids: a capital letter followed by digits.
+fn is_result_stem(s: &str) -> bool {
+    let mut c = s.chars();
+    c.next().is_some_and(|f| f.is_ascii_uppercase()) && s.len() > 1 && c.all(|d| d.is_ascii_digit())
+}
+
+/// Writes `value` as pretty JSON (plus a final newline).
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), Error> {
+    let mut text = serde_json::to_string_pretty(value).map_err(|source| Error::Json {
+        path: path.to_owned(),
+        source,
+    })?;
+    text.push('\n');
+    write_text(path, &text)
+}
+
+/// Writes a text file, creating its directory.
+pub fn write_text(path: &Path, text: &str) -> Result<(), Error> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+            path: dir.to_owned(),
+            source,
+        })?;
+    }
+    std::fs::write(path, text).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn result_stems() {
+        assert!(is_result_stem("E1"));
+        assert!(is_result_stem("T12"));
+        assert!(!is_result_stem("summary"));
+        assert!(!is_result_stem("manifest"));
+        assert!(!is_result_stem("E"));
+    }
+}
