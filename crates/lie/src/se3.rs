@@ -127,6 +127,24 @@ impl Se3 {
         )
     }
 
+    /// A pure rotation about the y axis by `angle` radians.
+    pub fn from_rotation_y(angle: f64) -> Self {
+        let (s, c) = angle.sin_cos();
+        Self::from_parts_unchecked(
+            Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),
+            Vector3::zeros(),
+        )
+    }
+
+    /// Whether every entry is finite. Poses from the checked constructors always are; the
+    /// unchecked ones and [`Se3::exp`] of a non-finite twist may not be.
+    pub fn is_finite(&self) -> bool {
+        self.rotation
+            .iter()
+            .chain(self.translation.iter())
+            .all(|v| v.is_finite())
+    }
+
     /// The rotation part `R`.
     pub fn rotation(&self) -> &Matrix3<f64> {
         &self.rotation

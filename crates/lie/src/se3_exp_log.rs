@@ -60,6 +60,9 @@ impl Se3 {
     /// The exponential of a twist `ξ = [ω; v]`: `exp(hat6(ξ))`, i.e. rotation `exp(ω)` and
     /// translation `J_l(ω) v`.
     ///
+    /// Any finite twist is accepted (angles beyond `π` wrap around); a non-finite one gives a
+    /// non-finite pose (see [`Se3::is_finite`]).
+    ///
     /// ```
     /// use kinedec_lie::{Se3, Vector3, Vector6};
     /// use std::f64::consts::PI;

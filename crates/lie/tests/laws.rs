@@ -467,6 +467,21 @@ fn tangent_order_and_perturbation_side_are_pinned() {
     assert_eq!(ad[(4, 0)], 3.0); // (t^)[1][0] = t_z
     assert_eq!(ad[(0, 3)], 0.0);
     assert_eq!(ad[(3, 3)], 1.0);
+    // The axis rotations agree with exp.
+    for (axis, pose) in [
+        (Vector3::x(), Se3::from_rotation_x(0.7)),
+        (Vector3::y(), Se3::from_rotation_y(0.7)),
+        (Vector3::z(), Se3::from_rotation_z(0.7)),
+    ] {
+        assert_pose_close(
+            &Se3::exp(&tangent(&(axis * 0.7), &Vector3::zeros())),
+            &pose,
+            1e-15,
+            "axis",
+        );
+    }
+    assert!(!Se3::exp(&Vector6::repeat(f64::NAN)).is_finite());
+    assert!(Se3::exp(&Vector6::repeat(1e3)).is_finite());
     // hat6 layout.
     let m = hat6(&Vector6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0));
     assert_eq!(
