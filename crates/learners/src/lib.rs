@@ -1,1 +1,63 @@
-//! kinedec-learners (under construction).
+//! Adapters that plug the kinedec learners into the decomposition core.
+//!
+//! `kinedec-core` is generic over a small learner seam ([`kinedec_core::PoseModel`],
+//! [`kinedec_core::LearnerSpec`]) and knows no concrete learner; `kinedec-psom` and
+//! `kinedec-gmm` know nothing of poses or robots. This crate is the glue, kept thin so that
+//! adding a learner means adding one adapter here and touching no core code:
+//!
+//! - [`PsomSpec`] / [`PsomModel`]: a PSOM grid per block — equidistant (the paper's PSOM),
+//!   Chebyshev (C-PSOM) or the exact trigonometric basis ([`PsomSpec::exact`]: 3 nodes per
+//!   revolute joint, 2 per prismatic, SPEC §8); Jacobians and online NLMS updates included.
+//! - [`GmmSpec`] / [`GmmModel`]: a Gaussian mixture over `(joints, pose entries)` regressed by
+//!   conditioning on the joints (GMR), from grid or random samples, with a fixed or selected
+//!   number of components; offline only.
+//! - [`AnySpec`] / [`AnyModel`]: serde-tagged enums (`"kind": "psom" | "gmm"`) so tools can save
+//!   and load `Decomposed<AnyModel>` without generics.
+//!
+//! ```
+//! use kinedec_core::{Blocks, Decomposed, LearnOptions, learn};
+//! use kinedec_learners::{AnyModel, PsomSpec};
+//! use kinedec_lie::Se3;
+//! use kinedec_robot::{Robot, RobotError};
+//! use rand::SeedableRng;
+//!
+//! /// A planar 2R arm (unit links), observed at the end effector only.
+//! struct Planar { moves: usize }
+//! impl Robot for Planar {
+//!     fn dof(&self) -> usize { 2 }
+//!     fn limits(&self) -> Vec<(f64, f64)> { vec![(-1.0, 1.0); 2] }
+//!     fn move_and_observe(&mut self, q: &[f64]) -> Result<Se3, RobotError> {
+//!         kinedec_robot::check_joints(q, &self.limits())?;
+//!         self.moves += 1;
+//!         let x = kinedec_lie::Vector3::new(1.0, 0.0, 0.0);
+//!         Ok(Se3::from_rotation_z(q[0]) * Se3::from_translation(x)
+//!             * Se3::from_rotation_z(q[1]) * Se3::from_translation(x))
+//!     }
+//!     fn movements(&self) -> usize { self.moves }
+//! }
+//! let mut robot = Planar { moves: 0 };
+//! let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+//! let options = LearnOptions::new(Blocks::from_sizes(&[1, 1])?);
+//! let model = learn(&mut robot, &[PsomSpec::trigonometric(3)], &options, &mut rng)?;
+//! // 3 + 3 nodes, but (0, 0) is block 1's middle node, the reference movement of block 2 and
+//! // block 2's middle node: observed once, so 5 movements.
+//! assert_eq!(model.samples(), 5);
+//! let q = [0.3, -0.7];
+//! let truth = robot.move_and_observe(&q)?;
+//! assert!(model.predict(&q)?.translation_distance(&truth) < 1e-12);
+//! let any: Decomposed<AnyModel> = model.map_models(AnyModel::from)?;
+//! let back = Decomposed::<AnyModel>::from_json(&any.to_json()?)?;
+//! assert!(back.predict(&q)?.translation_distance(&truth) < 1e-12);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![deny(missing_docs)]
+
+mod any;
+mod error;
+mod gmm;
+mod psom;
+
+pub use any::{AnyModel, AnySpec};
+pub use error::LearnerError;
+pub use gmm::{GmmComponents, GmmInputs, GmmModel, GmmSpec};
+pub use psom::{PsomModel, PsomSpec};

@@ -1,0 +1,122 @@
+//! [`AnySpec`] / [`AnyModel`]: one serialisable type over all learners, so the command line can
+//! save and load `Decomposed<AnyModel>` without generics.
+
+use kinedec_core::{LearnerSpec, PoseModel, RawJacobian, Result};
+use kinedec_lie::Vec12;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::{GmmModel, GmmSpec, PsomModel, PsomSpec};
+
+/// Any learner's hyper-parameters, tagged by `kind` in JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum AnySpec {
+    /// A PSOM (any axis kinds).
+    Psom(PsomSpec),
+    /// A GMM with GMR.
+    Gmm(GmmSpec),
+}
+
+/// Any fitted learner, tagged by `kind` in JSON (`"psom"` or `"gmm"`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum AnyModel {
+    /// A PSOM.
+    Psom(PsomModel),
+    /// A GMM (boxed: its conditional is large).
+    Gmm(Box<GmmModel>),
+}
+
+impl AnyModel {
+    /// The learner kind (`"psom"`, `"gmm"`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            AnyModel::Psom(_) => "psom",
+            AnyModel::Gmm(_) => "gmm",
+        }
+    }
+}
+
+impl From<PsomModel> for AnyModel {
+    fn from(m: PsomModel) -> Self {
+        AnyModel::Psom(m)
+    }
+}
+
+impl From<GmmModel> for AnyModel {
+    fn from(m: GmmModel) -> Self {
+        AnyModel::Gmm(Box::new(m))
+    }
+}
+
+impl From<PsomSpec> for AnySpec {
+    fn from(s: PsomSpec) -> Self {
+        AnySpec::Psom(s)
+    }
+}
+
+impl From<GmmSpec> for AnySpec {
+    fn from(s: GmmSpec) -> Self {
+        AnySpec::Gmm(s)
+    }
+}
+
+impl PoseModel for AnyModel {
+    fn dof(&self) -> usize {
+        match self {
+            AnyModel::Psom(m) => m.dof(),
+            AnyModel::Gmm(m) => m.dof(),
+        }
+    }
+    fn predict_raw(&self, q: &[f64]) -> Result<Vec12> {
+        match self {
+            AnyModel::Psom(m) => m.predict_raw(q),
+            AnyModel::Gmm(m) => m.predict_raw(q),
+        }
+    }
+    fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
+        match self {
+            AnyModel::Psom(m) => m.jacobian_raw(q),
+            AnyModel::Gmm(m) => m.jacobian_raw(q),
+        }
+    }
+    fn predict_raw_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vec12>> {
+        match self {
+            AnyModel::Psom(m) => m.predict_raw_batch(qs),
+            AnyModel::Gmm(m) => m.predict_raw_batch(qs),
+        }
+    }
+    fn update(&mut self, q: &[f64], target: &Vec12, rate: f64) -> Result<()> {
+        match self {
+            AnyModel::Psom(m) => m.update(q, target, rate),
+            AnyModel::Gmm(m) => m.update(q, target, rate),
+        }
+    }
+}
+
+impl LearnerSpec for AnySpec {
+    type Model = AnyModel;
+
+    fn training_inputs(&self, ranges: &[(f64, f64)], rng: &mut dyn Rng) -> Result<Vec<Vec<f64>>> {
+        match self {
+            AnySpec::Psom(s) => s.training_inputs(ranges, rng),
+            AnySpec::Gmm(s) => s.training_inputs(ranges, rng),
+        }
+    }
+
+    fn fit(
+        &self,
+        ranges: &[(f64, f64)],
+        inputs: &[Vec<f64>],
+        targets: &[Vec12],
+        rng: &mut dyn Rng,
+    ) -> Result<AnyModel> {
+        Ok(match self {
+            AnySpec::Psom(s) => s.fit(ranges, inputs, targets, rng)?.into(),
+            AnySpec::Gmm(s) => AnyModel::Gmm(Box::new(s.fit(ranges, inputs, targets, rng)?)),
+        })
+    }
+}

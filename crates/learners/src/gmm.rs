@@ -1,0 +1,279 @@
+//! The GMM adapter: [`GmmSpec`] (mixture hyper-parameters and where to sample) and
+//! [`GmmModel`] (a joint density over joints and pose entries, regressed by GMR).
+
+use kinedec_core::{LearnerSpec, PoseModel, RawJacobian, Result, check_input, uniform_in};
+use kinedec_gmm::{
+    Conditional, CovarianceType, Gmm, GmmParams, SelectionCriterion, select_components,
+};
+use kinedec_lie::Vec12;
+use kinedec_psom::{Axis, Grid};
+use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
+
+use crate::LearnerError;
+use crate::error::{gmm_err, psom_err};
+
+/// How many mixture components.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GmmComponents {
+    /// A fixed count.
+    Fixed(usize),
+    /// Chosen among `candidates` by GMR error on a random `validation_fraction` of the samples
+    /// (then refitted on all samples with the chosen count).
+    Select {
+        /// Candidate counts.
+        candidates: Vec<usize>,
+        /// Fraction of the samples held out for validation, in (0, 1).
+        validation_fraction: f64,
+    },
+}
+
+/// Where the GMM wants its training samples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GmmInputs {
+    /// Equidistant grid nodes (ends included), nodes per joint (one entry: all joints).
+    Grid(Vec<usize>),
+    /// `count` uniformly random joint vectors.
+    Random(usize),
+}
+
+/// Hyper-parameters of a GMM block learner (SPEC §6): the mixture is fitted on the joint data
+/// `(θ_B, 12 pose entries)` and regression is conditioning on the joints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GmmSpec {
+    /// Component count, fixed or selected.
+    pub components: GmmComponents,
+    /// Where to sample.
+    pub inputs: GmmInputs,
+    /// Covariance shape (default full).
+    pub covariance: CovarianceType,
+    /// EM restarts.
+    pub n_init: usize,
+    /// Covariance regularisation.
+    pub reg_covar: f64,
+}
+
+impl GmmSpec {
+    /// `k` components (full covariances, 2 restarts, `reg_covar` 1e-8) on `count` random samples.
+    pub fn random(k: usize, count: usize) -> Self {
+        Self {
+            components: GmmComponents::Fixed(k),
+            inputs: GmmInputs::Random(count),
+            covariance: CovarianceType::Full,
+            n_init: 2,
+            reg_covar: 1e-8,
+        }
+    }
+
+    /// `k` components on a grid of `nodes` nodes per joint.
+    pub fn grid(k: usize, nodes: usize) -> Self {
+        Self {
+            inputs: GmmInputs::Grid(vec![nodes]),
+            ..Self::random(k, 0)
+        }
+    }
+
+    fn params(&self, k: usize) -> GmmParams {
+        GmmParams::new(k)
+            .covariance(self.covariance)
+            .n_init(self.n_init)
+            .reg_covar(self.reg_covar)
+    }
+}
+
+impl LearnerSpec for GmmSpec {
+    type Model = GmmModel;
+
+    fn training_inputs(&self, ranges: &[(f64, f64)], rng: &mut dyn Rng) -> Result<Vec<Vec<f64>>> {
+        match &self.inputs {
+            GmmInputs::Random(count) => Ok((0..*count).map(|_| uniform_in(ranges, rng)).collect()),
+            GmmInputs::Grid(nodes) => {
+                let k = ranges.len();
+                if nodes.len() != 1 && nodes.len() != k {
+                    return Err(LearnerError::InvalidSpec(format!(
+                        "GMM grid: {} node counts for a block of {k} joints (give 1 or {k})",
+                        nodes.len()
+                    ))
+                    .into());
+                }
+                let axes = ranges
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &(lo, hi))| {
+                        Axis::equidistant(lo, hi, nodes[if nodes.len() == 1 { 0 } else { j }])
+                    })
+                    .collect();
+                Ok(Grid::new(axes).map_err(psom_err)?.nodes().collect())
+            }
+        }
+    }
+
+    fn fit(
+        &self,
+        ranges: &[(f64, f64)],
+        inputs: &[Vec<f64>],
+        targets: &[Vec12],
+        rng: &mut dyn Rng,
+    ) -> Result<GmmModel> {
+        let k = ranges.len();
+        if inputs.len() != targets.len() || inputs.is_empty() {
+            return Err(LearnerError::BadData(format!(
+                "GMM: {} inputs and {} targets",
+                inputs.len(),
+                targets.len()
+            ))
+            .into());
+        }
+        let d = k + 12;
+        let mut data = Vec::with_capacity(inputs.len() * d);
+        for (i, (x, t)) in inputs.iter().zip(targets).enumerate() {
+            check_input(x, k).map_err(|e| e.at_sample(i))?;
+            data.extend_from_slice(x);
+            data.extend_from_slice(t);
+        }
+        let gmm = match &self.components {
+            GmmComponents::Fixed(c) => self.params(*c).fit(&data, d, rng).map_err(gmm_err)?.0,
+            GmmComponents::Select {
+                candidates,
+                validation_fraction,
+            } => {
+                let f = *validation_fraction;
+                if !(f > 0.0 && f < 1.0) {
+                    return Err(LearnerError::InvalidSpec(format!(
+                        "GMM validation fraction {f} must lie in (0, 1)"
+                    ))
+                    .into());
+                }
+                let (mut train, mut valid) = (Vec::new(), Vec::new());
+                for row in data.chunks_exact(d) {
+                    if rng.random::<f64>() < f {
+                        valid.extend_from_slice(row);
+                    } else {
+                        train.extend_from_slice(row);
+                    }
+                }
+                if valid.is_empty() || train.is_empty() {
+                    return Err(LearnerError::BadData(
+                        "GMM selection: too few samples to hold some out".into(),
+                    )
+                    .into());
+                }
+                let criterion = SelectionCriterion::ValidationRegression {
+                    inputs: (0..k).collect(),
+                };
+                let sel = select_components(
+                    &self.params(1),
+                    &train,
+                    Some(&valid),
+                    d,
+                    candidates,
+                    &criterion,
+                    rng,
+                )
+                .map_err(gmm_err)?;
+                self.params(sel.n_components)
+                    .fit(&data, d, rng)
+                    .map_err(gmm_err)?
+                    .0
+            }
+        };
+        GmmModel::new(gmm, k)
+    }
+}
+
+/// A joint mixture over `(θ_B, pose entries)` with its GMR conditional on the joints.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(try_from = "GmmModelRepr")]
+pub struct GmmModel {
+    gmm: Gmm,
+    inputs: usize,
+    #[serde(skip)]
+    conditional: Option<Conditional>,
+}
+
+#[derive(Deserialize)]
+struct GmmModelRepr {
+    gmm: Gmm,
+    inputs: usize,
+}
+
+impl TryFrom<GmmModelRepr> for GmmModel {
+    type Error = kinedec_core::CoreError;
+    fn try_from(r: GmmModelRepr) -> Result<Self> {
+        GmmModel::new(r.gmm, r.inputs)
+    }
+}
+
+impl GmmModel {
+    /// A model from a mixture over `inputs + 12` dimensions (joints first).
+    pub fn new(gmm: Gmm, inputs: usize) -> Result<Self> {
+        if gmm.dim() != inputs + 12 {
+            return Err(LearnerError::InvalidSpec(format!(
+                "a pose GMM over {inputs} joints needs {} dimensions, this one has {}",
+                inputs + 12,
+                gmm.dim()
+            ))
+            .into());
+        }
+        let given: Vec<usize> = (0..inputs).collect();
+        let conditional = gmm.condition(&given).map_err(gmm_err)?;
+        Ok(Self {
+            gmm,
+            inputs,
+            conditional: Some(conditional),
+        })
+    }
+
+    /// The joint mixture.
+    pub fn gmm(&self) -> &Gmm {
+        &self.gmm
+    }
+
+    fn conditional(&self) -> Result<&Conditional> {
+        self.conditional
+            .as_ref()
+            .ok_or_else(|| LearnerError::InvalidSpec("GMM conditional missing".into()).into())
+    }
+}
+
+fn to12(v: &[f64]) -> Result<Vec12> {
+    if v.len() != 12 {
+        return Err(LearnerError::BadData(format!("GMR returned {} outputs", v.len())).into());
+    }
+    Ok(std::array::from_fn(|i| v[i]))
+}
+
+impl PoseModel for GmmModel {
+    fn dof(&self) -> usize {
+        self.inputs
+    }
+
+    fn predict_raw(&self, q: &[f64]) -> Result<Vec12> {
+        check_input(q, self.inputs)?;
+        to12(&self.conditional()?.predict(q).map_err(gmm_err)?)
+    }
+
+    fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
+        check_input(q, self.inputs)?;
+        let (v, jacobian) = self
+            .conditional()?
+            .predict_with_jacobian(q)
+            .map_err(gmm_err)?;
+        Ok(RawJacobian {
+            value: to12(&v)?,
+            jacobian,
+        })
+    }
+
+    fn predict_raw_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vec12>> {
+        let mut flat = Vec::with_capacity(qs.len() * self.inputs);
+        for (i, q) in qs.iter().enumerate() {
+            check_input(q, self.inputs).map_err(|e| e.at_sample(i))?;
+            flat.extend_from_slice(q);
+        }
+        let out = self.conditional()?.predict_batch(&flat).map_err(gmm_err)?;
+        out.chunks_exact(12).map(to12).collect()
+    }
+}
