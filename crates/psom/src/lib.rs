@@ -44,14 +44,17 @@
 
 mod basis;
 mod batch;
+mod best_match;
 mod contract;
 mod error;
 mod grid;
 mod io;
+mod local;
 mod online;
 mod psom;
 
 pub use batch::BatchWorkspace;
+pub use best_match::{BestMatch, BestMatchOptions, BestMatchQuery, Component, SearchBounds};
 pub use error::PsomError;
 pub use grid::{Axis, AxisKind, Grid};
 pub use psom::{Psom, Workspace};

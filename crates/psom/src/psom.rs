@@ -70,6 +70,8 @@ pub struct Workspace {
     pub(crate) shape: Vec<usize>,
     pub(crate) buf_a: Vec<f64>,
     pub(crate) buf_b: Vec<f64>,
+    pub(crate) starts: Vec<usize>,
+    pub(crate) gather: Vec<f64>,
 }
 
 impl Workspace {
