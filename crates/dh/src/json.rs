@@ -355,11 +355,46 @@ impl DhRobot {
         })
     }
 
-    /// The robot as pretty-printed JSON in the SPEC §10 format; reads back to an equal robot.
+    /// The robot as JSON in the SPEC §10 format, laid out for people (fields in the spec's
+    /// order, one joint and one matrix row per line); reads back to an equal robot.
     pub fn to_json_string(&self) -> String {
-        // Serialising a `Value` of finite numbers cannot fail.
-        serde_json::to_string_pretty(&self.to_json_value())
-            .unwrap_or_else(|e| unreachable!("serialising a JSON value failed: {e}"))
+        let num = |x: f64| Value::from(x).to_string();
+        let matrix = |t: &Se3| {
+            let rows: Vec<String> = t
+                .to_rows()
+                .iter()
+                .map(|r| format!("[{}]", r.map(num).join(", ")))
+                .collect();
+            format!("[{}]", rows.join(",\n           "))
+        };
+        let joints: Vec<String> = self
+            .joints()
+            .iter()
+            .map(|j| {
+                let (ty, key, fixed) = match j.kind {
+                    JointKind::Revolute { d } => ("revolute", "d", d),
+                    JointKind::Prismatic { theta } => ("prismatic", "theta", theta),
+                };
+                let limits = j.limits.map_or(String::new(), |(lo, hi)| {
+                    format!(", \"limits\": [{}, {}]", num(lo), num(hi))
+                });
+                format!(
+                    "    {{\"type\": \"{ty}\", \"a\": {}, \"alpha\": {}, \"{key}\": {}, \"offset\": {}{limits}}}",
+                    num(j.a),
+                    num(j.alpha),
+                    num(fixed),
+                    num(j.offset)
+                )
+            })
+            .collect();
+        format!(
+            "{{\n  \"name\": {},\n  \"convention\": \"{}\",\n  \"joints\": [\n{}\n  ],\n  \"base\": {},\n  \"tool\": {}\n}}",
+            Value::from(self.name()),
+            self.convention().as_str(),
+            joints.join(",\n"),
+            matrix(self.base()),
+            matrix(self.tool())
+        )
     }
 }
 

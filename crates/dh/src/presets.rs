@@ -151,7 +151,8 @@ pub fn ur10() -> DhRobot {
 }
 
 /// The Stanford arm (Scheinman 1969), standard DH with a **prismatic** third joint
-/// (`θ3 = −90°`, stroke 12–50 in), as in Corke's toolbox (`Stanford`).
+/// (`θ3 = −90°`, stroke 12–50 in), as in Corke's Robotics Toolbox for Python (`Stanford`;
+/// wrist centre at the flange, `d6 = 0`).
 pub fn stanford() -> DhRobot {
     fixed(
         "stanford",
@@ -162,7 +163,7 @@ pub fn stanford() -> DhRobot {
             Joint::prismatic(0.0203, 0.0, -FRAC_PI_2).with_limits(12.0 * INCH, 50.0 * INCH),
             rev(0.0, -FRAC_PI_2, 0.0, -170.0, 170.0),
             rev(0.0, FRAC_PI_2, 0.0, -90.0, 90.0),
-            rev(0.0, 0.0, 0.263, -170.0, 170.0),
+            rev(0.0, 0.0, 0.0, -170.0, 170.0),
         ],
         Se3::identity(),
         Se3::identity(),
