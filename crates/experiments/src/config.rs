@@ -196,13 +196,9 @@ pub enum Arrangement {
     Random,
 }
 
-/// EM settings of the GMM fits.
+/// EM settings of the GMM fits (iterations and tolerance are `kinedec-gmm`'s defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EmSettings {
-    /// Maximum EM iterations.
-    pub max_iter: usize,
-    /// Convergence tolerance on the mean log-likelihood.
-    pub tol: f64,
     /// Added to covariance diagonals.
     pub reg_covar: f64,
     /// Restarts.
@@ -393,9 +389,7 @@ impl Plan {
                         samples_per_component: vec![8.0, 16.0, 32.0, 64.0],
                         components: [1, 64],
                         em: EmSettings {
-                            max_iter: 100,
-                            tol: 1e-4,
-                            reg_covar: 1e-6,
+                            reg_covar: 1e-8,
                             n_init: 1,
                         },
                     }),
@@ -436,9 +430,7 @@ impl Plan {
                         samples_per_component: vec![16.0, 32.0],
                         components: [1, 16],
                         em: EmSettings {
-                            max_iter: 50,
-                            tol: 1e-3,
-                            reg_covar: 1e-6,
+                            reg_covar: 1e-8,
                             n_init: 1,
                         },
                     }),
