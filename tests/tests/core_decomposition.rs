@@ -104,7 +104,7 @@ fn check_exact(case: &Case, kind: DecompositionKind, mode: PrefixMode, seed: u64
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn forward_decomposition_is_exact(case in case_strategy(), seed in 0u64..1000) {
