@@ -100,7 +100,7 @@ proptest! {
         let product: usize = nodes.iter().product();
         prop_assert!(single.samples() == product);
         let sum: usize = blocks.ranges().into_iter().map(|rg| nodes[rg].iter().product::<usize>()).sum();
-        prop_assert!(composed.samples() <= sum + blocks.len() - 1);
+        prop_assert!(composed.samples() < sum + blocks.len());
         for q in uniform_configs(&robot.limits(), 10, &mut rng(seed + 1)).unwrap() {
             let a = composed.predict_raw(&q).unwrap();
             let b = single.predict_raw(&q).unwrap();
