@@ -19,8 +19,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     match args.first().map(String::as_str) {
         Some("export") => export(args.get(1).map_or("/tmp/kinedec_gmm_bench", String::as_str)),
         Some("gmr") => gmr(&args[1..]),
+        Some("em") => em_once(),
         _ => {
-            eprintln!("usage: paper_arm export DIR | paper_arm gmr K...");
+            eprintln!("usage: paper_arm export DIR | paper_arm em | paper_arm gmr K...");
             std::process::exit(2);
         }
     }
@@ -86,6 +87,24 @@ fn export(dir: &str) -> Result<(), Box<dyn std::error::Error>> {
         m * 1e3,
         s * 1e3,
         q * 1e3
+    );
+    Ok(())
+}
+
+fn em_once() -> Result<(), Box<dyn std::error::Error>> {
+    let data = common::random_samples(4096, &mut Xoshiro256PlusPlus::seed_from_u64(2024));
+    let params = GmmParams::new(64).tol(0.0).max_iter(100);
+    let init = params.initialize(
+        &data,
+        common::DIM,
+        &mut Xoshiro256PlusPlus::seed_from_u64(1),
+    )?;
+    let t = Instant::now();
+    let (gmm, _) = params.fit_from(&data, &init)?;
+    println!(
+        "EM 100 iterations: {:.3} s, final mean log-likelihood {:.6}",
+        t.elapsed().as_secs_f64(),
+        gmm.score(&data)?
     );
     Ok(())
 }

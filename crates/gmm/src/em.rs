@@ -23,6 +23,17 @@ const NK_FLOOR: f64 = 10.0 * f64::EPSILON;
 /// Rows per task in the per-sample reductions.
 const ROW_CHUNK: usize = 512;
 
+/// Relative weights below `exp(−500) ≈ 7e-218` are taken as exactly 0. Each is at most
+/// 1e-200 of the largest term of its row, so no sum changes, and libm's slow paths for
+/// `|t| > 512` (subnormal or underflowing results) are never taken.
+const EXP_CUTOFF: f64 = -500.0;
+
+/// `exp(t)` for `t ≤ 0`, or 0 below [`EXP_CUTOFF`].
+#[inline]
+fn exp_or_zero(t: f64) -> f64 {
+    if t < EXP_CUTOFF { 0.0 } else { t.exp() }
+}
+
 /// `out[k·n + i] = ln πₖ + ln N(xᵢ; µₖ, Σₖ)` (column-major `n × K`).
 pub(crate) fn weighted_log_prob(gmm: &Gmm, s: &Samples, out: &mut [f64]) {
     let (n, d) = (s.n, s.d);
@@ -68,50 +79,85 @@ pub(crate) fn weighted_log_prob(gmm: &Gmm, s: &Samples, out: &mut [f64]) {
     );
 }
 
-/// Per-sample log-sum-exp over the components of a column-major `n × K` matrix.
-pub(crate) fn log_sum_exp_rows(wlp: &[f64], n: usize, k: usize) -> Vec<f64> {
+/// Normalises each row of the column-major `n × K` matrix `wlp` with log-sum-exp: writes the
+/// row-major responsibilities into `rm` (if given) and returns the per-sample `ln p(xᵢ)`.
+/// One `exp` per entry; rows are independent, so chunking cannot change the result.
+fn normalise_rows(wlp: &[f64], n: usize, k: usize, rm: &mut [f64]) -> Vec<f64> {
     let mut lse = vec![0.0; n];
-    lse.par_chunks_mut(ROW_CHUNK)
+    rm.par_chunks_mut(ROW_CHUNK * k)
+        .zip(lse.par_chunks_mut(ROW_CHUNK))
         .enumerate()
-        .for_each(|(c, out)| {
+        .for_each(|(c, (rows, l))| {
             let start = c * ROW_CHUNK;
-            let len = out.len();
-            let mut max = vec![f64::NEG_INFINITY; len];
-            for comp in 0..k {
-                let col = &wlp[comp * n + start..comp * n + start + len];
-                for (m, &v) in max.iter_mut().zip(col) {
-                    *m = m.max(v);
+            for (r, (row, li)) in rows.chunks_exact_mut(k).zip(l.iter_mut()).enumerate() {
+                let i = start + r;
+                let mut m = f64::NEG_INFINITY;
+                for (comp, o) in row.iter_mut().enumerate() {
+                    let v = wlp[comp * n + i];
+                    *o = v;
+                    m = m.max(v);
                 }
-            }
-            out.iter_mut().for_each(|o| *o = 0.0);
-            for comp in 0..k {
-                let col = &wlp[comp * n + start..comp * n + start + len];
-                for ((o, &m), &v) in out.iter_mut().zip(&max).zip(col) {
-                    *o += (v - m).exp();
+                if m == f64::NEG_INFINITY {
+                    // Zero density under every component: no information, share equally.
+                    row.iter_mut().for_each(|o| *o = 1.0 / k as f64);
+                    *li = m;
+                    continue;
                 }
-            }
-            for (o, &m) in out.iter_mut().zip(&max) {
-                *o = if m == f64::NEG_INFINITY {
-                    m
-                } else {
-                    m + o.ln()
-                };
+                let mut sum = 0.0;
+                for o in row.iter_mut() {
+                    *o = exp_or_zero(*o - m);
+                    sum += *o;
+                }
+                let inv = 1.0 / sum;
+                row.iter_mut().for_each(|o| *o *= inv);
+                *li = m + sum.ln();
             }
         });
     lse
 }
 
-/// E-step: turns `buf` (any content, length `n·K`) into the responsibilities (column-major
-/// `n × K`) and returns the per-sample log-likelihoods.
-pub(crate) fn e_step(gmm: &Gmm, s: &Samples, buf: &mut [f64]) -> Vec<f64> {
-    let n = s.n;
-    weighted_log_prob(gmm, s, buf);
-    let lse = log_sum_exp_rows(buf, n, gmm.n_components());
-    buf.par_chunks_mut(n).for_each(|col| {
-        for (r, &l) in col.iter_mut().zip(&lse) {
-            *r = (*r - l).exp();
+/// Per-sample log-likelihoods `ln p(xᵢ)`.
+pub(crate) fn log_likelihoods(gmm: &Gmm, s: &Samples) -> Vec<f64> {
+    let k = gmm.n_components();
+    let mut wlp = vec![0.0; s.n * k];
+    let mut rm = vec![0.0; s.n * k];
+    weighted_log_prob(gmm, s, &mut wlp);
+    normalise_rows(&wlp, s.n, k, &mut rm)
+}
+
+/// Scratch buffers of the E-step (each `n × K`).
+pub(crate) struct EStepBuffers {
+    wlp: Vec<f64>,
+    rm: Vec<f64>,
+    /// The responsibilities, column-major `n × K` (valid after [`e_step`]).
+    pub resp: Vec<f64>,
+}
+
+impl EStepBuffers {
+    pub fn new(n: usize, k: usize) -> Self {
+        Self {
+            wlp: vec![0.0; n * k],
+            rm: vec![0.0; n * k],
+            resp: vec![0.0; n * k],
         }
-    });
+    }
+}
+
+/// E-step: fills `buf.resp` with the responsibilities (column-major `n × K`) and returns the
+/// per-sample log-likelihoods.
+pub(crate) fn e_step(gmm: &Gmm, s: &Samples, buf: &mut EStepBuffers) -> Vec<f64> {
+    let (n, k) = (s.n, gmm.n_components());
+    weighted_log_prob(gmm, s, &mut buf.wlp);
+    let lse = normalise_rows(&buf.wlp, n, k, &mut buf.rm);
+    let rm = &buf.rm;
+    buf.resp
+        .par_chunks_mut(n)
+        .enumerate()
+        .for_each(|(comp, col)| {
+            for (i, o) in col.iter_mut().enumerate() {
+                *o = rm[i * k + comp];
+            }
+        });
     lse
 }
 
@@ -162,16 +208,15 @@ pub(crate) fn m_step(
                     };
                 }
                 let nk = nk_raw + NK_FLOOR;
-                let mean: Vec<f64> = (0..d)
-                    .map(|j| {
-                        s.col(j)
-                            .iter()
-                            .zip(r)
-                            .map(|(&xv, &rv)| xv * rv)
-                            .sum::<f64>()
-                            / nk
-                    })
-                    .collect();
+                let mut mean = vec![0.0; d];
+                matmul(
+                    MatMut::from_column_major_slice_mut(&mut mean, d, 1),
+                    Accum::Replace,
+                    s.view().transpose(),
+                    MatRef::from_column_major_slice(r, n, 1),
+                    1.0 / nk,
+                    Par::Seq,
+                );
                 let mut cov = vec![0.0; d * d];
                 match cfg.cov_type {
                     CovarianceType::Full => {

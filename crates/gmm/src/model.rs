@@ -149,7 +149,7 @@ impl Gmm {
 
     /// Builds a mixture from its parameters, validating them: `d ≥ 1`, `K ≥ 1`, sizes
     /// (`weights` K, `means` K·d row-major, `covariances` K row-major d × d), all finite,
-    /// weights ≥ 0 summing to 1 within 1e-6 (they are then renormalised exactly),
+    /// weights ≥ 0 summing to 1 within 1e-6 (renormalised when off by more than 1e-12),
     /// covariances symmetric (within 1e-9 relative), positive definite, and for
     /// [`CovarianceType::Diagonal`] with zero off-diagonal entries.
     pub fn from_parts(
@@ -195,7 +195,12 @@ impl Gmm {
                 "weights sum to {sum}, not 1"
             )));
         }
-        let weights: Vec<f64> = weights.iter().map(|w| w / sum).collect();
+        // Renormalise only what is visibly off, so a save/load round trip is bit-exact.
+        let weights: Vec<f64> = if (sum - 1.0).abs() > 1e-12 {
+            weights.iter().map(|w| w / sum).collect()
+        } else {
+            weights
+        };
         let mut prec_chol = Vec::with_capacity(k * d * d);
         let mut log_det_prec = Vec::with_capacity(k);
         for (c, cov) in covariances.chunks_exact(d * d).enumerate() {
@@ -295,9 +300,7 @@ impl Gmm {
     /// dimension: `ln Σₖ πₖ exp(−½(d ln 2π + ln|Σₖ| + (z − µₖ)ᵀ Σₖ⁻¹ (z − µₖ)))`.
     pub fn score_samples(&self, data: &[f64]) -> Result<Vec<f64>, GmmError> {
         let s = self.samples(data)?;
-        let mut buf = vec![0.0; s.n * self.n_components()];
-        em::weighted_log_prob(self, &s, &mut buf);
-        Ok(em::log_sum_exp_rows(&buf, s.n, self.n_components()))
+        Ok(em::log_likelihoods(self, &s))
     }
 
     /// Mean log density per sample of `data`.
@@ -309,12 +312,12 @@ impl Gmm {
     pub fn predict_proba(&self, data: &[f64]) -> Result<Vec<f64>, GmmError> {
         let s = self.samples(data)?;
         let k = self.n_components();
-        let mut buf = vec![0.0; s.n * k];
+        let mut buf = em::EStepBuffers::new(s.n, k);
         em::e_step(self, &s, &mut buf);
         let mut out = vec![0.0; s.n * k];
         for c in 0..k {
             for i in 0..s.n {
-                out[i * k + c] = buf[c * s.n + i];
+                out[i * k + c] = buf.resp[c * s.n + i];
             }
         }
         Ok(out)

@@ -344,7 +344,7 @@ impl<'a> FitContext<'a> {
 
     fn run(&self, mut gmm: Gmm) -> Result<(Gmm, RestartReport), GmmError> {
         let (n, k) = (self.s.n, gmm.n_components());
-        let mut buf = vec![0.0; n * k];
+        let mut buf = em::EStepBuffers::new(n, k);
         let mut history = Vec::with_capacity(self.params.max_iter + 1);
         let mut converged = false;
         let mut reseeded = 0;
@@ -353,7 +353,7 @@ impl<'a> FitContext<'a> {
         history.push(em::mean_in_order(&lse));
         while iterations < self.params.max_iter {
             let badness: Vec<f64> = lse.iter().map(|v| -v).collect();
-            let (next, re) = em::m_step(self.s, &buf, k, &self.config(&badness))?;
+            let (next, re) = em::m_step(self.s, &buf.resp, k, &self.config(&badness))?;
             gmm = next;
             reseeded += re;
             iterations += 1;
