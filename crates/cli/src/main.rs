@@ -1,2 +1,54 @@
-//! The `kinedec` command line.
-fn main() {}
+//! The `kinedec` command line: argument parsing and dispatch; one module per subcommand.
+//!
+//! Adding a subcommand: write `src/<name>.rs` with a `#[derive(clap::Args)] pub struct
+//! <Name>Args` and `pub fn run(args: <Name>Args) -> anyhow::Result<()>`, declare the module
+//! below, add a variant to [`Command`] and an arm to the `match` in [`main`]. Shared
+//! helpers (loading robots, reading joint vectors, writing poses) live in [`io`].
+//!
+//! Conventions every subcommand follows: stdout carries data only, stderr messages; any
+//! failure is one line `kinedec: error: …` on stderr and exit status 2 (see [`io::finish`]).
+
+mod fk;
+mod io;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Learn robot kinematics from end-effector observations, decomposed into sub-chains.
+#[derive(Debug, Parser)]
+#[command(
+    name = "kinedec",
+    version,
+    about = "Learn robot forward kinematics from end-effector observations, decomposed into sub-chains",
+    long_about = "kinedec learns the forward kinematics of serial robots from end-effector pose \
+observations only (no markers on intermediate links), decomposing the chain into sub-chains \
+that each need far fewer samples (Ulbrich, Ruiz de Angulo, Asfour, Torras).\n\n\
+Robots are JSON files (SPEC §10: standard or modified DH, revolute and prismatic joints, \
+offsets, limits, base and tool; SI units) or built-in presets. Data goes to stdout as JSON, \
+messages to stderr; bad input exits with status 2 and one line saying what is wrong.",
+    after_help = "Example:\n  echo '[[0,0,0,0,0,0,0,0]]' | kinedec fk --preset paper-arm-8"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands; one module each.
+#[derive(Debug, Subcommand)]
+enum Command {
+    #[command(about = fk::ABOUT, long_about = fk::LONG_ABOUT, after_help = fk::AFTER_HELP)]
+    Fk(fk::FkArgs),
+}
+
+fn main() -> ExitCode {
+    io::install_panic_hook();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return io::clap_exit(e),
+    };
+    let result = match cli.command {
+        Command::Fk(args) => fk::run(args),
+    };
+    io::finish(result)
+}

@@ -1,0 +1,292 @@
+//! Shared edges of the command line: loading robots, reading JSON inputs (files or stdin),
+//! writing poses, and turning every failure into one `kinedec: error: …` line with status 2.
+
+use std::io::{BufWriter, IsTerminal, Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use kinedec_dh::{DhRobot, presets};
+use kinedec_lie::Se3;
+use serde_json::Value;
+
+/// Exit status for bad input of any kind (usage, files, values).
+pub const EXIT_BAD_INPUT: u8 = 2;
+
+/// Where the robot comes from: a JSON file or a built-in preset (exactly one).
+#[derive(Debug, Clone, Args)]
+#[group(id = "robot-source", required = true, multiple = false)]
+pub struct RobotArgs {
+    /// Robot description (JSON, SPEC §10: standard/modified DH, SI units).
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
+
+    /// A built-in robot instead of a file: paper-arm-N, paper-gmm-arm-N, puma560,
+    /// puma560-akb, ur5, ur10, stanford, panda, kr5, irb140.
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
+}
+
+impl RobotArgs {
+    /// Loads and validates the robot.
+    pub fn load(&self) -> Result<DhRobot> {
+        match (&self.robot, &self.preset) {
+            (Some(path), _) => load_robot_file(path),
+            (None, Some(name)) => Ok(presets::by_name(name)?),
+            (None, None) => bail!("give a robot with --robot FILE or --preset NAME"),
+        }
+    }
+}
+
+/// Loads a robot file; errors say which file and which field.
+pub fn load_robot_file(path: &Path) -> Result<DhRobot> {
+    let (source, text) = read_input(Some(path))?;
+    let value = parse_json(&text, &source)?;
+    DhRobot::try_from(&value).with_context(|| source.clone())
+}
+
+/// The name used for a source in messages: the path, or `<stdin>`.
+fn source_name(path: Option<&Path>) -> String {
+    match path {
+        Some(p) if p != Path::new("-") => p.display().to_string(),
+        _ => "<stdin>".to_owned(),
+    }
+}
+
+/// Reads a whole input: the file at `path`, or stdin when `path` is `None` or `-`.
+/// Returns `(name for messages, text)`.
+pub fn read_input(path: Option<&Path>) -> Result<(String, String)> {
+    let source = source_name(path);
+    let mut text = String::new();
+    match path {
+        Some(p) if p != Path::new("-") => {
+            text = std::fs::read_to_string(p).map_err(|e| anyhow!("cannot read {source}: {e}"))?;
+        }
+        _ => {
+            let stdin = std::io::stdin();
+            if stdin.is_terminal() {
+                eprintln!("kinedec: reading JSON from stdin (end with Ctrl-D)");
+            }
+            stdin
+                .lock()
+                .read_to_string(&mut text)
+                .map_err(|e| anyhow!("cannot read {source}: {e}"))?;
+        }
+    }
+    Ok((source, text))
+}
+
+/// Parses JSON text; a syntax error names the source, line and column.
+pub fn parse_json(text: &str, source: &str) -> Result<Value> {
+    serde_json::from_str(text).map_err(|e| {
+        let mut message = e.to_string();
+        if let Some(at) = message.rfind(" at line ") {
+            message.truncate(at);
+        }
+        anyhow!(
+            "{source}: invalid JSON at line {}, column {}: {message}",
+            e.line(),
+            e.column()
+        )
+    })
+}
+
+fn kind_of(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+/// Whether joint limits are enforced on input joint vectors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Limits {
+    /// Values outside a joint's limits are an error.
+    Enforce,
+    /// Any finite value is accepted.
+    Ignore,
+}
+
+/// Reads joint vectors (a JSON array of arrays of numbers) for `robot` from `path` or stdin,
+/// checking each vector's length, finiteness and (with [`Limits::Enforce`]) limits. Errors
+/// name the vector and the joint: `joints[3][5] = 1.2 is outside its limits [-0.78, 0.78]`.
+pub fn read_joint_vectors(
+    path: Option<&Path>,
+    robot: &DhRobot,
+    limits: Limits,
+) -> Result<Vec<Vec<f64>>> {
+    let (source, text) = read_input(path)?;
+    let value = parse_json(&text, &source)?;
+    joint_vectors_from_json(&value, robot, limits).with_context(|| source.clone())
+}
+
+/// The checks of [`read_joint_vectors`] on a parsed value.
+pub fn joint_vectors_from_json(
+    value: &Value,
+    robot: &DhRobot,
+    limits: Limits,
+) -> Result<Vec<Vec<f64>>> {
+    let dof = robot.dof();
+    let bounds = robot.limits();
+    let Value::Array(vectors) = value else {
+        bail!(
+            "expected an array of joint vectors such as [[{}]], got {}",
+            vec!["0.0"; dof].join(", "),
+            kind_of(value)
+        );
+    };
+    let mut out = Vec::with_capacity(vectors.len());
+    for (k, v) in vectors.iter().enumerate() {
+        let Value::Array(entries) = v else {
+            if let Value::Number(_) = v {
+                bail!(
+                    "joints[{k}]: expected a joint vector (an array of {dof} numbers), got a \
+                     number; wrap a single vector in brackets: [[...]]"
+                );
+            }
+            bail!(
+                "joints[{k}]: expected a joint vector (an array of {dof} numbers), got {}",
+                kind_of(v)
+            );
+        };
+        if entries.len() != dof {
+            bail!(
+                "joints[{k}] has {} entries, the robot `{}` has {dof} joints",
+                entries.len(),
+                robot.name()
+            );
+        }
+        let mut q = Vec::with_capacity(dof);
+        for (j, e) in entries.iter().enumerate() {
+            let x = match e {
+                Value::Number(n) => n
+                    .as_f64()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| anyhow!("joints[{k}][{j}] = {n} is not a finite number"))?,
+                Value::Null => bail!(
+                    "joints[{k}][{j}] is null; joint values must be finite numbers (NaN is \
+                     written as null in JSON)"
+                ),
+                other => bail!(
+                    "joints[{k}][{j}]: expected a number, got {}",
+                    kind_of(other)
+                ),
+            };
+            let (lo, hi) = bounds[j];
+            if limits == Limits::Enforce && !(lo..=hi).contains(&x) {
+                bail!(
+                    "joints[{k}][{j}] = {x} is outside its limits [{lo}, {hi}] (use --no-limits to \
+                     evaluate anyway)"
+                );
+            }
+            q.push(x);
+        }
+        out.push(q);
+    }
+    Ok(out)
+}
+
+/// Writes poses to stdout as a JSON array of row-major 4×4 nested arrays, one pose per line.
+pub fn write_poses(poses: &[Se3]) -> Result<()> {
+    let stdout = std::io::stdout();
+    let mut w = BufWriter::new(stdout.lock());
+    write_poses_to(&mut w, poses)
+        .and_then(|()| w.flush())
+        .map_err(|e| anyhow::Error::new(e).context("cannot write to stdout"))
+}
+
+fn write_poses_to(w: &mut impl Write, poses: &[Se3]) -> std::io::Result<()> {
+    if poses.is_empty() {
+        return writeln!(w, "[]");
+    }
+    writeln!(w, "[")?;
+    for (k, pose) in poses.iter().enumerate() {
+        let rows: Vec<String> = pose
+            .to_rows()
+            .iter()
+            .map(|r| {
+                let entries: Vec<String> = r.iter().map(|&x| Value::from(x).to_string()).collect();
+                format!("[{}]", entries.join(", "))
+            })
+            .collect();
+        let sep = if k + 1 < poses.len() { "," } else { "" };
+        writeln!(w, "  [{}]{sep}", rows.join(", "))?;
+    }
+    writeln!(w, "]")
+}
+
+/// One line, whatever the error: the context chain joined by `: `, newlines flattened.
+pub fn one_line(e: &anyhow::Error) -> String {
+    let text = format!("{e:#}");
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// Ends the program: success, or one `kinedec: error: …` line on stderr and status 2.
+/// A closed stdout (`kinedec fk … | head`) ends quietly with success.
+pub fn finish(result: Result<()>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("kinedec: error: {}", one_line(&e));
+            ExitCode::from(EXIT_BAD_INPUT)
+        }
+    }
+}
+
+/// Help and version go to stdout as clap prints them; usage errors become one line with
+/// status 2, like every other bad input.
+pub fn clap_exit(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp
+        | ErrorKind::DisplayVersion
+        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            // Printing help can only fail on a closed stdout; nothing useful to say then.
+            let _ = e.print();
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                ExitCode::from(EXIT_BAD_INPUT)
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
+        _ => {
+            let rendered = e.to_string();
+            let parts: Vec<&str> = rendered
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.starts_with("Usage:"))
+                .filter(|l| !l.is_empty())
+                .collect();
+            let message = parts.join(" ");
+            let message = message.strip_prefix("error: ").unwrap_or(&message);
+            eprintln!(
+                "kinedec: error: {} (see `kinedec --help`)",
+                message.split_whitespace().collect::<Vec<_>>().join(" ")
+            );
+            ExitCode::from(EXIT_BAD_INPUT)
+        }
+    }
+}
+
+/// Panics are bugs; report one line instead of a backtrace.
+pub fn install_panic_hook() {
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!(
+            "kinedec: internal error (a bug, please report it): {}",
+            one_line(&anyhow!("{info}"))
+        );
+    }));
+}
