@@ -8,8 +8,12 @@
 //! Conventions every subcommand follows: stdout carries data only, stderr messages; any
 //! failure is one line `kinedec: error: …` on stderr and exit status 2 (see [`io::finish`]).
 
+mod adapt;
+mod eval;
 mod fk;
+mod ik;
 mod io;
+mod learn;
 
 use std::process::ExitCode;
 
@@ -39,6 +43,14 @@ struct Cli {
 enum Command {
     #[command(about = fk::ABOUT, long_about = fk::LONG_ABOUT, after_help = fk::AFTER_HELP)]
     Fk(fk::FkArgs),
+    #[command(about = learn::ABOUT, long_about = learn::LONG_ABOUT, after_help = learn::AFTER_HELP)]
+    Learn(learn::LearnArgs),
+    #[command(about = eval::ABOUT, long_about = eval::LONG_ABOUT, after_help = eval::AFTER_HELP)]
+    Eval(eval::EvalArgs),
+    #[command(about = ik::ABOUT, long_about = ik::LONG_ABOUT, after_help = ik::AFTER_HELP)]
+    Ik(ik::IkArgs),
+    #[command(about = adapt::ABOUT, long_about = adapt::LONG_ABOUT, after_help = adapt::AFTER_HELP)]
+    Adapt(adapt::AdaptArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +61,10 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Fk(args) => fk::run(args),
+        Command::Learn(args) => learn::run(args),
+        Command::Eval(args) => eval::run(args),
+        Command::Ik(args) => ik::run(args),
+        Command::Adapt(args) => adapt::run(args),
     };
     io::finish(result)
 }

@@ -13,28 +13,28 @@ use kinedec_robot::RobotError;
 pub enum CoreError {
     /// The robot refused a movement or an observation.
     #[error("robot: {0}")]
-    Robot(#[from] RobotError),
+    Robot(RobotError),
     /// A pose could not be built (non-finite learner output, ...).
     #[error("pose: {0}")]
-    Pose(#[from] LieError),
+    Pose(LieError),
     /// A learner failed (fit, prediction, update); the message comes from the learner crate.
     #[error("learner: {0}")]
     Learner(Box<dyn std::error::Error + Send + Sync>),
     /// An error inside the sub-model of one block.
-    #[error("block {block}: {source}")]
+    #[error("block {block}: {error}")]
     InBlock {
         /// Block index, from 0.
         block: usize,
         /// What went wrong.
-        source: Box<CoreError>,
+        error: Box<CoreError>,
     },
     /// An error while handling one sample (training, online or test).
-    #[error("sample {sample}: {source}")]
+    #[error("sample {sample}: {error}")]
     AtSample {
         /// Sample index, from 0.
         sample: usize,
         /// What went wrong.
-        source: Box<CoreError>,
+        error: Box<CoreError>,
     },
     /// A vector had the wrong number of entries.
     #[error("{what} has {got} entries, expected {expected}")]
@@ -115,7 +115,7 @@ impl CoreError {
     pub fn in_block(self, block: usize) -> Self {
         CoreError::InBlock {
             block,
-            source: Box::new(self),
+            error: Box::new(self),
         }
     }
 
@@ -123,8 +123,21 @@ impl CoreError {
     pub fn at_sample(self, sample: usize) -> Self {
         CoreError::AtSample {
             sample,
-            source: Box::new(self),
+            error: Box::new(self),
         }
+    }
+}
+
+// Messages carry the inner error's text, so no `source()` chain (it would repeat it).
+impl From<RobotError> for CoreError {
+    fn from(e: RobotError) -> Self {
+        CoreError::Robot(e)
+    }
+}
+
+impl From<LieError> for CoreError {
+    fn from(e: LieError) -> Self {
+        CoreError::Pose(e)
     }
 }
 

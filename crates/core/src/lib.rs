@@ -83,3 +83,12 @@ pub use learn::{LearnOptions, Observer, PrefixMode, learn, learn_with, uniform_i
 pub use model::{LearnerSpec, PoseModel, RawJacobian, check_input};
 pub use online::{OnlineOptions, OnlineReport, OnlineStep, Rates, adapt, adapt_on};
 pub use project::OutputProjection;
+
+/// The project's portable random generator (`Xoshiro256PlusPlus`): same seed, same numbers on
+/// every platform.
+pub type ProjectRng = rand_xoshiro::Xoshiro256PlusPlus;
+
+/// A [`ProjectRng`] seeded from `seed` (for tools that take `--seed`).
+pub fn seeded_rng(seed: u64) -> ProjectRng {
+    rand::SeedableRng::seed_from_u64(seed)
+}

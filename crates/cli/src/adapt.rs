@@ -1,0 +1,140 @@
+//! `kinedec adapt`: online adaptation of a saved model to a (deformed) robot, Algorithm 3.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use kinedec_core::{OnlineOptions, adapt, evaluate, seeded_rng, uniform_configs};
+use kinedec_dh::SimulatedRobot;
+use kinedec_robot::RobotError;
+use serde_json::json;
+
+use crate::io::RobotArgs;
+use crate::learn::{check_model_robot, load_model, parse_list, print_json};
+
+/// One-line help of `kinedec adapt`.
+pub const ABOUT: &str = "Adapt a learned model online to a changed robot (Algorithm 3)";
+
+/// Full help of `kinedec adapt`.
+pub const LONG_ABOUT: &str = "Moves the robot to --samples random joint vectors inside the \
+model's ranges and, after each observation, updates the blocks towards their targets \
+(each block's target is computed from the others before any update). --rates gives one rate \
+per block (default 1/d; the paper uses 0.5,0.5; rates must lie in (0, 1] and sum to at most 1). \
+--only 2 updates only block 2 (blocks numbered from 1), e.g. to learn a tool. Writes the \
+adapted model to --out and prints JSON with the samples used and the error on --test random \
+configurations before and after, plus a learning curve.";
+
+/// Examples of `kinedec adapt`.
+pub const AFTER_HELP: &str = "Example:\n  \
+kinedec adapt --robot longer-tool.json --model model.json --samples 500 --only 2 --out adapted.json";
+
+/// Arguments of `kinedec adapt`.
+#[derive(Debug, Args)]
+pub struct AdaptArgs {
+    #[command(flatten)]
+    robot: RobotArgs,
+
+    /// The model to adapt (PSOM sub-models).
+    #[arg(long, value_name = "FILE")]
+    model: PathBuf,
+
+    /// Number of online samples (robot movements).
+    #[arg(long, default_value_t = 500)]
+    samples: usize,
+
+    /// Rates, one per block (or one per updated block with --only).
+    #[arg(long, value_name = "R1,R2,...")]
+    rates: Option<String>,
+
+    /// Update only these blocks (numbered from 1), e.g. 2.
+    #[arg(long, value_name = "J[,J...]")]
+    only: Option<String>,
+
+    /// Test configurations for the before/after error.
+    #[arg(long, default_value_t = 1000)]
+    test: usize,
+
+    /// Points on the learning curve (evaluations on the test set during adaptation).
+    #[arg(long, default_value_t = 10)]
+    curve: usize,
+
+    /// Seed of the online samples (the test set uses seed + 1).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+
+    /// Where to write the adapted model.
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
+}
+
+/// Runs `kinedec adapt`.
+pub fn run(args: AdaptArgs) -> Result<()> {
+    let robot = args.robot.load()?;
+    let mut model = load_model(&args.model)?;
+    check_model_robot(&model, &robot)?;
+    if args.test == 0 {
+        bail!("--test must be at least 1");
+    }
+    let mut options = OnlineOptions::new();
+    if let Some(r) = &args.rates {
+        options = options.rates(parse_list(r, "--rates")?);
+    }
+    if let Some(o) = &args.only {
+        let blocks: Vec<usize> = parse_list(o, "--only")?;
+        let d = model.blocks().len();
+        let zero_based = blocks
+            .iter()
+            .map(|&b| {
+                if b == 0 || b > d {
+                    bail!("--only: block {b} does not exist (blocks are numbered 1 to {d})");
+                }
+                Ok(b - 1)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        options = options.only(zero_based);
+    }
+    let tests = uniform_configs(model.ranges(), args.test, &mut seeded_rng(args.seed ^ 1))?;
+    let truth = |q: &[f64]| Ok(robot.fk(q).map_err(RobotError::from)?);
+    let before = evaluate(&model, truth, &tests)?;
+    let every = if args.curve == 0 {
+        usize::MAX
+    } else {
+        (args.samples / args.curve).max(1)
+    };
+    let mut curve = Vec::new();
+    let mut sim = SimulatedRobot::new(robot.clone());
+    let report = adapt(
+        &mut model,
+        &mut sim,
+        args.samples,
+        &options,
+        &mut seeded_rng(args.seed),
+        |step| {
+            if (step.sample + 1) % every == 0 {
+                let s = evaluate(step.model, truth, &tests)?;
+                curve.push(
+                    json!({"samples": step.movements, "position_mean_mm": s.position_mean_mm()}),
+                );
+            }
+            Ok(())
+        },
+    )?;
+    let after = evaluate(&model, truth, &tests)?;
+    model
+        .save(&args.out)
+        .with_context(|| format!("cannot write the model to {}", args.out.display()))?;
+    print_json(&json!({
+        "samples": report.samples,
+        "total_samples": model.samples(),
+        "rates": kinedec_core::Rates::new(
+            model.blocks().len(),
+            options.rates.as_deref(),
+            options.active.as_deref(),
+        )?
+        .per_block(),
+        "before": before.report(),
+        "after": after.report(),
+        "curve": curve,
+        "out": args.out.display().to_string(),
+    }))
+}

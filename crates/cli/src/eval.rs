@@ -1,0 +1,66 @@
+//! `kinedec eval`: error statistics of a saved model against a robot's true poses.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+use kinedec_core::{evaluate, seeded_rng, uniform_configs};
+use kinedec_robot::RobotError;
+use serde_json::json;
+
+use crate::io::RobotArgs;
+use crate::learn::{check_model_robot, load_model, print_json};
+
+/// One-line help of `kinedec eval`.
+pub const ABOUT: &str = "Error statistics of a learned model against a robot's true poses";
+
+/// Full help of `kinedec eval`.
+pub const LONG_ABOUT: &str = "Draws --test uniformly random joint vectors inside the model's \
+ranges (seeded), and compares the model's poses with the robot's true forward kinematics. \
+Prints JSON: the model's sample count, blocks, and the position error (mean, std, 95 % \
+quantile, max; mm) and orientation error (degrees).";
+
+/// Examples of `kinedec eval`.
+pub const AFTER_HELP: &str = "Example:\n  \
+kinedec eval --preset paper-arm-8 --model model.json --test 1000 --seed 1";
+
+/// Arguments of `kinedec eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    robot: RobotArgs,
+
+    /// The model file written by `kinedec learn` or `kinedec adapt`.
+    #[arg(long, value_name = "FILE")]
+    model: PathBuf,
+
+    /// Number of test configurations.
+    #[arg(long, default_value_t = 1000)]
+    test: usize,
+
+    /// Seed of the test set.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Runs `kinedec eval`.
+pub fn run(args: EvalArgs) -> Result<()> {
+    let robot = args.robot.load()?;
+    let model = load_model(&args.model)?;
+    check_model_robot(&model, &robot)?;
+    if args.test == 0 {
+        anyhow::bail!("--test must be at least 1");
+    }
+    let tests = uniform_configs(model.ranges(), args.test, &mut seeded_rng(args.seed))?;
+    let stats = evaluate(
+        &model,
+        |q| Ok(robot.fk(q).map_err(RobotError::from)?),
+        &tests,
+    )?;
+    print_json(&json!({
+        "samples": model.samples(),
+        "blocks": model.blocks().sizes(),
+        "test": args.test,
+        "error": stats.report(),
+    }))
+}

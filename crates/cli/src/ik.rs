@@ -1,0 +1,125 @@
+//! `kinedec ik`: inverse kinematics on a saved model, optionally scored on the true robot.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use kinedec_core::{IkOptions, seeded_rng, solve_ik};
+use kinedec_lie::Se3;
+use serde_json::{Value, json};
+
+use crate::io::{self, load_robot_file};
+use crate::learn::{check_model_robot, load_model, print_json};
+
+/// One-line help of `kinedec ik`.
+pub const ABOUT: &str = "Inverse kinematics on a learned model";
+
+/// Full help of `kinedec ik`.
+pub const LONG_ABOUT: &str = "Solves N(θ) = T on the composed model by Levenberg–Marquardt \
+within the model's joint ranges, from several seeded starts. --target is a JSON array of \
+row-major 4×4 poses (or a single 4×4 pose). Prints a JSON array with, per target, the joint \
+vector, the residual on the model (mm, degrees), the iterations and whether it converged; \
+with --robot/--preset also the error of the solution on the true robot.";
+
+/// Examples of `kinedec ik`.
+pub const AFTER_HELP: &str = "Example:\n  \
+kinedec ik --model model.json --target pose.json --preset paper-arm-8";
+
+/// Arguments of `kinedec ik`.
+#[derive(Debug, Args)]
+pub struct IkArgs {
+    /// The model file.
+    #[arg(long, value_name = "FILE")]
+    model: PathBuf,
+
+    /// Target poses (JSON array of 4×4 row-major matrices, or one matrix).
+    #[arg(long, value_name = "FILE")]
+    target: PathBuf,
+
+    /// True robot (JSON file) to report the real error of each solution.
+    #[arg(long, value_name = "FILE", conflicts_with = "preset")]
+    robot: Option<PathBuf>,
+
+    /// True robot as a built-in preset.
+    #[arg(long, value_name = "NAME")]
+    preset: Option<String>,
+
+    /// Match the position only.
+    #[arg(long)]
+    position_only: bool,
+
+    /// Weight of the orientation residual (metres per radian).
+    #[arg(long, default_value_t = 0.1)]
+    orientation_weight: f64,
+
+    /// Number of starts.
+    #[arg(long, default_value_t = 8)]
+    starts: usize,
+
+    /// Seed of the random starts.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+fn read_targets(path: &PathBuf) -> Result<Vec<Se3>> {
+    let (source, text) = io::read_input(Some(path))?;
+    let value = io::parse_json(&text, &source)?;
+    let single = matches!(&value, Value::Array(rows)
+        if rows.len() == 4 && rows.iter().all(|r| matches!(r, Value::Array(e) if e.iter().all(Value::is_number))));
+    let matrices: Vec<[[f64; 4]; 4]> = if single {
+        vec![serde_json::from_value(value).with_context(|| format!("{source}: not a 4×4 pose"))?]
+    } else {
+        serde_json::from_value(value)
+            .with_context(|| format!("{source}: expected a JSON array of 4×4 row-major poses"))?
+    };
+    matrices
+        .iter()
+        .enumerate()
+        .map(|(i, m)| Se3::from_rows(m).with_context(|| format!("{source}: pose {i}")))
+        .collect()
+}
+
+/// Runs `kinedec ik`.
+pub fn run(args: IkArgs) -> Result<()> {
+    let model = load_model(&args.model)?;
+    let targets = read_targets(&args.target)?;
+    let robot = match (&args.robot, &args.preset) {
+        (Some(p), _) => Some(load_robot_file(p)?),
+        (None, Some(name)) => Some(kinedec_dh::presets::by_name(name)?),
+        (None, None) => None,
+    };
+    if let Some(r) = &robot {
+        check_model_robot(&model, r)?;
+    }
+    if !(args.orientation_weight.is_finite() && args.orientation_weight >= 0.0) {
+        bail!("--orientation-weight must be finite and ≥ 0");
+    }
+    let mut options = IkOptions::new();
+    if args.position_only {
+        options = options.position_only();
+    }
+    options.orientation_weight = args.orientation_weight;
+    options.starts = args.starts.max(1);
+    let mut rng = seeded_rng(args.seed);
+    let mut out = Vec::with_capacity(targets.len());
+    for (i, target) in targets.iter().enumerate() {
+        let sol =
+            solve_ik(&model, target, &options, &mut rng).with_context(|| format!("target {i}"))?;
+        let mut entry = json!({
+            "joints": sol.joints,
+            "converged": sol.converged,
+            "iterations": sol.iterations,
+            "starts": sol.starts,
+            "model_position_residual_mm": sol.position_residual * 1e3,
+            "model_orientation_residual_deg": sol.orientation_residual.to_degrees(),
+        });
+        if let Some(r) = &robot {
+            let reached = r.fk(&sol.joints)?;
+            entry["true_position_error_mm"] = json!(reached.translation_distance(target) * 1e3);
+            entry["true_orientation_error_deg"] =
+                json!(reached.rotation_angle(target).to_degrees());
+        }
+        out.push(entry);
+    }
+    print_json(&Value::Array(out))
+}
