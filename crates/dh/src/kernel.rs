@@ -1,9 +1,16 @@
 //! The FK inner loop: 3×4 affine products specialised to the DH structure, one `sin_cos` per
-//! revolute joint, twist sines and cosines precomputed.
+//! revolute joint, twist sines and cosines precomputed; a lane-parallel variant evaluates
+//! [`LANES`] configurations at once in structure-of-arrays form so the compiler vectorises it.
+//! Both variants perform the same floating-point operations in the same order, so a batch
+//! gives bit-identical poses to single calls.
 
 use kinedec_lie::{Matrix3, Se3, Vector3};
 
 use crate::joint::{Convention, Joint, JointKind};
+use crate::trig::{sin_cos, sin_cos_lanes};
+
+/// Configurations evaluated together by [`Chain::fk_lanes`].
+pub(crate) const LANES: usize = 8;
 
 /// A rigid motion as three rotation columns and a translation (no checks, no nalgebra).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -90,7 +97,7 @@ impl Step {
     #[inline(always)]
     fn sin_cos_d(&self, q: f64) -> (f64, f64, f64) {
         if self.revolute {
-            let (s, c) = (q + self.offset).sin_cos();
+            let (s, c) = sin_cos(q + self.offset);
             (s, c, self.d)
         } else {
             (self.sin_theta, self.cos_theta, q + self.offset)
@@ -185,5 +192,84 @@ impl Chain {
         } else {
             t.mul(&self.tool)
         }
+    }
+}
+
+/// [`LANES`] affine frames in structure-of-arrays form: `c[column][row][lane]`.
+#[derive(Clone, Copy)]
+struct Lanes {
+    c: [[[f64; LANES]; 3]; 3],
+    p: [[f64; LANES]; 3],
+}
+
+impl Chain {
+    /// FK of [`LANES`] configurations: `qs` holds them row-major (`LANES × dof`), `out`
+    /// receives the poses. Bit-identical to [`Chain::fk`] on each.
+    pub fn fk_lanes(&self, qs: &[f64], out: &mut [Se3]) {
+        debug_assert_eq!(qs.len(), LANES * self.steps.len());
+        debug_assert_eq!(out.len(), LANES);
+        let t = match self.convention {
+            Convention::Standard => self.lanes_with::<true>(qs),
+            Convention::Modified => self.lanes_with::<false>(qs),
+        };
+        for (l, pose) in out.iter_mut().enumerate() {
+            let lane = Affine {
+                c: std::array::from_fn(|j| std::array::from_fn(|i| t.c[j][i][l])),
+                p: std::array::from_fn(|i| t.p[i][l]),
+            };
+            *pose = if self.tool_is_identity {
+                lane.to_se3()
+            } else {
+                lane.mul(&self.tool).to_se3()
+            };
+        }
+    }
+
+    #[inline(always)]
+    fn lanes_with<const STANDARD: bool>(&self, qs: &[f64]) -> Lanes {
+        let dof = self.steps.len();
+        let mut t = Lanes {
+            c: std::array::from_fn(|j| std::array::from_fn(|i| [self.base.c[j][i]; LANES])),
+            p: std::array::from_fn(|i| [self.base.p[i]; LANES]),
+        };
+        let mut x = [0.0; LANES];
+        let mut s = [0.0; LANES];
+        let mut c = [0.0; LANES];
+        for (j, step) in self.steps.iter().enumerate() {
+            for (l, xl) in x.iter_mut().enumerate() {
+                *xl = qs[l * dof + j] + step.offset;
+            }
+            let d = if step.revolute {
+                sin_cos_lanes(&x, &mut s, &mut c);
+                [step.d; LANES]
+            } else {
+                s = [step.sin_theta; LANES];
+                c = [step.cos_theta; LANES];
+                x
+            };
+            let (ca, sa, a) = (step.cos_alpha, step.sin_alpha, step.a);
+            let [cx, cy, cz] = t.c;
+            for i in 0..3 {
+                let (xi, yi, zi) = (&cx[i], &cy[i], &cz[i]);
+                for l in 0..LANES {
+                    if STANDARD {
+                        let u = c[l] * xi[l] + s[l] * yi[l];
+                        let v = c[l] * yi[l] - s[l] * xi[l];
+                        t.p[i][l] += a * u + d[l] * zi[l];
+                        t.c[0][i][l] = u;
+                        t.c[1][i][l] = ca * v + sa * zi[l];
+                        t.c[2][i][l] = ca * zi[l] - sa * v;
+                    } else {
+                        let w1 = ca * yi[l] + sa * zi[l];
+                        let w2 = ca * zi[l] - sa * yi[l];
+                        t.p[i][l] += a * xi[l] + d[l] * w2;
+                        t.c[0][i][l] = c[l] * xi[l] + s[l] * w1;
+                        t.c[1][i][l] = c[l] * w1 - s[l] * xi[l];
+                        t.c[2][i][l] = w2;
+                    }
+                }
+            }
+        }
+        t
     }
 }

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use crate::DhError;
 use crate::joint::{Convention, Joint, JointKind};
-use crate::kernel::{Affine, Chain};
+use crate::kernel::{Affine, Chain, LANES};
 
 /// Batches with at least this many configurations are split across rayon's threads.
 const PARALLEL_MIN_CONFIGS: usize = 4096;
@@ -229,7 +229,13 @@ impl DhRobot {
             });
         }
         let serial = |qs: &[f64], out: &mut [Se3]| {
-            for (q, pose) in qs.chunks_exact(dof).zip(out.iter_mut()) {
+            let mut q_blocks = qs.chunks_exact(LANES * dof);
+            let mut out_blocks = out.chunks_exact_mut(LANES);
+            for (q, poses) in (&mut q_blocks).zip(&mut out_blocks) {
+                self.chain.fk_lanes(q, poses);
+            }
+            let rest = q_blocks.remainder().chunks_exact(dof);
+            for (q, pose) in rest.zip(out_blocks.into_remainder()) {
                 *pose = self.chain.fk(q).to_se3();
             }
         };
