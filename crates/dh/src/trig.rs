@@ -64,7 +64,7 @@ pub(crate) fn sin_cos_lanes<const L: usize>(x: &[f64; L], s: &mut [f64; L], c: &
         (s[l], c[l]) = sin_cos_reduced(x[l]);
     }
     for l in 0..L {
-        if !(x[l].abs() < REDUCTION_LIMIT) {
+        if x[l].abs() >= REDUCTION_LIMIT {
             (s[l], c[l]) = x[l].sin_cos();
         }
     }
