@@ -148,3 +148,30 @@ fn planar_jacobian_is_the_textbook_one() {
         }
     }
 }
+
+/// The body Jacobian is the right-perturbation Jacobian of kinedec-lie's tangent order `[ω; v]`:
+/// `K(q + h·e_i) ≈ K(q) · exp(h · J_b e_i)` with an error of order `h²`.
+#[test]
+fn body_jacobian_agrees_with_the_lie_exponential() {
+    for robot in [presets::panda(), presets::stanford(), presets::kr5()] {
+        let q: Vec<f64> = robot
+            .limits()
+            .iter()
+            .map(|&(lo, hi)| 0.4 * lo + 0.6 * hi)
+            .collect();
+        let body = robot.jacobian_body(&q).unwrap();
+        let k = robot.fk(&q).unwrap();
+        let h = 1e-5;
+        for i in 0..robot.dof() {
+            let mut qh = q.clone();
+            qh[i] += h;
+            let xi = body.column(i).into_owned() * h;
+            let predicted = k * Se3::exp(&nalgebra::Vector6::from_column_slice(xi.as_slice()));
+            let actual = robot.fk(&qh).unwrap();
+            let err = (predicted.to_homogeneous() - actual.to_homogeneous())
+                .abs()
+                .max();
+            assert!(err < 1e-8, "{} joint {i}: error {err:e}", robot.name());
+        }
+    }
+}

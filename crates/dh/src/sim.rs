@@ -1,7 +1,7 @@
 //! [`SimulatedRobot`]: a DH robot behind the [`Robot`] trait, with limits, optional Gaussian
 //! observation noise from a seeded generator, and a movement counter.
 
-use kinedec_lie::{Matrix3, Se3, Vector3};
+use kinedec_lie::{Se3, Vector3, so3};
 use kinedec_robot::{Robot, RobotError, check_joints};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
@@ -13,7 +13,8 @@ use crate::{DhError, DhRobot};
 ///
 /// The observed pose is `(R · exp([σ_o n_o]×), t + σ_p n_p)` with `n_p, n_o ~ N(0, I₃)`:
 /// `position_sigma` (metres) per axis of the world frame, `orientation_sigma` (radians) per
-/// axis of a small rotation applied in the end-effector frame (right perturbation).
+/// axis of a small rotation applied in the end-effector frame (right perturbation). Each
+/// observation draws the three position components first, then the three rotation ones.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ObservationNoise {
     /// Standard deviation of each position coordinate, metres.
@@ -32,19 +33,6 @@ impl ObservationNoise {
     fn is_none(&self) -> bool {
         self.position_sigma == 0.0 && self.orientation_sigma == 0.0
     }
-}
-
-/// `exp([w]×)` by Rodrigues' formula (series near zero).
-fn so3_exp(w: &Vector3<f64>) -> Matrix3<f64> {
-    let theta2 = w.norm_squared();
-    let k = Matrix3::new(0.0, -w.z, w.y, w.z, 0.0, -w.x, -w.y, w.x, 0.0);
-    let (a, b) = if theta2 < 1e-12 {
-        (1.0 - theta2 / 6.0, 0.5 - theta2 / 24.0)
-    } else {
-        let theta = theta2.sqrt();
-        (theta.sin() / theta, (1.0 - theta.cos()) / theta2)
-    };
-    Matrix3::identity() + k * a + k * k * b
 }
 
 /// A simulated robot: moves within its limits and reports only the end-effector pose.
@@ -135,7 +123,7 @@ impl SimulatedRobot {
         };
         let dp = normal3(self.noise.position_sigma);
         let dw = normal3(self.noise.orientation_sigma);
-        Se3::from_parts_unchecked(pose.rotation() * so3_exp(&dw), pose.translation() + dp)
+        Se3::from_parts_unchecked(pose.rotation() * so3::exp(&dw), pose.translation() + dp)
     }
 }
 
@@ -157,20 +145,5 @@ impl Robot for SimulatedRobot {
 
     fn movements(&self) -> usize {
         self.movements
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn so3_exp_is_a_rotation_about_its_axis() {
-        let w = Vector3::new(0.0, 0.0, 0.3);
-        let r = so3_exp(&w);
-        let expected = Se3::from_rotation_z(0.3);
-        assert!((r - expected.rotation()).norm() < 1e-15);
-        let tiny = so3_exp(&Vector3::new(1e-8, -2e-8, 0.0));
-        assert!((tiny.transpose() * tiny - Matrix3::identity()).norm() < 1e-15);
     }
 }
