@@ -30,8 +30,48 @@ const EXP_CUTOFF: f64 = -500.0;
 
 /// `exp(t)` for `t ≤ 0`, or 0 below [`EXP_CUTOFF`].
 #[inline]
-fn exp_or_zero(t: f64) -> f64 {
-    if t < EXP_CUTOFF { 0.0 } else { t.exp() }
+pub(crate) fn exp_or_zero(t: f64) -> f64 {
+    if t < EXP_CUTOFF { 0.0 } else { exp_moderate(t) }
+}
+
+/// `exp(t)` for `t ∈ [−700, 700]` to within 2 ulp, branch-free so that loops over it
+/// vectorise. Measured: glibc's scalar `exp` took over half of every EM iteration on the
+/// paper benchmark (262 144 calls per E-step); this is several times faster.
+///
+/// Cody–Waite reduction `t = k ln 2 + r`, `|r| ≤ ln2/2`, then a degree-13 Taylor polynomial
+/// (truncation error below 5e-18 relative) and `2ᵏ` assembled from its exponent bits.
+#[inline]
+pub(crate) fn exp_moderate(t: f64) -> f64 {
+    const LOG2E: f64 = std::f64::consts::LOG2_E;
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    // Round-to-nearest by the 1.5·2⁵² trick (exact for |k| < 2⁵¹).
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let kf = (t * LOG2E + SHIFT) - SHIFT;
+    let r = (t - kf * LN2_HI) - kf * LN2_LO;
+    // 1/j! for j = 13 down to 2.
+    const C: [f64; 12] = [
+        1.0 / 6_227_020_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+    ];
+    // Plain multiply-add: `mul_add` is a libm call on targets built without FMA.
+    let mut p = C[0];
+    for &c in &C[1..] {
+        p = p * r + c;
+    }
+    let p = (p * r + 1.0) * r + 1.0;
+    let scale = f64::from_bits(((kf as i64 + 1023) as u64) << 52);
+    p * scale
 }
 
 /// `out[k·n + i] = ln πₖ + ln N(xᵢ; µₖ, Σₖ)` (column-major `n × K`).
@@ -79,9 +119,15 @@ pub(crate) fn weighted_log_prob(gmm: &Gmm, s: &Samples, out: &mut [f64]) {
     );
 }
 
+/// Rows per cache tile when gathering rows out of a column-major matrix.
+const TILE_ROWS: usize = 64;
+
 /// Normalises each row of the column-major `n × K` matrix `wlp` with log-sum-exp: writes the
-/// row-major responsibilities into `rm` (if given) and returns the per-sample `ln p(xᵢ)`.
-/// One `exp` per entry; rows are independent, so chunking cannot change the result.
+/// row-major responsibilities into `rm` and returns the per-sample `ln p(xᵢ)`.
+///
+/// One `exp` per entry. Rows are gathered in tiles of [`TILE_ROWS`] (the columns are `8n`
+/// bytes apart, a power of two for the usual `n`, so row-wise reads would thrash the cache).
+/// Rows are independent, so the chunking cannot change the result.
 fn normalise_rows(wlp: &[f64], n: usize, k: usize, rm: &mut [f64]) -> Vec<f64> {
     let mut lse = vec![0.0; n];
     rm.par_chunks_mut(ROW_CHUNK * k)
@@ -89,32 +135,43 @@ fn normalise_rows(wlp: &[f64], n: usize, k: usize, rm: &mut [f64]) -> Vec<f64> {
         .enumerate()
         .for_each(|(c, (rows, l))| {
             let start = c * ROW_CHUNK;
-            for (r, (row, li)) in rows.chunks_exact_mut(k).zip(l.iter_mut()).enumerate() {
-                let i = start + r;
-                let mut m = f64::NEG_INFINITY;
-                for (comp, o) in row.iter_mut().enumerate() {
-                    let v = wlp[comp * n + i];
-                    *o = v;
-                    m = m.max(v);
+            for (t, (tile, lt)) in rows
+                .chunks_mut(TILE_ROWS * k)
+                .zip(l.chunks_mut(TILE_ROWS))
+                .enumerate()
+            {
+                let i0 = start + t * TILE_ROWS;
+                let len = lt.len();
+                for comp in 0..k {
+                    let col = &wlp[comp * n + i0..comp * n + i0 + len];
+                    for (r, &v) in col.iter().enumerate() {
+                        tile[r * k + comp] = v;
+                    }
                 }
-                if m == f64::NEG_INFINITY {
-                    // Zero density under every component: no information, share equally.
-                    row.iter_mut().for_each(|o| *o = 1.0 / k as f64);
-                    *li = m;
-                    continue;
+                for (row, li) in tile.chunks_exact_mut(k).zip(lt.iter_mut()) {
+                    let m = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    if m == f64::NEG_INFINITY {
+                        // Zero density under every component: no information, share equally.
+                        row.iter_mut().for_each(|o| *o = 1.0 / k as f64);
+                        *li = m;
+                        continue;
+                    }
+                    let mut sum = 0.0;
+                    for o in row.iter_mut() {
+                        *o = exp_or_zero(*o - m);
+                        sum += *o;
+                    }
+                    let inv = 1.0 / sum;
+                    row.iter_mut().for_each(|o| *o *= inv);
+                    *li = m + sum.ln();
                 }
-                let mut sum = 0.0;
-                for o in row.iter_mut() {
-                    *o = exp_or_zero(*o - m);
-                    sum += *o;
-                }
-                let inv = 1.0 / sum;
-                row.iter_mut().for_each(|o| *o *= inv);
-                *li = m + sum.ln();
             }
         });
     lse
 }
+
+/// Components per task when transposing responsibilities (8 doubles = one cache line).
+const COMP_GROUP: usize = 8;
 
 /// Per-sample log-likelihoods `ln p(xᵢ)`.
 pub(crate) fn log_likelihoods(gmm: &Gmm, s: &Samples) -> Vec<f64> {
@@ -151,11 +208,15 @@ pub(crate) fn e_step(gmm: &Gmm, s: &Samples, buf: &mut EStepBuffers) -> Vec<f64>
     let lse = normalise_rows(&buf.wlp, n, k, &mut buf.rm);
     let rm = &buf.rm;
     buf.resp
-        .par_chunks_mut(n)
+        .par_chunks_mut(COMP_GROUP * n)
         .enumerate()
-        .for_each(|(comp, col)| {
-            for (i, o) in col.iter_mut().enumerate() {
-                *o = rm[i * k + comp];
+        .for_each(|(g, cols)| {
+            let c0 = g * COMP_GROUP;
+            let width = cols.len() / n;
+            for (i, row) in rm.chunks_exact(k).enumerate() {
+                for (j, &v) in row[c0..c0 + width].iter().enumerate() {
+                    cols[j * n + i] = v;
+                }
             }
         });
     lse
@@ -356,4 +417,22 @@ pub(crate) fn data_covariance(s: &Samples) -> Vec<f64> {
         }
     }
     cov
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_exp_matches_std_to_two_ulp() {
+        let mut worst = 0.0f64;
+        for i in 0..=2_000_000 {
+            let t = -600.0 + 1200.0 * i as f64 / 2_000_000.0;
+            let (got, want) = (exp_moderate(t), t.exp());
+            worst = worst.max(((got - want) / want).abs());
+        }
+        assert!(worst < 4.5e-16, "worst relative error {worst:e}");
+        assert_eq!(exp_moderate(0.0), 1.0);
+        assert_eq!(exp_or_zero(-501.0), 0.0);
+    }
 }
