@@ -285,6 +285,12 @@ fn models_save_and_load_as_one_validated_file() {
     let back = Decomposed::<AnyModel>::from_json(&json).unwrap();
     let q = [0.1, 0.2, 0.3, 0.4, 0.5];
     assert_eq!(back.predict(&q).unwrap(), any.predict(&q).unwrap());
+    // Batch prediction (block-wise GEMM) agrees with one-by-one prediction.
+    let qs = uniform_configs(&arm.limits(), 50, &mut rng(8)).unwrap();
+    for (q, p) in qs.iter().zip(back.predict_batch(&qs).unwrap()) {
+        let one = back.predict(q).unwrap();
+        assert!(max_diff(&one.to_vec12(), &p.to_vec12()) < 1e-12);
+    }
     assert_eq!(back.samples(), robot.movements());
     assert!(json.contains("\"format\": \"kinedec-decomposed\""));
     assert_eq!(json.matches("\"kind\": \"psom\"").count(), 2);

@@ -346,11 +346,49 @@ impl<M: PoseModel> Decomposed<M> {
         }
     }
 
-    /// [`Decomposed::predict`] for many joint vectors, in parallel.
+    /// [`Decomposed::predict`] for many joint vectors: each block evaluates all its inputs with
+    /// [`PoseModel::predict_raw_batch`] (a GEMM for PSOMs), then the products are formed in
+    /// parallel.
     pub fn predict_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Se3>> {
-        qs.par_iter()
-            .enumerate()
-            .map(|(i, q)| self.predict(q).map_err(|e| e.at_sample(i)))
+        for (i, q) in qs.iter().enumerate() {
+            self.check_q(q).map_err(|e| e.at_sample(i))?;
+        }
+        let mut per_block: Vec<Vec<Vec12>> = Vec::with_capacity(self.models.len());
+        for (j, (m, r)) in self.models.iter().zip(self.blocks.ranges()).enumerate() {
+            let inputs: Vec<Vec<f64>> = qs.iter().map(|q| q[r.clone()].to_vec()).collect();
+            let out = m.predict_raw_batch(&inputs).map_err(|e| e.in_block(j))?;
+            if out.len() != qs.len() {
+                return Err(CoreError::InvalidModel(format!(
+                    "block {j}: batch prediction returned {} outputs for {} inputs",
+                    out.len(),
+                    qs.len()
+                )));
+            }
+            per_block.push(out);
+        }
+        let projection = self.projection;
+        (0..qs.len())
+            .into_par_iter()
+            .map(|i| {
+                let result = match projection {
+                    OutputProjection::None => {
+                        let mut acc = Se3::identity().to_vec12();
+                        for b in &per_block {
+                            acc = compose_raw(&acc, &b[i]);
+                        }
+                        to_pose(&acc, kinedec_lie::Projection::GramSchmidt)
+                    }
+                    _ => {
+                        let p = projection.pose_projection();
+                        let mut acc = Se3::identity();
+                        for (j, b) in per_block.iter().enumerate() {
+                            acc = acc * to_pose(&b[i], p).map_err(|e| e.in_block(j))?;
+                        }
+                        Ok(acc)
+                    }
+                };
+                result.map_err(|e| e.at_sample(i))
+            })
             .collect()
     }
 
