@@ -75,6 +75,16 @@ pub enum GmmError {
         /// The regularisation that was in use.
         reg_covar: f64,
     },
+    /// The mean log-likelihood stopped being finite during EM.
+    #[error(
+        "the log-likelihood became non-finite at EM iteration {iteration} (reg_covar = {reg_covar:e}); rescale the data, increase reg_covar or use fewer components"
+    )]
+    NonFiniteLikelihood {
+        /// The iteration at which it happened.
+        iteration: usize,
+        /// The regularisation that was in use.
+        reg_covar: f64,
+    },
     /// A model read from outside (file, `from_parts`) is inconsistent.
     #[error("invalid model: {0}")]
     InvalidModel(String),

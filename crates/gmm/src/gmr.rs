@@ -221,7 +221,12 @@ impl Conditional {
             logp[c] = self.log_weights[c] + self.log_norm[c] - 0.5 * maha;
         }
         let max = logp.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let mut h: Vec<f64> = logp.iter().map(|&l| (l - max).exp()).collect();
+        let mut h: Vec<f64> = if max == f64::NEG_INFINITY {
+            // Astronomically far from every component: no preference.
+            vec![1.0 / k as f64; k]
+        } else {
+            logp.iter().map(|&l| (l - max).exp()).collect()
+        };
         let s: f64 = h.iter().sum();
         h.iter_mut().for_each(|v| *v /= s);
         let mut m = vec![0.0; k * dy];

@@ -75,4 +75,6 @@ pub use error::GmmError;
 pub use gmr::{Conditional, ConditionalMixture};
 pub use model::Gmm;
 pub use params::{CovarianceType, FitReport, GmmParams, InitMethod, RestartReport};
-pub use select::{CandidateScore, Selection, SelectionCriterion, select_components};
+pub use select::{
+    CandidateScore, Selection, SelectionCriterion, candidate_counts, select_components,
+};

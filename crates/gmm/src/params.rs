@@ -242,22 +242,19 @@ impl GmmParams {
     ) -> Result<(Gmm, FitReport), GmmError> {
         let s = self.checked_samples(data, d)?;
         let ctx = FitContext::new(self, &s);
-        let mut best: Option<(Gmm, usize)> = None;
+        let mut best: Option<(Gmm, usize, f64)> = None;
         let mut restarts = Vec::with_capacity(self.n_init);
         for r in 0..self.n_init {
             let (init, reseeded) = ctx.initialize(rng)?;
             let (gmm, mut report) = ctx.run(init)?;
             report.reseeded += reseeded;
-            let better = match &best {
-                None => true,
-                Some((_, b)) => report.lower_bound > restarts_lb(&restarts, *b),
-            };
+            let lb = report.lower_bound;
             restarts.push(report);
-            if better {
-                best = Some((gmm, r));
+            if best.as_ref().is_none_or(|(_, _, b)| lb > *b) {
+                best = Some((gmm, r, lb));
             }
         }
-        let (gmm, best) = best.ok_or(GmmError::InvalidParameter {
+        let (gmm, best, _) = best.ok_or(GmmError::InvalidParameter {
             name: "n_init",
             value: "0".into(),
             reason: "need at least one restart",
@@ -291,10 +288,6 @@ impl GmmParams {
         }
         FitContext::new(&params, &s).run(init.clone())
     }
-}
-
-fn restarts_lb(restarts: &[RestartReport], i: usize) -> f64 {
-    restarts[i].lower_bound
 }
 
 /// Per-fit constants shared by the restarts.
@@ -362,8 +355,8 @@ impl<'a> FitContext<'a> {
             let prev = history[history.len() - 1];
             history.push(lb);
             if !lb.is_finite() {
-                return Err(GmmError::SingularCovariance {
-                    component: 0,
+                return Err(GmmError::NonFiniteLikelihood {
+                    iteration: iterations,
                     reg_covar: self.params.reg_covar,
                 });
             }

@@ -148,3 +148,21 @@ fn regression_mse(gmm: &Gmm, inputs: &[usize], data: &[f64]) -> Result<f64, GmmE
     }
     Ok(sse / n as f64)
 }
+
+/// Candidate component counts for `n_samples` training samples: `n/128, n/64, n/32, n/16,
+/// n/8` (clamped to `1..=n`, duplicates removed, increasing) — a grid around the paper's
+/// observation that the best count grows in proportion to the data. On the paper's GMM arm
+/// with 4096 random samples, `n/64 = 64` reached the reference precision.
+///
+/// ```
+/// assert_eq!(kinedec_gmm::candidate_counts(4096), vec![32, 64, 128, 256, 512]);
+/// assert_eq!(kinedec_gmm::candidate_counts(20), vec![1, 2]);
+/// ```
+pub fn candidate_counts(n_samples: usize) -> Vec<usize> {
+    let mut v: Vec<usize> = [128, 64, 32, 16, 8]
+        .iter()
+        .map(|&f| (n_samples / f).clamp(1, n_samples.max(1)))
+        .collect();
+    v.dedup();
+    v
+}
