@@ -247,8 +247,9 @@ pub fn finish(result: Result<()>) -> ExitCode {
 }
 
 /// Help and version go to stdout as clap prints them; usage errors become one line with
-/// status 2, like every other bad input.
-pub fn clap_exit(e: clap::Error) -> ExitCode {
+/// status 2, like every other bad input. `help_hint` names the help to point at, e.g.
+/// `kinedec fk --help`.
+pub fn clap_exit(e: clap::Error, help_hint: &str) -> ExitCode {
     use clap::error::ErrorKind;
     match e.kind() {
         ErrorKind::DisplayHelp
@@ -273,7 +274,7 @@ pub fn clap_exit(e: clap::Error) -> ExitCode {
             let message = parts.join(" ");
             let message = message.strip_prefix("error: ").unwrap_or(&message);
             eprintln!(
-                "kinedec: error: {} (see `kinedec --help`)",
+                "kinedec: error: {} (see `{help_hint}`)",
                 message.split_whitespace().collect::<Vec<_>>().join(" ")
             );
             ExitCode::from(EXIT_BAD_INPUT)

@@ -17,7 +17,7 @@ mod learn;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 /// Learn robot kinematics from end-effector observations, decomposed into sub-chains.
 #[derive(Debug, Parser)]
@@ -57,7 +57,7 @@ fn main() -> ExitCode {
     io::install_panic_hook();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) => return io::clap_exit(e),
+        Err(e) => return io::clap_exit(e, &help_hint()),
     };
     let result = match cli.command {
         Command::Fk(args) => fk::run(args),
@@ -67,4 +67,14 @@ fn main() -> ExitCode {
         Command::Adapt(args) => adapt::run(args),
     };
     io::finish(result)
+}
+
+/// `kinedec SUB --help` when the first argument names a subcommand, else `kinedec --help`.
+fn help_hint() -> String {
+    match std::env::args().nth(1) {
+        Some(sub) if Cli::command().find_subcommand(&sub).is_some() => {
+            format!("kinedec {sub} --help")
+        }
+        _ => "kinedec --help".to_owned(),
+    }
 }

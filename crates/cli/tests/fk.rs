@@ -253,6 +253,7 @@ fn bad_files_and_robots_exit_2_with_one_line() {
 #[test]
 fn usage_errors_exit_2_with_one_line() {
     check_bad(&["fk"], "", "--robot");
+    check_bad(&["fk", "--bogus"], "", "(see `kinedec fk --help`)");
     check_bad(
         &["fk", "--robot", "a.json", "--preset", "ur5"],
         "",
@@ -287,4 +288,40 @@ fn help_is_helpful() {
     ] {
         assert!(text.contains(needle), "fk --help lacks {needle}:\n{text}");
     }
+}
+
+#[test]
+fn every_committed_preset_file_gives_the_presets_poses() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../dh/presets");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_stem().unwrap().to_str().unwrap().to_owned();
+        let robot = presets::by_name(&name).unwrap();
+        // The midpoint of the limits and a point near the lower limits.
+        let qs: Vec<Vec<f64>> = [0.5, 0.1]
+            .iter()
+            .map(|&t| {
+                robot
+                    .limits()
+                    .iter()
+                    .map(|&(lo, hi)| lo + t * (hi - lo))
+                    .collect()
+            })
+            .collect();
+        let out = cargo_bin_cmd!("kinedec")
+            .args(["fk", "--robot"])
+            .arg(&path)
+            .write_stdin(serde_json::to_string(&qs).unwrap())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_matches_library(&robot, &qs, &out.stdout);
+        seen += 1;
+    }
+    assert!(seen >= presets::NAMES.len());
 }
