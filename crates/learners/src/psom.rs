@@ -2,7 +2,9 @@
 
 use kinedec_core::{LearnerSpec, PoseModel, RawJacobian, Result, check_input};
 use kinedec_lie::Vec12;
-use kinedec_psom::{Axis, AxisKind, Grid, Psom};
+use std::cell::RefCell;
+
+use kinedec_psom::{Axis, AxisKind, Grid, Psom, Workspace};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -154,6 +156,20 @@ impl LearnerSpec for PsomSpec {
     }
 }
 
+thread_local! {
+    /// Per-thread PSOM scratch, so single-point prediction does not allocate.
+    static WORKSPACE: RefCell<Workspace> = RefCell::new(Workspace::new());
+}
+
+/// Runs `f` with this thread's PSOM workspace.
+fn with_workspace<T>(f: impl FnOnce(&mut Workspace) -> T) -> T {
+    WORKSPACE.with(|ws| match ws.try_borrow_mut() {
+        Ok(mut ws) => f(&mut ws),
+        // Re-entrant use (not expected): fall back to a fresh workspace.
+        Err(_) => f(&mut Workspace::new()),
+    })
+}
+
 /// A fitted PSOM with 12 outputs (the raw pose entries) over one block's joints.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(transparent)]
@@ -184,7 +200,7 @@ impl PoseModel for PsomModel {
     fn predict_raw(&self, q: &[f64]) -> Result<Vec12> {
         check_input(q, self.dof())?;
         let mut out = [0.0; 12];
-        self.psom.eval(q, &mut out).map_err(psom_err)?;
+        with_workspace(|ws| self.psom.eval_with(ws, q, &mut out)).map_err(psom_err)?;
         Ok(out)
     }
 
@@ -192,8 +208,7 @@ impl PoseModel for PsomModel {
         check_input(q, self.dof())?;
         let mut value = [0.0; 12];
         let mut jacobian = vec![0.0; 12 * self.dof()];
-        self.psom
-            .jacobian(q, &mut value, &mut jacobian)
+        with_workspace(|ws| self.psom.jacobian_with(ws, q, &mut value, &mut jacobian))
             .map_err(psom_err)?;
         Ok(RawJacobian { value, jacobian })
     }
@@ -215,6 +230,6 @@ impl PoseModel for PsomModel {
 
     fn update(&mut self, q: &[f64], target: &Vec12, rate: f64) -> Result<()> {
         check_input(q, self.dof())?;
-        self.psom.update_nlms(q, target, rate).map_err(psom_err)
+        with_workspace(|ws| self.psom.update_nlms_with(ws, q, target, rate)).map_err(psom_err)
     }
 }
