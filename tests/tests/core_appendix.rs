@@ -164,3 +164,54 @@ fn a_tool_is_learned_by_n2_alone_and_a_moved_base_by_n1_alone() {
     assert!(n1_base < 0.05, "N1 alone learns the base: {n1_base} mm");
     assert!(n2_base > 10.0, "N2 alone cannot: {n2_base} mm");
 }
+
+#[test]
+fn algorithm_3_with_three_blocks_and_default_rates_converges() {
+    let arm = presets::paper_arm(6).unwrap();
+    let mut sim = SimulatedRobot::new(arm.clone());
+    let options = LearnOptions::new(Blocks::paper_rule(6, 3).unwrap());
+    let mut model = learn(
+        &mut sim,
+        &[PsomSpec::trigonometric(3)],
+        &options,
+        &mut rng(0),
+    )
+    .unwrap();
+    let mut r = rng(8);
+    for m in model.models_mut() {
+        let w: Vec<f64> = m
+            .psom
+            .weights()
+            .iter()
+            .map(|v| v + r.random_range(-0.03..0.03))
+            .collect();
+        m.psom.set_weights(w).unwrap();
+    }
+    let tests = uniform_configs(&arm.limits(), 300, &mut rng(9)).unwrap();
+    let error = |m: &Decomposed<PsomModel>| {
+        evaluate(m, |q| Ok(arm.fk(q).map_err(RobotError::from)?), &tests)
+            .unwrap()
+            .position_mean_mm()
+    };
+    let before = error(&model);
+    let mut curve = Vec::new();
+    let mut robot = SimulatedRobot::new(arm.clone());
+    adapt(
+        &mut model,
+        &mut robot,
+        6000,
+        &OnlineOptions::new(),
+        &mut rng(10),
+        |step| {
+            if (step.sample + 1) % 2000 == 0 {
+                curve.push(error(step.model));
+            }
+            Ok(())
+        },
+    )
+    .unwrap();
+    eprintln!("3 blocks, rates 1/3: {before:.3} mm -> {curve:?}");
+    assert_eq!(curve.len(), 3);
+    assert!(curve.windows(2).all(|w| w[1] < w[0]), "{curve:?}");
+    assert!(curve[2] < before / 30.0, "{before} -> {curve:?}");
+}
