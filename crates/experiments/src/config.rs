@@ -267,7 +267,9 @@ const E2_TITLE: &str = "Fig. 6: 12 DOF, single PSOM against the recursive 4+4+4 
 const E3_TITLE: &str = "Figs 7–8: 5 DOF online adaptation to a 400 mm longer last link";
 const E4_TITLE: &str = "Fig. 9: 5 DOF online adaptation to +10° on every encoder";
 const E5_TITLE: &str = "Fig. 10: GMM, 8 DOF (a = 100 mm, ±22.5°), single against 4+4";
-const T1_TITLE: &str = "Beyond the paper: the exact trigonometric basis on the 8 DOF arm";
+const T1_TITLE: &str =
+    "Beyond the paper: the exact trigonometric basis on the 8 DOF arm, 2, 4 and 8 blocks";
+const T2_TITLE: &str = "Beyond the paper: C-PSOM (Chebyshev nodes) on the 8 DOF arm";
 
 fn e1(
     single: &[&str],
@@ -348,7 +350,26 @@ fn trig(test_points: usize) -> Experiment {
             basis: GridBasis::Trigonometric,
             test_points,
             single: grids(&["3^8"]),
-            decomposed: vec![grids(&["3^4", "3^4"])],
+            decomposed: vec![
+                grids(&["3^4", "3^4"]),
+                grids(&["3^2", "3^2", "3^2", "3^2"]),
+                grids(&["3"; 8]),
+            ],
+            hypothesis: None,
+        }),
+    }
+}
+
+fn chebyshev(single: &[&str], pairs: &[(usize, usize)], test_points: usize) -> Experiment {
+    Experiment {
+        id: "T2".into(),
+        title: T2_TITLE.into(),
+        kind: ExperimentKind::GridStudy(GridStudy {
+            robot: RobotSpec::PaperArm { dof: 8 },
+            basis: GridBasis::Chebyshev,
+            test_points,
+            single: grids(single),
+            decomposed: block_series(pairs, 4, 2),
             hypothesis: None,
         }),
     }
@@ -360,20 +381,20 @@ impl Plan {
         let e1_single = [
             "1^8", "2^4*1^4", "2^8", "3^2*2^6", "3^3*2^5", "3^4*2^4", "3^6*2^2", "3^8", "4*3^7",
             "4^2*3^6", "4^4*3^4", "4^6*3^2", "4^8", "5^2*4^6", "5^4*4^4", "5^5*4^3", "5^8",
-            "6^4*5^4", "6^8",
+            "6^4*5^4", "6^8", "7^8",
         ];
         let e2_single = [
             "1^12", "2^6*1^6", "2^12", "3^4*2^8", "3^6*2^6", "3^8*2^4", "3^10*2^2", "3^12",
-            "4*3^11", "4^2*3^10",
+            "4*3^11", "4^2*3^10", "4^3*3^9",
         ];
         Self {
             name: "full".into(),
             seed,
             experiments: vec![
-                e1(&e1_single, &mixed_pairs(1, 7, 1), 1000, 5),
+                e1(&e1_single, &mixed_pairs(1, 8, 1), 1000, 5),
                 e2(&e2_single, &mixed_pairs(1, 6, 1), 1000),
-                online("E3", TOOL, 1500, 10, 500),
-                online("E4", ENCODERS, 1500, 10, 500),
+                online("E3", TOOL, 1500, 20, 500),
+                online("E4", ENCODERS, 1500, 20, 500),
                 Experiment {
                     id: "E5".into(),
                     title: E5_TITLE.into(),
@@ -381,13 +402,13 @@ impl Plan {
                         robot: RobotSpec::PaperGmmArm { dof: 8 },
                         test_points: 1000,
                         validation_points: 300,
-                        single_grids: grids(&["2^8", "3^2*2^6", "3^4*2^4", "3^5*2^3"]),
-                        decomposed_grids: block_series(&mixed_pairs(2, 5, 2), 4, 2),
-                        single_random: vec![256, 576, 1296, 2916, 4096],
-                        decomposed_random: vec![16, 50, 100, 200, 400, 625],
+                        single_grids: grids(&["2^8", "3^2*2^6", "3^4*2^4", "3^6*2^2", "3^8"]),
+                        decomposed_grids: block_series(&mixed_pairs(2, 6, 2), 4, 2),
+                        single_random: vec![256, 576, 1296, 2916, 4096, 8192],
+                        decomposed_random: vec![16, 50, 100, 200, 400, 625, 1296],
                         blocks: vec![4, 4],
-                        samples_per_component: vec![8.0, 16.0, 32.0, 64.0],
-                        components: [1, 64],
+                        samples_per_component: vec![16.0, 32.0, 64.0, 128.0],
+                        components: [1, 128],
                         em: EmSettings {
                             reg_covar: 1e-8,
                             n_init: 1,
@@ -395,6 +416,11 @@ impl Plan {
                     }),
                 },
                 trig(1000),
+                chebyshev(
+                    &["2^8", "3^4*2^4", "3^8", "4^4*3^4", "4^8", "5^4*4^4", "5^8"],
+                    &mixed_pairs(2, 7, 2),
+                    1000,
+                ),
             ],
         }
     }
@@ -436,6 +462,7 @@ impl Plan {
                     }),
                 },
                 trig(300),
+                chebyshev(&["3^8", "4^8"], &[(3, 0), (4, 0)], 300),
             ],
         }
     }

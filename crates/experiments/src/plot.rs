@@ -39,6 +39,24 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
     }
 }
 
+/// A tick label: plain numbers from 0.001 to 99 999, powers of ten otherwise.
+fn tick(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 {
+        "0".to_owned()
+    } else if (1e-3..1e5).contains(&a) {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        let e = a.log10().round() as i32;
+        if (a - 10f64.powi(e)).abs() <= 1e-9 * a {
+            format!("1e{e}")
+        } else {
+            format!("{v:.1e}")
+        }
+    }
+}
+
 /// Decade bounds `[10^⌊log lo⌋, 10^⌈log hi⌉]` around the positive finite values.
 fn log_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
@@ -80,8 +98,8 @@ pub fn precision_figure(
         .configure_mesh()
         .x_desc("samples (robot movements)")
         .y_desc(y_desc)
-        .x_label_formatter(&|v| format!("{v:e}"))
-        .y_label_formatter(&|v| format!("{v:e}"))
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .draw()
         .map_err(|e| plot_err(path, e))?;
     for (i, s) in series.iter().enumerate() {
@@ -145,6 +163,8 @@ pub fn learning_figure(path: &Path, title: &str, bands: &[Band]) -> Result<(), E
         .configure_mesh()
         .x_desc("online samples")
         .y_desc("mean position error (mm)")
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .draw()
         .map_err(|e| plot_err(path, e))?;
     for (i, b) in bands.iter().enumerate() {
@@ -191,6 +211,15 @@ pub fn learning_figure(path: &Path, title: &str, bands: &[Band]) -> Result<(), E
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tick_labels() {
+        assert_eq!(tick(1000.0), "1000");
+        assert_eq!(tick(0.25), "0.25");
+        assert_eq!(tick(1e6), "1e6");
+        assert_eq!(tick(1e-4), "1e-4");
+        assert_eq!(tick(0.0), "0");
+    }
 
     #[test]
     fn figures_are_svg_with_text() {

@@ -173,9 +173,17 @@ fn grid_study(
     summary: &mut Summary,
 ) -> Result<(), Error> {
     let id = &f.experiment.id;
-    let (single_name, dec_name) = match r.decomposed.first().map(|p| p.grids.len()) {
-        Some(d) => ("single".to_owned(), format!("{d}-way decomposition")),
-        None => ("single".to_owned(), "decomposition".to_owned()),
+    let single_name = format!("single {}", f.experiment_basis_label());
+    let dec_name = match r.decomposed.first() {
+        Some(p) => format!(
+            "{} decomposition",
+            p.grids
+                .iter()
+                .map(|g| g.dof().to_string())
+                .collect::<Vec<_>>()
+                .join("+")
+        ),
+        None => "decomposition".to_owned(),
     };
     let series = [
         series_of(&single_name, &r.single, false),
@@ -247,6 +255,14 @@ fn grid_study(
         }
         let _ = writeln!(md, "\n### The hypothesis check on all our single grids\n");
         let _ = writeln!(md, "```text\n{}```\n", hypothesis_table(chk));
+    }
+    if id == "E2" {
+        let _ = writeln!(
+            md,
+            "The paper reports that the recursive 4+4+4 decomposition reaches the single map's \
+             precision at 10⁶ samples with about 110 samples; an independent re-implementation \
+             found about 300. Ours is below.\n"
+        );
     }
     if let Some(b) = &r.best_match {
         let line = format!(
@@ -326,10 +342,15 @@ fn online(
         r.intact_decomposed.samples,
         mm(r.intact_decomposed.stats.mean_mm)
     );
-    let picks: Vec<usize> = [0usize, 100, 250, 500, 1000, 1500]
+    let mut picks: Vec<usize> = [0usize, 100, 250, 500, 1000, 1500]
         .iter()
         .filter_map(|n| r.checkpoints.iter().position(|c| c == n))
         .collect();
+    if let Some(last) = r.checkpoints.len().checked_sub(1)
+        && !picks.contains(&last)
+    {
+        picks.push(last);
+    }
     let _ = write!(md, "| method | rates | chosen |");
     for &i in &picks {
         let _ = write!(md, " {} samples |", r.checkpoints[i]);
@@ -549,9 +570,11 @@ far-off configurations.\n\
 - **Mixed grids.** The paper does not say which joints of a mixed grid (e.g. 5⁵·4³) get the extra \
 nodes. We give them to the joints nearest the base (where they help most), in the single map and \
 in each block.\n\
-- **Sample counts.** We count every movement, reference movements included, so a decomposition \
-with block grids of even size reports one movement more than the sum of its grids when the \
-reference `ζ̂` is not a node.\n\
+- **Sample counts.** We count every movement, reference movements included, and a movement \
+repeated bit for bit is observed once. With the reference at the middle of the limits, a \
+decomposition `q⁴+q⁴` costs `2q⁴ − 1` movements for odd `q` (the middle node is block 1's node, \
+block 2's reference and block 2's node at once) and `2q⁴ + 1` for even `q` (one extra reference \
+movement); the paper counts `2q⁴`.\n\
 - **Matched `nd`.** The paper reads `nd` off its curves; we interpolate ours in log–log \
 coordinates between the two measured decomposition points enclosing the single map's precision, \
 on the curve's lower envelope.\n\
