@@ -17,6 +17,16 @@ pub enum PsomError {
         /// The axis index.
         axis: usize,
     },
+    /// An axis with more nodes than [`crate::MAX_NODES_PER_AXIS`].
+    #[error("axis {axis} has {nodes} nodes; at most {max} per axis are supported")]
+    TooManyNodes {
+        /// The axis index.
+        axis: usize,
+        /// Node count given.
+        nodes: usize,
+        /// The limit.
+        max: usize,
+    },
     /// An axis range that is not finite or has `lo >= hi`.
     #[error("axis {axis} has range [{lo}, {hi}]; need finite lo < hi")]
     BadRange {

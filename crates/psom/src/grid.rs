@@ -23,6 +23,10 @@ pub enum AxisKind {
     Trigonometric,
 }
 
+/// Largest node count allowed on one axis (a 1-D interpolant of higher degree is numerically
+/// meaningless, and the check keeps malformed files from allocating absurd amounts).
+pub const MAX_NODES_PER_AXIS: usize = 4096;
+
 /// One grid dimension: `nodes` nodes over `[lo, hi]`, placed according to `kind`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Axis {
@@ -70,6 +74,13 @@ impl Axis {
     fn validate(&self, axis: usize) -> Result<(), PsomError> {
         if self.nodes == 0 {
             return Err(PsomError::ZeroNodes { axis });
+        }
+        if self.nodes > MAX_NODES_PER_AXIS {
+            return Err(PsomError::TooManyNodes {
+                axis,
+                nodes: self.nodes,
+                max: MAX_NODES_PER_AXIS,
+            });
         }
         if !(self.lo.is_finite() && self.hi.is_finite() && self.lo < self.hi) {
             return Err(PsomError::BadRange {

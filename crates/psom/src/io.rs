@@ -12,7 +12,8 @@ const MAGIC: &[u8; 8] = b"KDPSOM\0\0";
 const VERSION: u32 = 1;
 
 impl Psom {
-    /// Serialise to JSON (weights are finite, so this round-trips exactly).
+    /// Serialise to JSON. Weights are finite and serde_json is built with `float_roundtrip`, so
+    /// saving and loading reproduces every bit.
     pub fn to_json(&self) -> Result<String, PsomError> {
         Ok(serde_json::to_string(self)?)
     }
@@ -86,6 +87,17 @@ impl Psom {
                 nodes,
                 kind,
             });
+        }
+        // Refuse sizes the data cannot hold before building anything.
+        let room = (bytes.len() - r.pos) / 8;
+        let mut nodes: usize = 1;
+        for ax in &axes {
+            nodes = nodes.saturating_mul(ax.nodes);
+        }
+        if nodes.saturating_mul(outputs) > room {
+            return Err(PsomError::Binary(format!(
+                "header claims {nodes} nodes × {outputs} outputs but only {room} weights follow"
+            )));
         }
         let grid = Grid::new(axes)?;
         let count = r.usize("weight count")?;

@@ -56,5 +56,5 @@ mod psom;
 pub use batch::BatchWorkspace;
 pub use best_match::{BestMatch, BestMatchOptions, BestMatchQuery, Component, SearchBounds};
 pub use error::PsomError;
-pub use grid::{Axis, AxisKind, Grid};
+pub use grid::{Axis, AxisKind, Grid, MAX_NODES_PER_AXIS};
 pub use psom::{Psom, Workspace};
