@@ -6,8 +6,8 @@ mod core_common;
 
 use core_common::*;
 use kinedec_core::{
-    Blocks, Decomposed, IkOptions, LearnOptions, OutputProjection, evaluate, learn, solve_ik,
-    uniform_configs,
+    Blocks, Decomposed, IkOptions, LearnOptions, Observer, OutputProjection, evaluate,
+    evaluate_robot, learn, learn_with, solve_ik, uniform_configs,
 };
 use kinedec_dh::{DhRobot, JointKind, SimulatedRobot, presets};
 use kinedec_learners::{AnyModel, PsomSpec};
@@ -308,4 +308,41 @@ fn models_save_and_load_as_one_validated_file() {
         let e = Decomposed::<AnyModel>::from_json(&bad).unwrap_err();
         assert!(e.to_string().contains(why), "{e}");
     }
+}
+
+#[test]
+fn evaluation_against_the_robot_and_a_shared_observer() {
+    let arm = presets::paper_arm(5).unwrap();
+    let mut robot = SimulatedRobot::new(arm.clone());
+    let blocks = Blocks::paper_rule(5, 2).unwrap();
+    let spec = [PsomSpec::equidistant(3)];
+    // Two runs through one observer: the second (same grid, same reference) moves nothing.
+    let (first, second) = {
+        let mut obs = Observer::new(&mut robot);
+        let a = learn_with(
+            &mut obs,
+            &spec,
+            &LearnOptions::new(blocks.clone()),
+            &mut rng(0),
+        );
+        let b = learn_with(
+            &mut obs,
+            &spec,
+            &LearnOptions::new(blocks.clone()),
+            &mut rng(0),
+        );
+        (a.unwrap(), b.unwrap())
+    };
+    assert_eq!(first.samples(), 27 + 9 - 1);
+    assert_eq!(second.samples(), first.samples());
+    assert_eq!(robot.movements(), first.samples());
+    let tests = uniform_configs(&arm.limits(), 100, &mut rng(3)).unwrap();
+    let by_robot = evaluate_robot(&first, &mut robot, &tests).unwrap();
+    let by_fn = evaluate(&first, |q| Ok(arm.fk(q).map_err(RobotError::from)?), &tests).unwrap();
+    assert_eq!(by_robot, by_fn);
+    assert_eq!(robot.movements(), first.samples() + 100);
+    let report = by_fn.report();
+    assert_eq!(report.count, 100);
+    assert!((report.position_mean_mm - by_fn.position_mean * 1e3).abs() < 1e-12);
+    assert!(report.position_q95_mm <= report.position_max_mm);
 }

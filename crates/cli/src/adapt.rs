@@ -93,7 +93,11 @@ pub fn run(args: AdaptArgs) -> Result<()> {
             .collect::<Result<Vec<_>>>()?;
         options = options.only(zero_based);
     }
-    let tests = uniform_configs(model.ranges(), args.test, &mut seeded_rng(args.seed ^ 1))?;
+    let tests = uniform_configs(
+        model.ranges(),
+        args.test,
+        &mut seeded_rng(args.seed.wrapping_add(1)),
+    )?;
     let truth = |q: &[f64]| Ok(robot.fk(q).map_err(RobotError::from)?);
     let before = evaluate(&model, truth, &tests)?;
     let every = if args.curve == 0 {
