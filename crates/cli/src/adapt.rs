@@ -100,11 +100,10 @@ pub fn run(args: AdaptArgs) -> Result<()> {
     )?;
     let truth = |q: &[f64]| Ok(robot.fk(q).map_err(RobotError::from)?);
     let before = evaluate(&model, truth, &tests)?;
-    let every = if args.curve == 0 {
-        usize::MAX
-    } else {
-        (args.samples / args.curve).max(1)
-    };
+    let every = args
+        .samples
+        .checked_div(args.curve)
+        .map_or(usize::MAX, |e| e.max(1));
     let mut curve = Vec::new();
     let mut sim = SimulatedRobot::new(robot.clone());
     let report = adapt(

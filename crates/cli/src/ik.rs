@@ -1,6 +1,6 @@
 //! `kinedec ik`: inverse kinematics on a saved model, optionally scored on the true robot.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -61,7 +61,7 @@ pub struct IkArgs {
     seed: u64,
 }
 
-fn read_targets(path: &PathBuf) -> Result<Vec<Se3>> {
+fn read_targets(path: &Path) -> Result<Vec<Se3>> {
     let (source, text) = io::read_input(Some(path))?;
     let value = io::parse_json(&text, &source)?;
     let single = matches!(&value, Value::Array(rows)
