@@ -7,6 +7,7 @@
 //! results are bit-identical whatever the number of threads.
 
 use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
@@ -90,7 +91,17 @@ pub(crate) fn weighted_log_prob(gmm: &Gmm, s: &Samples, out: &mut [f64]) {
                 CovarianceType::Full => {
                     let pm = MatRef::from_column_major_slice(p, d, d);
                     let mut y = MatMut::from_column_major_slice_mut(scratch, n, d);
-                    matmul(y.as_mut(), Accum::Replace, x, pm, 1.0, Par::Seq);
+                    triangular::matmul(
+                        y.as_mut(),
+                        BlockStructure::Rectangular,
+                        Accum::Replace,
+                        x,
+                        BlockStructure::Rectangular,
+                        pm,
+                        BlockStructure::TriangularUpper,
+                        1.0,
+                        Par::Seq,
+                    );
                     for j in 0..d {
                         // c_j = (µᵀ P)_j; P is upper triangular.
                         let cj: f64 = (0..=j).map(|a| mean[a] * p[j * d + a]).sum();
@@ -289,18 +300,23 @@ pub(crate) fn m_step(
                             }
                         }
                         let dm = MatRef::from_column_major_slice(scratch, n, d);
+                        // Only the lower triangle of the symmetric DᵀD is computed.
                         let mut sm = faer::Mat::<f64>::zeros(d, d);
-                        matmul(
+                        triangular::matmul(
                             sm.as_mut(),
+                            BlockStructure::TriangularLower,
                             Accum::Replace,
                             dm.transpose(),
+                            BlockStructure::Rectangular,
                             dm,
+                            BlockStructure::Rectangular,
                             1.0 / nk,
                             Par::Seq,
                         );
                         for a in 0..d {
-                            for b in 0..d {
-                                cov[a * d + b] = 0.5 * (sm[(a, b)] + sm[(b, a)]);
+                            for b in 0..=a {
+                                cov[a * d + b] = sm[(a, b)];
+                                cov[b * d + a] = sm[(a, b)];
                             }
                             cov[a * d + a] += cfg.reg_covar;
                         }
