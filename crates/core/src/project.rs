@@ -120,47 +120,14 @@ pub(crate) fn projection_derivative(
     }
 }
 
-/// The skew part `vee((W − Wᵀ)/2)`.
+/// The skew part `vee((W − Wᵀ)/2)` (kinedec-lie's `so3::vee`).
 pub(crate) fn vee(w: &Matrix3<f64>) -> Vector3<f64> {
-    Vector3::new(
-        0.5 * (w[(2, 1)] - w[(1, 2)]),
-        0.5 * (w[(0, 2)] - w[(2, 0)]),
-        0.5 * (w[(1, 0)] - w[(0, 1)]),
-    )
+    kinedec_lie::so3::vee(w)
 }
 
-/// The rotation vector `log(R)` of a rotation matrix (angle · axis), stable near 0 and π.
+/// The rotation vector `log(R)` (kinedec-lie's `so3::log`).
 pub(crate) fn so3_log(r: &Matrix3<f64>) -> Vector3<f64> {
-    let axis2 = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    );
-    let sin2 = axis2.norm();
-    let cos2 = r.trace() - 1.0;
-    let angle = sin2.atan2(cos2);
-    if sin2 > 1e-6 {
-        return axis2 * (angle / sin2);
-    }
-    if cos2 > 0.0 {
-        // Near identity: θ/(2 sin θ) → 1/2.
-        return axis2 * 0.5;
-    }
-    // Near π: R ≈ 2 a aᵀ − I; take the largest diagonal for the axis.
-    let b = (r + Matrix3::identity()) * 0.5;
-    let i = (0..3)
-        .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
-        .unwrap_or(0);
-    let mut a: Vector3<f64> = b.column(i).into_owned();
-    let n = a.norm();
-    if n > 0.0 {
-        a /= n;
-    }
-    // Fix the sign with the (small) antisymmetric part when present.
-    if a.dot(&axis2) < 0.0 {
-        a = -a;
-    }
-    a * angle
+    kinedec_lie::so3::log(r)
 }
 
 #[cfg(test)]
