@@ -439,8 +439,8 @@ impl Plan {
             experiments: vec![
                 e1(&e1_single, &mixed_pairs(1, 6, 1), 500, 5),
                 e2(&e2_single, &mixed_pairs(1, 4, 2), 300),
-                online("E3", TOOL, 600, 3, 200),
-                online("E4", ENCODERS, 600, 3, 200),
+                online("E3", TOOL, 900, 5, 200),
+                online("E4", ENCODERS, 900, 5, 200),
                 Experiment {
                     id: "E5".into(),
                     title: E5_TITLE.into(),
@@ -462,7 +462,7 @@ impl Plan {
                     }),
                 },
                 trig(300),
-                chebyshev(&["3^8", "4^8"], &[(3, 0), (4, 0)], 300),
+                chebyshev(&["3^8", "4^8"], &[(3, 0), (4, 0), (5, 0)], 300),
             ],
         }
     }

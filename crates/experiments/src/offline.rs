@@ -139,13 +139,15 @@ pub fn run<S: SpecMaker>(
         })
         .collect();
     let d = study.decomposed.first().map_or(2, Vec::len) as f64;
-    let hypothesis = study.hypothesis.as_ref().map(|h| {
-        let singles: Vec<(String, f64, f64)> = single
-            .iter()
-            .map(|p| (p.label.clone(), p.samples as f64, p.stats.mean_mm))
-            .collect();
-        hypothesis::check(&singles, &curve, d, h.min_ns, h.band, h.min_rows)
-    });
+    let singles: Vec<(String, f64, f64)> = single
+        .iter()
+        .map(|p| (p.label.clone(), p.samples as f64, p.stats.mean_mm))
+        .collect();
+    let hypothesis = study
+        .hypothesis
+        .as_ref()
+        .map(|h| hypothesis::check(&singles, &curve, d, h.min_ns, h.band, h.min_rows));
+    let matched = hypothesis::check(&singles, &curve, d, f64::INFINITY, [d, d], 1).rows;
     let best_match = single
         .iter()
         .min_by(|a, b| a.stats.mean_mm.total_cmp(&b.stats.mean_mm))
@@ -162,5 +164,6 @@ pub fn run<S: SpecMaker>(
         decomposed,
         hypothesis,
         best_match,
+        matched,
     })
 }

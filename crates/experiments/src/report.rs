@@ -275,6 +275,33 @@ fn grid_study(
         let _ = writeln!(md, "**Matched best precision:** {line}.\n");
         summary.experiments.entry(id.clone()).or_insert(line);
     }
+    if r.hypothesis.is_none() && !r.matched.is_empty() {
+        let d = r.decomposed.first().map_or(2, |p| p.grids.len());
+        let _ = writeln!(
+            md,
+            "### Samples at matched precision\n\nFor each single grid, the decomposition's samples \
+             `nd` at the same mean error (log–log interpolation) and `ln ns / ln(nd/{d})`, which \
+             is {d} when a {d}-way decomposition needs `{d}·ns^(1/{d})` samples.\n"
+        );
+        let _ = writeln!(
+            md,
+            "| grid | ns | precision mm | nd | ln ns / ln(nd/{d}) | note |"
+        );
+        let _ = writeln!(md, "|---|---:|---:|---:|---:|---|");
+        for row in &r.matched {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} |",
+                row.grid,
+                row.ns,
+                mm(row.precision_mm),
+                opt(row.nd, 0),
+                opt(row.ratio, 2),
+                row.note.as_deref().unwrap_or("")
+            );
+        }
+        md.push('\n');
+    }
     let _ = writeln!(md, "### Single {}\n", f.experiment_basis_label());
     point_rows(md, &r.single);
     let _ = writeln!(md, "### Decomposition\n");

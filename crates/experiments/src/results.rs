@@ -75,6 +75,9 @@ pub struct GridStudyResult {
     pub hypothesis: Option<HypothesisCheck>,
     /// The decomposition's samples at the single learner's best precision.
     pub best_match: Option<BestMatch>,
+    /// For every single grid, the decomposition's interpolated samples at its precision and
+    /// `ln ns / ln(nd/d)` for the study's `d` blocks (the hypothesis rows, for any `d`).
+    pub matched: Vec<crate::hypothesis::HypothesisRow>,
 }
 
 /// One learning curve: mean ± std over the runs at each checkpoint.
