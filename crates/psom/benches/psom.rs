@@ -40,40 +40,55 @@ fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-fn faer_rate(m: usize, k: usize, n: usize) -> f64 {
-    let a = Mat::<f64>::from_fn(m, k, |i, j| ((i * 7 + j * 3) % 11) as f64 * 0.1);
-    let b = Mat::<f64>::from_fn(k, n, |i, j| ((i * 5 + j) % 13) as f64 * 0.1);
-    let mut c = Mat::<f64>::zeros(m, n);
-    let t = best_of(5, || {
-        matmul(
-            c.as_mut(),
-            Accum::Replace,
-            a.as_ref(),
-            b.as_ref(),
-            1.0,
-            Par::rayon(0),
-        );
-        black_box(&c);
-    });
-    (m * k * n) as f64 / t
-}
-
 fn report() {
     let (q, dims, nq) = (5, 8, 1000);
     let psom = big_map(q, dims);
     let pts = points(nq, dims);
     let mut out = vec![0.0; nq * 12];
     let mut ws = BatchWorkspace::new();
-    let t = best_of(5, || {
-        psom.eval_batch_with(&mut ws, &pts, &mut out).expect("eval")
-    });
-    let fma = (psom.weights().len() * nq) as f64;
-    let rate = fma / t;
     let k = psom.batch_split();
     let a: usize = psom.grid().shape()[..k].iter().product();
     let r = psom.weights().len() / a;
-    let same = faer_rate(r, a, nq);
-    let square = faer_rate(1536, 1536, 1536);
+    // faer on the same GEMM shape (R × A times A × 1000) and on a square product, measured
+    // interleaved with our evaluation so that both see the same machine load.
+    let fa = Mat::<f64>::from_fn(r, a, |i, j| ((i * 7 + j * 3) % 11) as f64 * 0.1);
+    let fb = Mat::<f64>::from_fn(a, nq, |i, j| ((i * 5 + j) % 13) as f64 * 0.1);
+    let mut fc = Mat::<f64>::zeros(r, nq);
+    let sq = 1536;
+    let sa = Mat::<f64>::from_fn(sq, sq, |i, j| ((i * 7 + j * 3) % 11) as f64 * 0.1);
+    let mut sc = Mat::<f64>::zeros(sq, sq);
+    let (mut t, mut t_same, mut t_sq) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    for _ in 0..7 {
+        t = t.min(best_of(1, || {
+            psom.eval_batch_with(&mut ws, &pts, &mut out).expect("eval")
+        }));
+        t_same = t_same.min(best_of(1, || {
+            matmul(
+                fc.as_mut(),
+                Accum::Replace,
+                fa.as_ref(),
+                fb.as_ref(),
+                1.0,
+                Par::rayon(0),
+            );
+            black_box(&fc);
+        }));
+        t_sq = t_sq.min(best_of(1, || {
+            matmul(
+                sc.as_mut(),
+                Accum::Replace,
+                sa.as_ref(),
+                sa.as_ref(),
+                1.0,
+                Par::rayon(0),
+            );
+            black_box(&sc);
+        }));
+    }
+    let fma = (psom.weights().len() * nq) as f64;
+    let rate = fma / t;
+    let same = fma / t_same;
+    let square = (sq * sq * sq) as f64 / t_sq;
     let faer_best = same.max(square);
     println!(
         "eval_batch 5^8 x 12 at {nq} points: {:.4} s, {:.2} GFMA/s (split k = {k}: {a} x {r})",
@@ -81,12 +96,12 @@ fn report() {
         rate * 1e-9
     );
     println!(
-        "faer matmul: same shape {:.2} GFMA/s, square 1536^3 {:.2} GFMA/s; ratio eval/faer = {:.2}",
+        "faer matmul: same shape {:.2} GFMA/s, square {sq}^3 {:.2} GFMA/s; ratio eval/faer = {:.2}",
         same * 1e-9,
         square * 1e-9,
         rate / faer_best
     );
-    for kk in 3..=7 {
+    for kk in 4..=6 {
         ws.set_split(Some(kk));
         let t = best_of(3, || {
             psom.eval_batch_with(&mut ws, &pts, &mut out).expect("eval")
@@ -94,6 +109,14 @@ fn report() {
         println!("  split k = {kk}: {:.4} s", t);
     }
     ws.set_split(None);
+    for c in [128, 512, 1000] {
+        ws.set_chunk(Some(c));
+        let t = best_of(3, || {
+            psom.eval_batch_with(&mut ws, &pts, &mut out).expect("eval")
+        });
+        println!("  chunk {c}: {:.4} s", t);
+    }
+    ws.set_chunk(None);
     let mut sws = Workspace::new();
     let (mut v, mut j, mut h) = (
         vec![0.0; 12],

@@ -37,7 +37,8 @@ impl BatchWorkspace {
         self.split = k;
     }
 
-    /// Force the number of queries per GEMM (at least 1); `None` chooses automatically.
+    /// Force the number of queries per GEMM (at least 1); `None` chooses automatically (as many
+    /// as fit in about 32 MB of scratch, at most 1024).
     pub fn set_chunk(&mut self, c: Option<usize>) {
         self.chunk = c;
     }
@@ -73,6 +74,39 @@ impl Psom {
         self.eval_batch_with(&mut BatchWorkspace::new(), points, out)
     }
 
+    /// Values and Jacobians at `n` points (`points`: `n × dims`; `values_out`: `n × outputs`;
+    /// `jac_out`: `n × outputs × dims`, each point's block as in [`Psom::jacobian`]). Runs the
+    /// single-point forward-mode contraction per point in parallel (each streams all weights
+    /// once, so for large maps prefer few points or [`Psom::eval_batch`] for values).
+    pub fn jacobian_batch(
+        &self,
+        points: &[f64],
+        values_out: &mut [f64],
+        jac_out: &mut [f64],
+    ) -> Result<(), PsomError> {
+        let n = self.dims();
+        let m = self.outputs;
+        if !points.len().is_multiple_of(n) {
+            return Err(PsomError::LengthMismatch {
+                what: "points (must be a multiple of dims)",
+                expected: (points.len() / n + 1) * n,
+                got: points.len(),
+            });
+        }
+        let nq = points.len() / n;
+        check_len("values_out", values_out, nq * m)?;
+        check_len("jac_out", jac_out, nq * m * n)?;
+        check_finite("points", points)?;
+        points
+            .par_chunks(n)
+            .zip(values_out.par_chunks_mut(m))
+            .zip(jac_out.par_chunks_mut(m * n))
+            .for_each_init(crate::Workspace::new, |ws, ((p, v), j)| {
+                self.run(ws, p, crate::contract::Order::Jacobian, v, j, &mut []);
+            });
+        Ok(())
+    }
+
     /// [`Psom::eval_batch`] with reusable scratch and tuning.
     pub fn eval_batch_with(
         &self,
@@ -101,7 +135,7 @@ impl Psom {
         let r = self.weights.len() / a;
         let chunk = ws
             .chunk
-            .unwrap_or_else(|| ((1usize << 20) / (a + r)).clamp(16, 512))
+            .unwrap_or_else(|| ((1usize << 22) / (a + r)).clamp(16, 1024))
             .clamp(1, nq);
         if ws.basis_rows.len() < chunk * a {
             ws.basis_rows.resize(chunk * a, 0.0);

@@ -302,3 +302,22 @@ fn chebyshev_beats_equidistant_on_runge() {
     assert!(max_runge_error(AxisKind::Equidistant, 17) > 1.0);
     assert!(max_runge_error(AxisKind::Chebyshev, 17) < 0.05);
 }
+
+#[test]
+fn jacobian_batch_equals_single_point_jacobians() {
+    let psom = random_map(mixed_grid(), 3);
+    let mut r = rng();
+    let pts: Vec<f64> = (0..9)
+        .flat_map(|_| random_point(psom.grid(), &mut r, 0.1))
+        .collect();
+    let (mut v, mut j) = (vec![0.0; 27], vec![0.0; 108]);
+    psom.jacobian_batch(&pts, &mut v, &mut j).expect("batch");
+    for i in 0..9 {
+        let (mut v1, mut j1) = (vec![0.0; 3], vec![0.0; 12]);
+        psom.jacobian(&pts[i * 4..i * 4 + 4], &mut v1, &mut j1)
+            .expect("jac");
+        assert_eq!(&v[i * 3..i * 3 + 3], &v1[..]);
+        assert_eq!(&j[i * 12..i * 12 + 12], &j1[..]);
+    }
+    assert!(psom.jacobian_batch(&pts, &mut v, &mut j[..5]).is_err());
+}
