@@ -4,6 +4,30 @@ use kinedec_gmm::{CovarianceType, GmmParams, SelectionCriterion, select_componen
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+#[path = "../../crates/gmm/benches/common/mod.rs"]
+mod bench_arm;
+
+#[test]
+fn the_gmm_benchmark_arm_matches_kinedec_dh() {
+    let arm = kinedec_dh::presets::paper_gmm_arm(8).expect("preset");
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    for _ in 0..50 {
+        let q: Vec<f64> = (0..8)
+            .map(|_| rng.random_range(-bench_arm::JOINT_LIMIT..=bench_arm::JOINT_LIMIT))
+            .collect();
+        let want = arm.fk(&q).expect("fk").to_vec12();
+        let got = bench_arm::fk12(&q);
+        for i in 0..12 {
+            assert!(
+                (got[i] - want[i]).abs() < 1e-12,
+                "entry {i}: {} vs {}",
+                got[i],
+                want[i]
+            );
+        }
+    }
+}
+
 /// `n` random samples (8 joints uniform in the limits, then the 12 pose entries).
 fn samples(n: usize, seed: u64) -> Vec<f64> {
     let arm = kinedec_dh::presets::paper_gmm_arm(8).expect("preset");

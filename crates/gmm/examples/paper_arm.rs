@@ -22,7 +22,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some("em") => em_once(),
         Some("grid") => grid_vs_random(),
         _ => {
-            eprintln!("usage: paper_arm export DIR | paper_arm em | paper_arm grid | paper_arm gmr K...");
+            eprintln!(
+                "usage: paper_arm export DIR | paper_arm em | paper_arm grid | paper_arm gmr K..."
+            );
             std::process::exit(2);
         }
     }
@@ -134,10 +136,11 @@ fn grid_vs_random() -> Result<(), Box<dyn std::error::Error>> {
     let test = common::random_samples(1000, &mut Xoshiro256PlusPlus::seed_from_u64(99));
     for k in [16usize, 64] {
         for (name, train) in [("grid 4^4*2^4", &grid), ("random", &random)] {
-            let (gmm, _) = GmmParams::new(k)
-                .max_iter(300)
-                .tol(1e-4)
-                .fit(train, d, &mut Xoshiro256PlusPlus::seed_from_u64(1))?;
+            let (gmm, _) = GmmParams::new(k).max_iter(300).tol(1e-4).fit(
+                train,
+                d,
+                &mut Xoshiro256PlusPlus::seed_from_u64(1),
+            )?;
             let (m, s, q) = common::position_errors(&gmm, &test);
             println!(
                 "K={k:3} {name:>13}: mean {:.2} mm, std {:.2} mm, q95 {:.2} mm",

@@ -34,10 +34,12 @@
 //! # Data arrangement
 //!
 //! On the paper's 8-joint arm, grid-arranged training data with only two nodes per joint
-//! starve components: every joint takes just two values, so a component's joint-space
-//! covariance collapses to `reg_covar` along those axes and regression between the grid
-//! planes is poor. Uniformly random joint samples cover the input space and give markedly
-//! better GMR for the same sample count; use them whenever the experiment allows.
+//! starve components: every such joint takes just its two end values, so a component's
+//! covariance along it collapses to `reg_covar` and nothing is learned between the grid
+//! planes. Measured (docs/BENCHMARKS.md): 4096 samples on a `4⁴·2⁴` grid give 123–199 mm mean
+//! GMR position error, 4096 uniformly random samples 10.7 mm (K = 64). Use random data
+//! whenever the experiment allows; the number of components that generalises best grows with
+//! the number of samples ([`select_components`], [`candidate_counts`]).
 //!
 //! # Example
 //!
