@@ -3,6 +3,7 @@
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
+use crate::em::exp_or_zero;
 use crate::linalg::{LN_2PI, check_finite, cholesky_lower};
 use crate::{Gmm, GmmError};
 
@@ -200,8 +201,10 @@ impl Conditional {
         check_finite(x, x.len(), "x")
     }
 
-    /// Core evaluation; `x` already checked.
-    fn eval(&self, x: &[f64]) -> Eval {
+    /// Core evaluation; `x` already checked. With `all_means = false` the component means
+    /// `mₖ` of components whose weight underflowed to exactly 0 (relative weight below
+    /// `e⁻⁵⁰⁰`) are left at 0: they contribute nothing to any sum.
+    fn eval(&self, x: &[f64], all_means: bool) -> Eval {
         let (dx, dy, k) = (self.input_dim(), self.output_dim(), self.k);
         let mut diff = vec![0.0; k * dx];
         let mut logp = vec![0.0; k];
@@ -225,13 +228,16 @@ impl Conditional {
             // Astronomically far from every component: no preference.
             vec![1.0 / k as f64; k]
         } else {
-            logp.iter().map(|&l| (l - max).exp()).collect()
+            logp.iter().map(|&l| exp_or_zero(l - max)).collect()
         };
         let s: f64 = h.iter().sum();
         h.iter_mut().for_each(|v| *v /= s);
         let mut m = vec![0.0; k * dy];
         let mut mean = vec![0.0; dy];
         for c in 0..k {
+            if !all_means && h[c] == 0.0 {
+                continue;
+            }
             let a = &self.regression[c * dy * dx..(c + 1) * dy * dx];
             let dc = &diff[c * dx..(c + 1) * dx];
             for r in 0..dy {
@@ -251,7 +257,7 @@ impl Conditional {
     /// The GMR prediction `ŷ(x)` (length `dy`).
     pub fn predict(&self, x: &[f64]) -> Result<Vec<f64>, GmmError> {
         self.check(x)?;
-        Ok(self.eval(x).mean)
+        Ok(self.eval(x, false).mean)
     }
 
     /// Predictions for many inputs (`n × dx` row-major in, `n × dy` row-major out), in
@@ -268,7 +274,7 @@ impl Conditional {
         let mut out = vec![0.0; xs.len() / dx * dy];
         out.par_chunks_mut(dy)
             .zip(xs.par_chunks(dx))
-            .for_each(|(o, x)| o.copy_from_slice(&self.eval(x).mean));
+            .for_each(|(o, x)| o.copy_from_slice(&self.eval(x, false).mean));
         Ok(out)
     }
 
@@ -277,10 +283,13 @@ impl Conditional {
     pub fn predict_with_cov(&self, x: &[f64]) -> Result<(Vec<f64>, Vec<f64>), GmmError> {
         self.check(x)?;
         let dy = self.output_dim();
-        let e = self.eval(x);
+        let e = self.eval(x, false);
         let mut cov = vec![0.0; dy * dy];
         for c in 0..self.k {
             let h = e.h[c];
+            if h == 0.0 {
+                continue;
+            }
             let cc = &self.cond_cov[c * dy * dy..(c + 1) * dy * dy];
             let mc = &e.m[c * dy..(c + 1) * dy];
             for r in 0..dy {
@@ -303,10 +312,13 @@ impl Conditional {
     pub fn predict_with_jacobian(&self, x: &[f64]) -> Result<(Vec<f64>, Vec<f64>), GmmError> {
         self.check(x)?;
         let (dx, dy, k) = (self.input_dim(), self.output_dim(), self.k);
-        let e = self.eval(x);
+        let e = self.eval(x, false);
         let mut g = vec![0.0; k * dx];
         let mut gbar = vec![0.0; dx];
         for c in 0..k {
+            if e.h[c] == 0.0 {
+                continue;
+            }
             let p = &self.prec_x[c * dx * dx..(c + 1) * dx * dx];
             let dc = &e.diff[c * dx..(c + 1) * dx];
             for a in 0..dx {
@@ -322,6 +334,9 @@ impl Conditional {
         let mut jac = vec![0.0; dy * dx];
         for c in 0..k {
             let h = e.h[c];
+            if h == 0.0 {
+                continue;
+            }
             let a = &self.regression[c * dy * dx..(c + 1) * dy * dx];
             for r in 0..dy {
                 let dm = e.m[c * dy + r] - e.mean[r];
@@ -336,7 +351,7 @@ impl Conditional {
     /// The conditional mixture at `x`.
     pub fn mixture_at(&self, x: &[f64]) -> Result<ConditionalMixture, GmmError> {
         self.check(x)?;
-        let e = self.eval(x);
+        let e = self.eval(x, true);
         Ok(ConditionalMixture {
             weights: e.h,
             means: e.m,
