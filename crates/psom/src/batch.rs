@@ -70,6 +70,17 @@ impl Psom {
 
     /// Evaluate at `n` points: `points` is `n × dims` row-major, `out` is `n × outputs`
     /// row-major. Much faster per point than [`Psom::eval`] for large maps.
+    ///
+    /// ```
+    /// use kinedec_psom::{Axis, Grid, Psom};
+    /// let grid = Grid::uniform(3, Axis::equidistant(-1.0, 1.0, 3))?;
+    /// let psom = Psom::from_fn(grid, 1, |s, o| o[0] = s[0] * s[1] + s[2])?;
+    /// let pts = [0.1, 0.2, 0.3, -0.5, 0.5, 0.0];
+    /// let mut out = [0.0; 2];
+    /// psom.eval_batch(&pts, &mut out)?;
+    /// assert!((out[0] - 0.32).abs() < 1e-14 && (out[1] + 0.25).abs() < 1e-14);
+    /// # Ok::<(), kinedec_psom::PsomError>(())
+    /// ```
     pub fn eval_batch(&self, points: &[f64], out: &mut [f64]) -> Result<(), PsomError> {
         self.eval_batch_with(&mut BatchWorkspace::new(), points, out)
     }

@@ -23,7 +23,20 @@ impl Psom {
         Ok(serde_json::from_str(text)?)
     }
 
-    /// The compact binary form (see the module docs of `io`): 8 bytes per weight plus a header.
+    /// The compact binary form: 8 bytes per weight plus a header (layout: magic
+    /// `b"KDPSOM\0\0"`, `u32` version 1, `u32` dims, `u64` outputs, per axis `u8` kind
+    /// (0 equidistant, 1 Chebyshev, 2 trigonometric), `u64` nodes, `f64` lo, `f64` hi, then
+    /// `u64` weight count and the `f64` weights; all little-endian).
+    ///
+    /// ```
+    /// use kinedec_psom::{Axis, Grid, Psom};
+    /// let grid = Grid::new(vec![Axis::chebyshev(0.0, 1.0, 5)])?;
+    /// let psom = Psom::from_fn(grid, 2, |s, o| o.copy_from_slice(&[s[0], -s[0]]))?;
+    /// let back = Psom::from_bytes(&psom.to_bytes())?;
+    /// assert_eq!(back, psom);
+    /// assert_eq!(Psom::from_json(&psom.to_json()?)?, psom);
+    /// # Ok::<(), kinedec_psom::PsomError>(())
+    /// ```
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut b = Vec::with_capacity(40 + 25 * self.dims() + 8 * self.weights.len());
         b.extend_from_slice(MAGIC);

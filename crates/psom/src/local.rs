@@ -13,6 +13,16 @@ use crate::{AxisKind, Psom, PsomError, Workspace, basis};
 impl Psom {
     /// L-PSOM value at `s` using an `m`-per-axis window (SPEC §5); `m ≥ 1`, use an even `m` for
     /// a continuous map. With `m ≥ max q` this equals [`Psom::eval`].
+    ///
+    /// ```
+    /// use kinedec_psom::{Axis, Grid, Psom};
+    /// let grid = Grid::new(vec![Axis::equidistant(-1.0, 1.0, 9)])?;
+    /// let psom = Psom::from_fn(grid, 1, |s, o| o[0] = s[0].exp())?;
+    /// let mut out = [0.0];
+    /// psom.eval_local(&[0.1], 4, &mut out)?; // cubic through the 4 nearest nodes
+    /// assert!((out[0] - 0.1f64.exp()).abs() < 1e-4);
+    /// # Ok::<(), kinedec_psom::PsomError>(())
+    /// ```
     pub fn eval_local(&self, s: &[f64], m: usize, out: &mut [f64]) -> Result<(), PsomError> {
         self.eval_local_with(&mut Workspace::new(), s, m, out)
     }

@@ -11,6 +11,17 @@ impl Psom {
     /// Afterwards the output at `s` is `w(s) + ε·e`: `ε = 1` reproduces `target` exactly,
     /// `0 < ε < 2` shrinks the error at `s` (stable); other rates are rejected. Costs one pass over
     /// the weights.
+    ///
+    /// ```
+    /// use kinedec_psom::{Axis, Grid, Psom};
+    /// let grid = Grid::new(vec![Axis::equidistant(0.0, 1.0, 3); 2])?;
+    /// let mut psom = Psom::from_values(grid, 1, vec![0.0; 9])?;
+    /// psom.update_nlms(&[0.3, 0.8], &[2.0], 1.0)?;
+    /// let mut out = [0.0];
+    /// psom.eval(&[0.3, 0.8], &mut out)?;
+    /// assert!((out[0] - 2.0).abs() < 1e-12);
+    /// # Ok::<(), kinedec_psom::PsomError>(())
+    /// ```
     pub fn update_nlms(&mut self, s: &[f64], target: &[f64], rate: f64) -> Result<(), PsomError> {
         self.update_nlms_with(&mut Workspace::new(), s, target, rate)
     }

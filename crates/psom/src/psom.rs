@@ -12,6 +12,9 @@ use serde::{Deserialize, Serialize};
 /// Weights are node-major: node `a` (in the [`Grid`] node order, first dimension slowest) owns
 /// `weights[a·outputs..(a+1)·outputs]`.
 ///
+/// Serialised (serde/JSON) as `{"grid": {"axes": [{"lo", "hi", "nodes", "kind"}, …]},
+/// "outputs": m, "weights": [...]}`, validated on load like [`Psom::from_values`].
+///
 /// Points outside the grid's ranges are allowed: the map then *extrapolates* its polynomials
 /// (or trigonometric polynomials), which grows quickly away from the box — use the grid range
 /// for anything that must be trusted.
@@ -239,6 +242,16 @@ impl Psom {
     /// Value and Jacobian `∂w/∂s` at `s`: `value_out` has length `outputs`, `jac_out` is
     /// `outputs × dims` row-major (`jac_out[o·dims + j] = ∂w_o/∂s_j`). Correct on grid lines.
     /// Costs about 2× [`Psom::eval`] (the weights are streamed once with two bases).
+    ///
+    /// ```
+    /// use kinedec_psom::{Axis, Grid, Psom};
+    /// let grid = Grid::new(vec![Axis::equidistant(0.0, 1.0, 3), Axis::trigonometric(-1.0, 1.0, 3)])?;
+    /// let psom = Psom::from_fn(grid, 1, |s, o| o[0] = s[0] * s[0] * s[1].sin())?;
+    /// let (mut v, mut j) = ([0.0], [0.0; 2]);
+    /// psom.jacobian(&[0.5, 0.0], &mut v, &mut j)?; // exactly on a grid line of axis 1
+    /// assert!(j[0].abs() < 1e-14 && (j[1] - 0.25).abs() < 1e-14);
+    /// # Ok::<(), kinedec_psom::PsomError>(())
+    /// ```
     pub fn jacobian(
         &self,
         s: &[f64],
