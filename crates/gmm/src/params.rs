@@ -60,6 +60,11 @@ pub struct FitReport {
 
 impl FitReport {
     /// The report of the restart that was kept.
+    ///
+    /// # Panics
+    ///
+    /// If `best` is not an index into `restarts` — never for a report returned by
+    /// [`GmmParams::fit`]; only a hand-edited report can be inconsistent.
     pub fn best_restart(&self) -> &RestartReport {
         &self.restarts[self.best]
     }
