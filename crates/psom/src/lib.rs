@@ -21,7 +21,8 @@
 //! * Online learning: [`Psom::update_nlms`] (SPEC §5, normalised Widrow–Hoff) and
 //!   [`Psom::update_walter`].
 //! * Associative completion: [`Psom::best_match`] (Levenberg–Marquardt from the best node).
-//! * Local PSOM: [`Psom::eval_local`] on an `m`-per-axis window, cost independent of grid size.
+//! * Local PSOM: [`Psom::eval_local`] / [`LocalPsom`] on an `m`-per-axis window, cost
+//!   independent of the grid size.
 //! * Persistence: serde (JSON via [`Psom::to_json`]/[`Psom::from_json`]) and a compact
 //!   little-endian binary form ([`Psom::to_bytes`]/[`Psom::from_bytes`]), both validated.
 //!
@@ -57,4 +58,5 @@ pub use batch::BatchWorkspace;
 pub use best_match::{BestMatch, BestMatchOptions, BestMatchQuery, Component, SearchBounds};
 pub use error::PsomError;
 pub use grid::{Axis, AxisKind, Grid, MAX_NODES_PER_AXIS};
+pub use local::LocalPsom;
 pub use psom::{Psom, Workspace};

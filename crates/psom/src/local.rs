@@ -171,3 +171,72 @@ impl Psom {
         Ok(())
     }
 }
+
+/// A [`Psom`] bound to an L-PSOM window size: every evaluation uses the `window`-per-axis
+/// sub-grid around the point ([`Psom::eval_local`]).
+///
+/// ```
+/// use kinedec_psom::{Axis, Grid, LocalPsom, Psom};
+/// let grid = Grid::uniform(2, Axis::equidistant(0.0, 1.0, 20))?;
+/// let psom = Psom::from_fn(grid, 1, |s, o| o[0] = s[0] + s[1] * s[1])?;
+/// let local = LocalPsom::new(psom, 4)?;
+/// let mut out = [0.0];
+/// local.eval(&[0.31, 0.47], &mut out)?;
+/// assert!((out[0] - (0.31 + 0.47 * 0.47)).abs() < 1e-12);
+/// # Ok::<(), kinedec_psom::PsomError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocalPsom {
+    psom: Psom,
+    window: usize,
+}
+
+impl LocalPsom {
+    /// Wrap `psom` with window size `window ≥ 1` (even for continuity).
+    pub fn new(psom: Psom, window: usize) -> Result<Self, PsomError> {
+        if window == 0 {
+            return Err(PsomError::BadWindow { m: window });
+        }
+        Ok(Self { psom, window })
+    }
+
+    /// The wrapped map.
+    pub fn psom(&self) -> &Psom {
+        &self.psom
+    }
+
+    /// The window size per axis.
+    pub fn window(&self) -> usize {
+        self.window
+    }
+
+    /// Unwrap the map.
+    pub fn into_inner(self) -> Psom {
+        self.psom
+    }
+
+    /// Windowed value at `s`.
+    pub fn eval(&self, s: &[f64], out: &mut [f64]) -> Result<(), PsomError> {
+        self.psom.eval_local(s, self.window, out)
+    }
+
+    /// Windowed value at `s` with reusable scratch.
+    pub fn eval_with(
+        &self,
+        ws: &mut Workspace,
+        s: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), PsomError> {
+        self.psom.eval_local_with(ws, s, self.window, out)
+    }
+
+    /// Windowed value and Jacobian (`outputs × dims` row-major) at `s`.
+    pub fn jacobian(
+        &self,
+        s: &[f64],
+        value_out: &mut [f64],
+        jac_out: &mut [f64],
+    ) -> Result<(), PsomError> {
+        self.psom.jacobian_local(s, self.window, value_out, jac_out)
+    }
+}
