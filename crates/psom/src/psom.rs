@@ -78,9 +78,17 @@ pub struct Workspace {
 }
 
 impl Workspace {
-    /// An empty workspace; it grows on first use.
-    pub fn new() -> Self {
-        Self::default()
+    /// An empty workspace; it grows on first use (`const`, so it can seed a `thread_local!`).
+    pub const fn new() -> Self {
+        Self {
+            tables: Vec::new(),
+            offsets: Vec::new(),
+            shape: Vec::new(),
+            buf_a: Vec::new(),
+            buf_b: Vec::new(),
+            starts: Vec::new(),
+            gather: Vec::new(),
+        }
     }
 
     /// Fill the basis tables for point `s` on `grid` (derivative orders up to `order`).
