@@ -300,3 +300,53 @@ where
         claims,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{ExperimentKind, Plan};
+
+    fn curve(method: &str, mean_mm: Vec<f64>) -> OnlineCurve {
+        OnlineCurve {
+            method: method.into(),
+            rates: vec![0.5],
+            chosen: true,
+            std_mm: vec![0.0; mean_mm.len()],
+            mean_mm,
+        }
+    }
+
+    #[test]
+    fn claims_follow_the_curves() {
+        let plan = Plan::full(1);
+        let ExperimentKind::Online(study) = &plan.experiments[2].kind else {
+            panic!("E3 is online")
+        };
+        let checkpoints = [0, 500, 1000, 1500];
+        let good = [
+            curve("decomposition", vec![400.0, 40.0, 20.0, 12.0]),
+            curve("N1 only", vec![400.0, 280.0, 270.0, 260.0]),
+            curve("N2 only", vec![400.0, 10.0, 5.0, 2.0]),
+            curve("single", vec![400.0, 300.0, 240.0, 200.0]),
+        ];
+        let c = claims(study, &checkpoints, &good);
+        assert_eq!(c.len(), 3);
+        assert!(c.iter().all(|c| c.holds), "{c:?}");
+        // A single map as fast as the decomposition, and an N1 that learns the tool.
+        let bad = [
+            curve("decomposition", vec![400.0, 40.0, 20.0, 12.0]),
+            curve("N1 only", vec![400.0, 10.0, 5.0, 2.0]),
+            curve("N2 only", vec![400.0, 30.0, 15.0, 2.0]),
+            curve("single", vec![400.0, 40.0, 20.0, 12.0]),
+        ];
+        let c = claims(study, &checkpoints, &bad);
+        assert!(c.iter().all(|c| !c.holds), "{c:?}");
+    }
+
+    #[test]
+    fn reach_finds_the_first_checkpoint_below_a_level() {
+        let cp = [0, 50, 100];
+        assert_eq!(reach(&cp, &[10.0, 5.0, 1.0], 5.0), Some(50));
+        assert_eq!(reach(&cp, &[10.0, 5.0, 1.0], 0.5), None);
+    }
+}

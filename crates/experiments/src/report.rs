@@ -605,6 +605,17 @@ movement); the paper counts `2q⁴`.\n\
 - **Matched `nd`.** The paper reads `nd` off its curves; we interpolate ours in log–log \
 coordinates between the two measured decomposition points enclosing the single map's precision, \
 on the curve's lower envelope.\n\
+- **Small grids.** Below about 1000 samples the maps have 1 or 2 nodes per joint: nearly \
+constant or linear per joint, and Gram–Schmidt hurts 2-node grids (SPEC §9). Both curves are \
+flat and not monotone there (2⁸ is no better than 2⁴·1⁴), so the interpolated `nd` and the \
+ratio are unstable (e.g. at `ns = 16`); that is why the check counts only `ns ≥ 1000`.\n\
+- **E2.** The paper says about 110 samples for the single map's precision at 10⁶ samples; we \
+need about three times as many, in line with an independent re-implementation (about 300). The \
+paper's figure is read off a plot of one run and its grids are not given; our ratios \
+`ln ns / ln(nd/3)` are close to 3 for the large grids, as the theory predicts.\n\
+- **E5.** Grid-arranged data with mixed 3- and 2-node joints starves mixture components, so a \
+single GMM on such grids can be worse than on a smaller grid; random data is better for the \
+single GMM. The decomposition's blocks have 3 or more nodes per joint from 162 samples on.\n\
 - **Online experiments.** The paper shows one run per method; we report mean ± std over several \
 seeded runs and try several NLMS rates for the single map (and the one-block modes), keeping the \
 best by final error, so the comparison is fair to the single map.\n\n";
