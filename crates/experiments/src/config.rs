@@ -127,6 +127,18 @@ pub struct GridStudy {
     pub decomposed: Vec<Vec<Grid>>,
     /// Run the hypothesis check on the two curves (E1).
     pub hypothesis: Option<HypothesisSpec>,
+    /// Gaussian observation noise on the training movements (the test set stays exact).
+    #[serde(default)]
+    pub noise: Option<NoiseSpec>,
+}
+
+/// Gaussian observation noise of the simulated robot while learning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NoiseSpec {
+    /// Standard deviation of the position noise per axis, mm.
+    pub position_mm: f64,
+    /// Standard deviation of the orientation noise, degrees.
+    pub orientation_deg: f64,
 }
 
 /// A deformation of the robot after the offline models were learned.
@@ -270,6 +282,27 @@ const E5_TITLE: &str = "Fig. 10: GMM, 8 DOF (a = 100 mm, ±22.5°), single again
 const T1_TITLE: &str =
     "Beyond the paper: the exact trigonometric basis on the 8 DOF arm, 2, 4 and 8 blocks";
 const T2_TITLE: &str = "Beyond the paper: C-PSOM (Chebyshev nodes) on the 8 DOF arm";
+const T3_TITLE: &str =
+    "Beyond the paper: noisy observations (σ = 1 mm per axis, 0.1°) on the 8 DOF arm";
+
+fn noisy(single: &[&str], pairs: &[(usize, usize)], test_points: usize) -> Experiment {
+    Experiment {
+        id: "T3".into(),
+        title: T3_TITLE.into(),
+        kind: ExperimentKind::GridStudy(GridStudy {
+            robot: RobotSpec::PaperArm { dof: 8 },
+            basis: GridBasis::Equidistant,
+            test_points,
+            single: grids(single),
+            decomposed: block_series(pairs, 4, 2),
+            hypothesis: None,
+            noise: Some(NoiseSpec {
+                position_mm: 1.0,
+                orientation_deg: 0.1,
+            }),
+        }),
+    }
+}
 
 fn e1(
     single: &[&str],
@@ -291,6 +324,7 @@ fn e1(
                 band: [1.8, 2.2],
                 min_rows,
             }),
+            noise: None,
         }),
     }
 }
@@ -306,6 +340,7 @@ fn e2(single: &[&str], pairs: &[(usize, usize)], test_points: usize) -> Experime
             single: grids(single),
             decomposed: block_series(pairs, 4, 3),
             hypothesis: None,
+            noise: None,
         }),
     }
 }
@@ -356,6 +391,7 @@ fn trig(test_points: usize) -> Experiment {
                 grids(&["3"; 8]),
             ],
             hypothesis: None,
+            noise: None,
         }),
     }
 }
@@ -371,6 +407,7 @@ fn chebyshev(single: &[&str], pairs: &[(usize, usize)], test_points: usize) -> E
             single: grids(single),
             decomposed: block_series(pairs, 4, 2),
             hypothesis: None,
+            noise: None,
         }),
     }
 }
@@ -421,6 +458,11 @@ impl Plan {
                     &mixed_pairs(2, 7, 2),
                     1000,
                 ),
+                noisy(
+                    &["3^8", "4^4*3^4", "4^8", "5^4*4^4", "5^8"],
+                    &mixed_pairs(3, 8, 2),
+                    1000,
+                ),
             ],
         }
     }
@@ -463,6 +505,7 @@ impl Plan {
                 },
                 trig(300),
                 chebyshev(&["3^8", "4^8"], &[(3, 0), (4, 0), (5, 0)], 300),
+                noisy(&["3^8", "4^8"], &[(3, 0), (4, 0), (5, 0)], 300),
             ],
         }
     }

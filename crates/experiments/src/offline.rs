@@ -2,16 +2,16 @@
 //! decomposition, both learned and scored through the decomposition core.
 
 use kinedec_core::{Blocks, LearnOptions, LearnerSpec, learn};
-use kinedec_dh::{DhRobot, SimulatedRobot};
+use kinedec_dh::{DhRobot, ObservationNoise, SimulatedRobot};
 use rayon::prelude::*;
 
 use crate::Error;
-use crate::config::{GridBasis, GridStudy};
+use crate::config::{GridBasis, GridStudy, NoiseSpec};
 use crate::grid::{Grid, blocks_label};
 use crate::hypothesis::{self, CurvePoint, samples_at_precision};
 use crate::progress::Task;
 use crate::results::{BestMatch, GridPoint, GridStudyResult};
-use crate::seeds::task_rng;
+use crate::seeds::{derive_seed, task_rng};
 use crate::testset::{TestSet, learning_error};
 
 /// Builds the learner spec of one block from its grid.
@@ -23,6 +23,7 @@ pub trait SpecMaker: Sync {
 }
 
 /// Learns a model with one grid per block on a fresh simulated copy of `robot` and scores it.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn learn_point<S: SpecMaker>(
     id: &str,
     maker: &S,
@@ -31,8 +32,9 @@ pub(crate) fn learn_point<S: SpecMaker>(
     grids: &[Grid],
     test: &TestSet,
     seed: u64,
+    noise: Option<NoiseSpec>,
 ) -> Result<GridPoint, Error> {
-    let (model, samples) = learn_grids(id, maker, basis, robot, grids, seed)?;
+    let (model, samples) = learn_grids(id, maker, basis, robot, grids, seed, noise)?;
     Ok(GridPoint {
         label: if grids.len() == 1 {
             grids[0].label()
@@ -51,7 +53,8 @@ pub(crate) type Learned<S> = (
     usize,
 );
 
-/// Learns (offline, Algorithms 1 and 2) a model with one grid per block.
+/// Learns (offline, Algorithms 1 and 2) a model with one grid per block, from exact or (with
+/// `noise`) noisy observations; the noise stream is seeded from the master seed and the grids.
 pub(crate) fn learn_grids<S: SpecMaker>(
     id: &str,
     maker: &S,
@@ -59,6 +62,7 @@ pub(crate) fn learn_grids<S: SpecMaker>(
     robot: &DhRobot,
     grids: &[Grid],
     seed: u64,
+    noise: Option<NoiseSpec>,
 ) -> Result<Learned<S>, Error> {
     let sizes: Vec<usize> = grids.iter().map(Grid::dof).collect();
     let blocks = Blocks::from_sizes(&sizes).map_err(|e| learning_error(id, e))?;
@@ -66,7 +70,22 @@ pub(crate) fn learn_grids<S: SpecMaker>(
         .iter()
         .map(|g| maker.grid(id, basis, g))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut sim = SimulatedRobot::new(robot.clone());
+    let mut sim = match noise {
+        None => SimulatedRobot::new(robot.clone()),
+        Some(n) => {
+            let label: Vec<String> = grids.iter().map(Grid::to_string).collect();
+            let noise_seed = derive_seed(seed, &format!("{id}/noise/{}", label.join("+")), 0);
+            SimulatedRobot::with_noise(
+                robot.clone(),
+                ObservationNoise {
+                    position_sigma: n.position_mm * 1e-3,
+                    orientation_sigma: n.orientation_deg.to_radians(),
+                },
+                noise_seed,
+            )
+            .map_err(|e| learning_error(id, e))?
+        }
+    };
     let mut rng = task_rng(seed, &format!("{id}/learn"), 0);
     let model = learn(&mut sim, &specs, &LearnOptions::new(blocks), &mut rng)
         .map_err(|e| learning_error(id, e))?;
@@ -109,7 +128,16 @@ pub fn run<S: SpecMaker>(
         .par_iter()
         .with_max_len(1)
         .map(|&i| {
-            let point = learn_point(id, maker, study.basis, robot, &jobs[i].1, &test, master)?;
+            let point = learn_point(
+                id,
+                maker,
+                study.basis,
+                robot,
+                &jobs[i].1,
+                &test,
+                master,
+                study.noise,
+            )?;
             task.inc(
                 costs[i],
                 &format!(

@@ -197,8 +197,8 @@ where
     let basis = GridBasis::Equidistant;
     let intact_test = TestSet::new(id, robot, study.test_points, master, &format!("{id}/test"))?;
     let single_grids = vec![study.single.clone()];
-    let (single, ns) = learn_grids(id, maker, basis, robot, &single_grids, master)?;
-    let (decomposed, nd) = learn_grids(id, maker, basis, robot, &study.decomposed, master)?;
+    let (single, ns) = learn_grids(id, maker, basis, robot, &single_grids, master, None)?;
+    let (decomposed, nd) = learn_grids(id, maker, basis, robot, &study.decomposed, master, None)?;
     let intact_single = GridPoint {
         label: study.single.label(),
         grids: single_grids,

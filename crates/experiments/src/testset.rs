@@ -117,9 +117,16 @@ mod tests {
             .iter()
             .map(|s| s.parse().expect("grid"))
             .collect();
-        let (model, samples) =
-            learn_grids("T", &GridSpecs, GridBasis::Equidistant, &robot, &grids, 5)
-                .expect("learns");
+        let (model, samples) = learn_grids(
+            "T",
+            &GridSpecs,
+            GridBasis::Equidistant,
+            &robot,
+            &grids,
+            5,
+            None,
+        )
+        .expect("learns");
         assert_eq!(
             samples,
             48 + 9,
