@@ -172,7 +172,9 @@ pub fn check(
                 ),
                 Matched::MoreThan(n) => (
                     None,
-                    Some(format!("decomposition not this precise within {n} samples")),
+                    Some(format!(
+                        "decomposition never this precise (its most precise model: {n} samples)"
+                    )),
                 ),
                 Matched::NoData => (None, Some("no decomposition data".to_owned())),
             };

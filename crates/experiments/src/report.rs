@@ -133,15 +133,6 @@ fn series_of(name: &str, pts: &[GridPoint], p95: bool) -> Series {
     }
 }
 
-fn matched(m: &Matched) -> String {
-    match m {
-        Matched::At(n) => format!("{n:.0}"),
-        Matched::AtMost(n) => format!("≤ {n:.0}"),
-        Matched::MoreThan(n) => format!("> {n:.0}"),
-        Matched::NoData => "—".to_owned(),
-    }
-}
-
 fn point_rows(s: &mut String, pts: &[GridPoint]) {
     let _ = writeln!(
         s,
@@ -265,13 +256,24 @@ fn grid_study(
         );
     }
     if let Some(b) = &r.best_match {
-        let line = format!(
-            "the decomposition reaches the single PSOM's best precision ({} mm, {} = {} samples) with {} samples",
+        let best = format!(
+            "the single map's best precision ({} mm, {} = {} samples)",
             mm(b.precision_mm),
             b.grid,
-            b.ns,
-            matched(&b.nd)
+            b.ns
         );
+        let line = match &b.nd {
+            Matched::At(n) => format!("the decomposition reaches {best} with {n:.0} samples"),
+            Matched::AtMost(n) => {
+                format!("the decomposition reaches {best} already with {n:.0} samples")
+            }
+            Matched::MoreThan(n) => {
+                format!(
+                    "the decomposition does not reach {best}; its most precise model takes {n:.0} samples"
+                )
+            }
+            Matched::NoData => format!("no decomposition to compare with {best}"),
+        };
         let _ = writeln!(md, "**Matched best precision:** {line}.\n");
         summary.experiments.entry(id.clone()).or_insert(line);
     }
