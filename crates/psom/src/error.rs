@@ -149,6 +149,50 @@ pub enum PsomError {
         /// What is required.
         why: &'static str,
     },
+    /// A least-squares fit with fewer samples than nodes and no ridge.
+    #[error(
+        "least-squares fit: {samples} samples for {nodes} nodes is underdetermined; give at \
+         least {nodes} samples or a ridge > 0"
+    )]
+    Underdetermined {
+        /// Samples given.
+        samples: usize,
+        /// Grid nodes (unknowns per output).
+        nodes: usize,
+    },
+    /// A least-squares fit on a grid too large for the dense normal equations.
+    #[error(
+        "least-squares fit: the grid has {nodes} nodes; the dense solve supports at most {max} \
+         (MAX_LEAST_SQUARES_NODES); use fewer nodes per axis or a decomposition"
+    )]
+    LeastSquaresTooLarge {
+        /// Grid nodes.
+        nodes: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// A ridge that is negative or not finite.
+    #[error("least-squares ridge = {ridge} is invalid; it must be finite and >= 0")]
+    BadRidge {
+        /// The ridge given.
+        ridge: f64,
+    },
+    /// The normal equations are singular (samples do not determine every node's weight).
+    #[error(
+        "least-squares fit: the normal equations are singular at node {pivot} ({samples} samples, \
+         {nodes} nodes, ridge {ridge}); spread the samples over the whole grid or increase the \
+         ridge (e.g. 1e-9)"
+    )]
+    SingularFit {
+        /// Samples given.
+        samples: usize,
+        /// Grid nodes.
+        nodes: usize,
+        /// The relative ridge used.
+        ridge: f64,
+        /// Index of the failing Cholesky pivot.
+        pivot: usize,
+    },
     /// JSON (de)serialisation failed.
     #[error("PSOM JSON: {0}")]
     Json(#[from] serde_json::Error),

@@ -259,6 +259,49 @@ impl Grid {
         &self.denoms[j]
     }
 
+    /// The tensor-product basis row `H_a(s)` at `s`, for every node `a` in node order, into
+    /// `out` (length [`Grid::len`]): `out[a] = Π_j l_{j,a_j}(s_j)`. `Σ_a out[a]·w_a` is the map's
+    /// output at `s`; this is one row of the design matrix of
+    /// [`crate::Psom::fit_least_squares`]. Costs about one multiply per node (one axis at a
+    /// time, never `n` factors per node).
+    ///
+    /// ```
+    /// use kinedec_psom::{Axis, Grid};
+    /// let g = Grid::new(vec![Axis::equidistant(0.0, 1.0, 2), Axis::equidistant(0.0, 1.0, 3)])?;
+    /// let mut h = [0.0; 6];
+    /// g.basis_row(&[1.0, 0.5], &mut h)?; // exactly the node a = (1, 1)
+    /// assert_eq!(h, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    /// g.basis_row(&[0.3, 0.8], &mut h)?;
+    /// assert!((h.iter().sum::<f64>() - 1.0).abs() < 1e-14); // a partition of unity
+    /// # Ok::<(), kinedec_psom::PsomError>(())
+    /// ```
+    pub fn basis_row(&self, s: &[f64], out: &mut [f64]) -> Result<(), PsomError> {
+        self.check_point("s", s)?;
+        check_len("out", out, self.len)?;
+        let qmax = self.axes.iter().map(|a| a.nodes).max().unwrap_or(1);
+        let mut l = vec![0.0; qmax];
+        self.basis_row_unchecked(s, out, &mut l);
+        Ok(())
+    }
+
+    /// [`Grid::basis_row`] for a validated point; `l` is scratch of at least the largest `qⱼ`.
+    pub(crate) fn basis_row_unchecked(&self, s: &[f64], out: &mut [f64], l: &mut [f64]) {
+        out[0] = 1.0;
+        let mut cur = 1;
+        for (j, ax) in self.axes.iter().enumerate() {
+            let q = ax.nodes;
+            basis::values(ax.kind, &self.coords[j], &self.denoms[j], s[j], &mut l[..q]);
+            // Expand in place from the back so that the last axis varies fastest.
+            for i in (0..cur).rev() {
+                let v = out[i];
+                for b in (0..q).rev() {
+                    out[i * q + b] = v * l[b];
+                }
+            }
+            cur *= q;
+        }
+    }
+
     /// The multi-index `(a₀, …, a_{n−1})` of node `index` (see the node order above).
     pub fn multi_index(&self, index: usize) -> Result<Vec<usize>, PsomError> {
         if index >= self.len {

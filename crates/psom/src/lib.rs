@@ -20,6 +20,9 @@
 //!   evaluation, Jacobians and Hessians exact on grid lines, batched evaluation.
 //! * Online learning: [`Psom::update_nlms`] (SPEC §5, normalised Widrow–Hoff) and
 //!   [`Psom::update_walter`].
+//! * Least squares from scattered (noisy) samples, more samples than nodes:
+//!   [`Psom::fit_least_squares`] with [`LeastSquaresOptions`] (SPEC §8); the design-matrix rows
+//!   are [`Grid::basis_row`].
 //! * Associative completion: [`Psom::best_match`] (Levenberg–Marquardt from the best node).
 //! * Local PSOM: [`Psom::eval_local`] / [`LocalPsom`] on an `m`-per-axis window, cost
 //!   independent of the grid size.
@@ -48,6 +51,7 @@ mod batch;
 mod best_match;
 mod contract;
 mod error;
+mod fit;
 mod grid;
 mod io;
 mod local;
@@ -57,6 +61,7 @@ mod psom;
 pub use batch::BatchWorkspace;
 pub use best_match::{BestMatch, BestMatchOptions, BestMatchQuery, Component, SearchBounds};
 pub use error::PsomError;
+pub use fit::{FitSummary, LeastSquaresOptions, MAX_LEAST_SQUARES_NODES};
 pub use grid::{Axis, AxisKind, Grid, MAX_NODES_PER_AXIS};
 pub use local::LocalPsom;
 pub use psom::{Psom, Workspace};
