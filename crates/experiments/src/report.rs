@@ -275,6 +275,29 @@ fn grid_study(
             Matched::NoData => format!("no decomposition to compare with {best}"),
         };
         let _ = writeln!(md, "**Matched best precision:** {line}.\n");
+        let near_million = r
+            .matched
+            .iter()
+            .filter(|row| row.nd.is_some())
+            .min_by(|a, b| {
+                (a.ns.ln() - 6.0 * 10f64.ln())
+                    .abs()
+                    .total_cmp(&(b.ns.ln() - 6.0 * 10f64.ln()).abs())
+            });
+        let line = match (id.as_str(), near_million) {
+            ("E2", Some(row)) => {
+                let text = format!(
+                    "the decomposition matches the single map at {} ({} ≈ 10⁶ samples, {} mm) with {} samples (paper ≈ 110, independent check ≈ 300); {line}",
+                    row.grid,
+                    row.ns,
+                    mm(row.precision_mm),
+                    opt(row.nd, 0)
+                );
+                let _ = writeln!(md, "**At about 10⁶ samples:** {text}.\n");
+                text
+            }
+            _ => line,
+        };
         summary.experiments.entry(id.clone()).or_insert(line);
     }
     if r.hypothesis.is_none() && !r.matched.is_empty() {
@@ -414,9 +437,24 @@ fn online(
     }
     md.push('\n');
     let held = r.claims.iter().filter(|c| c.holds).count();
+    let verdicts: Vec<String> = r
+        .claims
+        .iter()
+        .map(|c| {
+            format!(
+                "{} — {}",
+                c.claim,
+                if c.holds { "holds" } else { "does not hold" }
+            )
+        })
+        .collect();
     summary.experiments.insert(
         id.clone(),
-        format!("{held} of {} of the paper's claims hold", r.claims.len()),
+        format!(
+            "{held} of {} of the paper's claims hold: {}",
+            r.claims.len(),
+            verdicts.join("; ")
+        ),
     );
     Ok(())
 }
@@ -505,16 +543,39 @@ fn gmm(
             .min_by(|a, b| a.stats.mean_mm.total_cmp(&b.stats.mean_mm))
     };
     if let (Some(s), Some(d)) = (best("single"), best("decomposition")) {
-        summary.experiments.insert(
-            id.clone(),
-            format!(
-                "best single GMM {} mm with {} samples; best 4+4 {} mm with {} samples",
-                mm(s.stats.mean_mm),
-                s.samples,
-                mm(d.stats.mean_mm),
-                d.samples
-            ),
+        let find = |method: &str, arrangement: &str, samples: usize| {
+            r.points.iter().find(|p| {
+                p.method == method
+                    && p.arrangement == arrangement
+                    && p.samples.abs_diff(samples) <= 1
+            })
+        };
+        let mut refs = Vec::new();
+        if let Some(p) = find("single", "random", 4096) {
+            refs.push(format!(
+                "single on 4096 random samples {} mm (reference ≈ 10 mm)",
+                mm(p.stats.mean_mm)
+            ));
+        }
+        if let Some(p) = find("decomposition", "grid", 1250) {
+            refs.push(format!(
+                "4+4 on {} grid samples {} mm (reference ≈ 7 mm)",
+                p.samples,
+                mm(p.stats.mean_mm)
+            ));
+        }
+        let mut line = format!(
+            "best single GMM {} mm with {} samples; best 4+4 {} mm with {} samples",
+            mm(s.stats.mean_mm),
+            s.samples,
+            mm(d.stats.mean_mm),
+            d.samples
         );
+        if !refs.is_empty() {
+            line = format!("{line}; {}", refs.join("; "));
+        }
+        let _ = writeln!(md, "**Summary:** {line}.\n");
+        summary.experiments.insert(id.clone(), line);
     }
     Ok(())
 }
