@@ -8,6 +8,8 @@
 //! - [`PsomSpec`] / [`PsomModel`]: a PSOM grid per block — equidistant (the paper's PSOM),
 //!   Chebyshev (C-PSOM) or the exact trigonometric basis ([`PsomSpec::exact`]: 3 nodes per
 //!   revolute joint, 2 per prismatic, SPEC §8); Jacobians and online NLMS updates included.
+//!   Trained by one sample per node (the paper's) or, with [`PsomFit::LeastSquares`], by least
+//!   squares from more (random) samples than nodes, which averages observation noise out.
 //! - [`GmmSpec`] / [`GmmModel`]: a Gaussian mixture over `(joints, pose entries)` regressed by
 //!   conditioning on the joints (GMR), from grid or random samples, with a fixed or selected
 //!   number of components; offline only.
@@ -60,4 +62,4 @@ mod psom;
 pub use any::{AnyModel, AnySpec};
 pub use error::LearnerError;
 pub use gmm::{GmmComponents, GmmInputs, GmmModel, GmmSpec};
-pub use psom::{PsomModel, PsomSpec};
+pub use psom::{DEFAULT_RIDGE, PsomFit, PsomModel, PsomSamples, PsomSpec};

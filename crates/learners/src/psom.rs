@@ -1,11 +1,12 @@
-//! The PSOM adapter: [`PsomSpec`] (grid per block) and [`PsomModel`] (a fitted map).
+//! The PSOM adapter: [`PsomSpec`] (grid per block, how it is trained: [`PsomFit`]) and
+//! [`PsomModel`] (a fitted map).
 
 use kinedec_core::{LearnerSpec, PoseModel, RawJacobian, Result, check_input};
 use kinedec_lie::Vec12;
 use std::cell::RefCell;
 
-use kinedec_psom::{Axis, AxisKind, Grid, Psom, Workspace};
-use rand::Rng;
+use kinedec_psom::{Axis, AxisKind, Grid, LeastSquaresOptions, Psom, Workspace};
+use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
 use crate::LearnerError;
@@ -31,6 +32,70 @@ pub struct PsomSpec {
     pub nodes: Vec<usize>,
     /// Axis kind per joint (one entry: the same for all joints).
     pub kinds: Vec<AxisKind>,
+    /// How the weights are trained: one sample per node (the paper's, the default) or least
+    /// squares from more samples. Omitted from JSON when it is the default, so files written
+    /// before this field existed read back unchanged.
+    #[serde(default, skip_serializing_if = "PsomFit::is_interpolate")]
+    pub fit: PsomFit,
+}
+
+/// Where a least-squares PSOM takes its training samples ([`PsomFit::LeastSquares`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PsomSamples {
+    /// This many inputs drawn uniformly in the block's ranges from the learning RNG.
+    Random(usize),
+    /// Every grid node this many times. Note that [`kinedec_core::learn`]'s observer reuses the
+    /// observation of a joint vector it has seen, so through `learn` repeats add no new noisy
+    /// observations (use [`PsomSamples::Random`] there); repeats help with a caller that
+    /// observes every request anew.
+    Repeats(usize),
+}
+
+/// How a [`PsomSpec`] trains its weights.
+///
+/// ```
+/// use kinedec_learners::{PsomFit, PsomSamples, PsomSpec};
+/// let spec = PsomSpec::equidistant(4).least_squares(PsomSamples::Random(1024));
+/// assert!(matches!(spec.fit, PsomFit::LeastSquares { samples: PsomSamples::Random(1024), .. }));
+/// let json = serde_json::to_string(&spec)?;
+/// assert!(json.contains(r#""fit":{"method":"least_squares","samples":{"random":1024}"#));
+/// // The default (interpolation) is not written: old files and new ones look the same.
+/// assert_eq!(serde_json::to_string(&PsomSpec::equidistant(4))?,
+///            r#"{"nodes":[4],"kinds":["equidistant"]}"#);
+/// # Ok::<(), serde_json::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "method", rename_all = "snake_case")]
+pub enum PsomFit {
+    /// One sample per grid node, weights = the observed targets (the paper's PSOM).
+    #[default]
+    Interpolate,
+    /// Least squares ([`Psom::fit_least_squares`]) from `samples`, with a relative `ridge`.
+    /// Needs at least as many samples as nodes. Averages observation noise out: the model error
+    /// from noise falls roughly like `σ·√(nodes/samples)`.
+    LeastSquares {
+        /// Where the samples come from.
+        samples: PsomSamples,
+        /// Relative ridge (see [`LeastSquaresOptions::ridge`]).
+        #[serde(default = "default_ridge")]
+        ridge: f64,
+    },
+}
+
+/// The learners' default relative ridge: far below any noise, but it keeps the normal equations
+/// positive definite when random samples happen to leave a corner node poorly covered.
+pub const DEFAULT_RIDGE: f64 = 1e-10;
+
+fn default_ridge() -> f64 {
+    DEFAULT_RIDGE
+}
+
+impl PsomFit {
+    /// Whether this is the default one-sample-per-node interpolation.
+    pub fn is_interpolate(&self) -> bool {
+        matches!(self, PsomFit::Interpolate)
+    }
 }
 
 impl PsomSpec {
@@ -39,6 +104,7 @@ impl PsomSpec {
         Self {
             nodes: vec![q],
             kinds: vec![AxisKind::Equidistant],
+            fit: PsomFit::Interpolate,
         }
     }
 
@@ -47,6 +113,7 @@ impl PsomSpec {
         Self {
             nodes: vec![q],
             kinds: vec![AxisKind::Chebyshev],
+            fit: PsomFit::Interpolate,
         }
     }
 
@@ -55,6 +122,7 @@ impl PsomSpec {
         Self {
             nodes: vec![q],
             kinds: vec![AxisKind::Trigonometric],
+            fit: PsomFit::Interpolate,
         }
     }
 
@@ -74,12 +142,32 @@ impl PsomSpec {
                     }
                 })
                 .collect(),
+            fit: PsomFit::Interpolate,
         }
     }
 
     /// Per-joint node counts and kinds.
     pub fn per_joint(nodes: Vec<usize>, kinds: Vec<AxisKind>) -> Self {
-        Self { nodes, kinds }
+        Self {
+            nodes,
+            kinds,
+            fit: PsomFit::Interpolate,
+        }
+    }
+
+    /// The same grid, trained by least squares from `samples` with the default ridge
+    /// ([`DEFAULT_RIDGE`]).
+    pub fn least_squares(self, samples: PsomSamples) -> Self {
+        self.with_fit(PsomFit::LeastSquares {
+            samples,
+            ridge: DEFAULT_RIDGE,
+        })
+    }
+
+    /// The same grid with training method `fit`.
+    pub fn with_fit(mut self, fit: PsomFit) -> Self {
+        self.fit = fit;
+        self
     }
 
     /// The grid this spec puts on `ranges`.
@@ -113,8 +201,28 @@ impl PsomSpec {
 impl LearnerSpec for PsomSpec {
     type Model = PsomModel;
 
-    fn training_inputs(&self, ranges: &[(f64, f64)], _rng: &mut dyn Rng) -> Result<Vec<Vec<f64>>> {
-        Ok(self.grid(ranges)?.nodes().collect())
+    fn training_inputs(&self, ranges: &[(f64, f64)], rng: &mut dyn Rng) -> Result<Vec<Vec<f64>>> {
+        let grid = self.grid(ranges)?;
+        match self.fit {
+            PsomFit::Interpolate => Ok(grid.nodes().collect()),
+            PsomFit::LeastSquares { samples, ridge } => {
+                check_least_squares(&grid, samples, ridge)?;
+                match samples {
+                    PsomSamples::Random(n) => Ok((0..n)
+                        .map(|_| {
+                            ranges
+                                .iter()
+                                .map(|&(lo, hi)| rng.random_range(lo..=hi))
+                                .collect()
+                        })
+                        .collect()),
+                    PsomSamples::Repeats(k) => Ok(grid
+                        .nodes()
+                        .flat_map(|node| std::iter::repeat_n(node, k))
+                        .collect()),
+                }
+            }
+        }
     }
 
     fn fit(
@@ -125,6 +233,9 @@ impl LearnerSpec for PsomSpec {
         _rng: &mut dyn Rng,
     ) -> Result<PsomModel> {
         let grid = self.grid(ranges)?;
+        if let PsomFit::LeastSquares { ridge, .. } = self.fit {
+            return fit_least_squares(grid, inputs, targets, ridge);
+        }
         if inputs.len() != grid.len() || targets.len() != grid.len() {
             return Err(LearnerError::BadData(format!(
                 "PSOM needs one sample per node: {} nodes, {} inputs, {} targets",
@@ -156,9 +267,60 @@ impl LearnerSpec for PsomSpec {
     }
 }
 
+/// Rejects least-squares settings that cannot give a determined fit on `grid`.
+fn check_least_squares(grid: &Grid, samples: PsomSamples, ridge: f64) -> Result<()> {
+    let count = match samples {
+        PsomSamples::Random(n) => n,
+        PsomSamples::Repeats(k) => k.saturating_mul(grid.len()),
+    };
+    if count < grid.len() {
+        return Err(LearnerError::InvalidSpec(format!(
+            "PSOM least squares: {samples:?} gives {count} samples for {} nodes; give at least \
+             one sample per node",
+            grid.len()
+        ))
+        .into());
+    }
+    if !(ridge.is_finite() && ridge >= 0.0) {
+        return Err(LearnerError::InvalidSpec(format!(
+            "PSOM least squares: ridge {ridge} must be finite and >= 0"
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// Least-squares fit of a 12-output map from any number of samples.
+fn fit_least_squares(
+    grid: Grid,
+    inputs: &[Vec<f64>],
+    targets: &[Vec12],
+    ridge: f64,
+) -> Result<PsomModel> {
+    if inputs.len() != targets.len() {
+        return Err(LearnerError::BadData(format!(
+            "PSOM least squares: {} inputs but {} targets",
+            inputs.len(),
+            targets.len()
+        ))
+        .into());
+    }
+    let k = grid.dims();
+    let mut flat = Vec::with_capacity(inputs.len() * k);
+    for (i, x) in inputs.iter().enumerate() {
+        check_input(x, k).map_err(|e| e.at_sample(i))?;
+        flat.extend_from_slice(x);
+    }
+    let values: Vec<f64> = targets.iter().flatten().copied().collect();
+    let options = LeastSquaresOptions::with_ridge(ridge);
+    let (psom, _summary) =
+        Psom::fit_least_squares(grid, 12, &flat, &values, &options).map_err(psom_err)?;
+    Ok(PsomModel { psom })
+}
+
 thread_local! {
     /// Per-thread PSOM scratch, so single-point prediction does not allocate.
-    static WORKSPACE: RefCell<Workspace> = RefCell::new(Workspace::new());
+    static WORKSPACE: RefCell<Workspace> = const { RefCell::new(Workspace::new()) };
 }
 
 /// Runs `f` with this thread's PSOM workspace.
