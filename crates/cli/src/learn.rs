@@ -8,8 +8,8 @@ use clap::Args;
 use kinedec_core::{
     Blocks, Decomposed, DecompositionKind, LearnOptions, OutputProjection, learn, seeded_rng,
 };
-use kinedec_dh::{DhRobot, JointKind, SimulatedRobot};
-use kinedec_learners::{AnyModel, AnySpec, GmmSpec, PsomSpec};
+use kinedec_dh::{DhRobot, JointKind, ObservationNoise, SimulatedRobot};
+use kinedec_learners::{AnyModel, AnySpec, GmmSpec, PsomSamples, PsomSpec};
 use kinedec_psom::AxisKind;
 use serde_json::json;
 
@@ -29,13 +29,21 @@ gmm or gmm:K (Gaussian mixture regression with K components; grid data from --no
 --gmm-samples N random samples per block).\n\n\
 Split: --blocks 4,4 (block sizes in joint order) or --chains d (the paper's rule: first \
 block ceil(n/d) joints, recursively); default --chains 2; --chains 1 is the single model.\n\n\
+Noise and least squares: --noise POS_M,ROT_RAD makes the simulated robot observe every pose \
+with Gaussian noise (standard deviation per position coordinate in metres and per \
+rotation-vector component in radians, seeded from --seed); --samples N fits each block's PSOM \
+by least squares from N uniformly random movements instead of one movement per grid node, \
+which averages the noise out (N must be at least the block's node count; about 4-16x is \
+useful). `kinedec eval` always measures against the true, noise-free robot.\n\n\
 Prints JSON with the number of samples (robot movements, reference movements included).";
 
 /// Examples of `kinedec learn`.
 pub const AFTER_HELP: &str = "Examples:\n  \
 kinedec learn --preset paper-arm-8 --learner psom --nodes 5 --blocks 4,4 --out model.json\n  \
 kinedec learn --robot arm.json --learner psom-trig --chains 3 --out exact.json\n  \
-kinedec learn --preset paper-gmm-arm-8 --learner gmm:40 --nodes 3 --out gmm.json";
+kinedec learn --preset paper-gmm-arm-8 --learner gmm:40 --nodes 3 --out gmm.json\n  \
+kinedec learn --preset paper-arm-8 --learner psom-trig --blocks 4,4 --noise 0.001,0.001 \
+--samples 1296 --out noisy.json";
 
 /// Arguments of `kinedec learn`.
 #[derive(Debug, Args)]
@@ -84,7 +92,17 @@ pub struct LearnArgs {
     #[arg(long, value_name = "N")]
     gmm_samples: Option<usize>,
 
-    /// Seed of the random generator.
+    /// PSOM only: fit each block by least squares from N random movements (N >= its nodes)
+    /// instead of one movement per node.
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    samples: Option<String>,
+
+    /// Observation noise of the simulated robot: position sigma (m) and orientation sigma
+    /// (rad per rotation-vector component), e.g. 0.001,0.001.
+    #[arg(long, value_name = "POS_M,ROT_RAD", allow_hyphen_values = true)]
+    noise: Option<String>,
+
+    /// Seed of the random generator (training inputs and, derived from it, the noise).
     #[arg(long, default_value_t = 0)]
     seed: u64,
 
@@ -224,6 +242,62 @@ pub fn block_specs(
         .collect()
 }
 
+/// Parses `--noise POS_M,ROT_RAD`: two finite standard deviations `>= 0`.
+pub fn parse_noise(text: &str) -> Result<ObservationNoise> {
+    let v: Vec<f64> = parse_list(text, "--noise")?;
+    if v.len() != 2 {
+        bail!(
+            "--noise: {} entries ({text:?}); give POS_M,ROT_RAD, e.g. 0.001,0.001",
+            v.len()
+        );
+    }
+    for (value, what) in [
+        (v[0], "position sigma (m)"),
+        (v[1], "orientation sigma (rad)"),
+    ] {
+        if !(value.is_finite() && value >= 0.0) {
+            bail!("--noise: {what} = {value} must be finite and >= 0");
+        }
+    }
+    Ok(ObservationNoise {
+        position_sigma: v[0],
+        orientation_sigma: v[1],
+    })
+}
+
+/// Parses `--samples N` (a positive integer).
+pub fn parse_samples(text: &str) -> Result<usize> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if n > 0 => Ok(n),
+        _ => bail!(
+            "--samples: {:?} is not a positive whole number of movements",
+            text.trim()
+        ),
+    }
+}
+
+/// Switches every PSOM spec to least squares from `samples` random movements per block;
+/// errors for non-PSOM learners or a block with more nodes than `samples`.
+pub fn least_squares_specs(specs: Vec<AnySpec>, samples: usize) -> Result<Vec<AnySpec>> {
+    specs
+        .into_iter()
+        .enumerate()
+        .map(|(j, spec)| match spec {
+            AnySpec::Psom(p) => {
+                let nodes: usize = p.nodes.iter().product();
+                if nodes > samples {
+                    bail!(
+                        "--samples {samples}: block {j} has {nodes} nodes; least squares needs \
+                         at least one movement per node"
+                    );
+                }
+                Ok(AnySpec::Psom(p.least_squares(PsomSamples::Random(samples))))
+            }
+            _ => bail!("--samples is for PSOM learners; use --gmm-samples with gmm"),
+        })
+        .collect()
+}
+
 /// The split from `--blocks` / `--chains` (default 2 chains).
 pub fn parse_blocks(blocks: Option<&str>, chains: Option<usize>, n: usize) -> Result<Blocks> {
     let b = match (blocks, chains) {
@@ -286,7 +360,18 @@ pub fn run(args: LearnArgs) -> Result<()> {
     if args.alternative {
         options = options.decomposition(DecompositionKind::Alternative);
     }
-    let mut sim = SimulatedRobot::new(robot.clone());
+    let samples = args.samples.as_deref().map(parse_samples).transpose()?;
+    let specs = match samples {
+        Some(n) => least_squares_specs(specs, n)?,
+        None => specs,
+    };
+    let noise = args.noise.as_deref().map(parse_noise).transpose()?;
+    // The noise stream must not replay the training-input stream: derive its seed.
+    let noise_seed = args.seed ^ 0x9e37_79b9_7f4a_7c15;
+    let mut sim = match noise {
+        Some(noise) => SimulatedRobot::with_noise(robot.clone(), noise, noise_seed)?,
+        None => SimulatedRobot::new(robot.clone()),
+    };
     let mut rng = seeded_rng(args.seed);
     eprintln!(
         "kinedec: learning {} ({} joints) with {} in blocks {:?}",
@@ -304,6 +389,12 @@ pub fn run(args: LearnArgs) -> Result<()> {
         "blocks": blocks.sizes(),
         "learner": args.learner,
         "reference": model.reference(),
+        "fit": if samples.is_some() { "least-squares" } else { "one-per-node" },
+        "samples_per_block": samples,
+        "noise": noise.map(|n| json!({
+            "position_sigma_m": n.position_sigma,
+            "orientation_sigma_rad": n.orientation_sigma,
+        })),
         "out": args.out.display().to_string(),
     }))
 }

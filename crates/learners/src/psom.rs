@@ -85,7 +85,7 @@ pub enum PsomFit {
 
 /// The learners' default relative ridge: far below any noise, but it keeps the normal equations
 /// positive definite when random samples happen to leave a corner node poorly covered.
-pub const DEFAULT_RIDGE: f64 = 1e-10;
+pub const DEFAULT_RIDGE: f64 = 1e-12;
 
 fn default_ridge() -> f64 {
     DEFAULT_RIDGE

@@ -90,11 +90,11 @@ fn repeats_request_every_node_k_times() {
     assert_eq!(x.len(), 18);
     assert_eq!(x[0], x[1]);
     assert_eq!(x[0], vec![-1.0, -0.8]);
-    // Noise-free repeats: the same map as interpolation (up to the 1e-10 relative ridge).
+    // Noise-free repeats: the same map as interpolation (up to the 1e-12 relative ridge).
     let (m, _) = fit_noisy(&spec, 0.0, 0);
     let (i, _) = fit_noisy(&PsomSpec::equidistant(3), 0.0, 0);
     for (a, b) in m.psom.weights().iter().zip(i.psom.weights()) {
-        assert!((a - b).abs() < 1e-8);
+        assert!((a - b).abs() < 1e-10);
     }
 }
 
