@@ -227,22 +227,7 @@ impl Se3 {
 
     /// The 12-vector form (rotation row-major, then translation).
     pub fn to_vec12(&self) -> Vec12 {
-        let r = &self.rotation;
-        let t = &self.translation;
-        [
-            r[(0, 0)],
-            r[(0, 1)],
-            r[(0, 2)],
-            r[(1, 0)],
-            r[(1, 1)],
-            r[(1, 2)],
-            r[(2, 0)],
-            r[(2, 1)],
-            r[(2, 2)],
-            t.x,
-            t.y,
-            t.z,
-        ]
+        vec12_from_parts(&self.rotation, &self.translation)
     }
 
     /// Projects a raw (learner-predicted) 12-vector onto SE(3) with `projection`.
@@ -300,6 +285,11 @@ pub fn compose_raw(a: &Vec12, b: &Vec12) -> Vec12 {
     let rb = raw_rotation(b);
     let r = ra * rb;
     let t = ra * Vector3::new(b[9], b[10], b[11]) + Vector3::new(a[9], a[10], a[11]);
+    vec12_from_parts(&r, &t)
+}
+
+/// The 12-vector of a rotation block and a translation (rotation row-major, then translation).
+fn vec12_from_parts(r: &Matrix3<f64>, t: &Vector3<f64>) -> Vec12 {
     [
         r[(0, 0)],
         r[(0, 1)],
