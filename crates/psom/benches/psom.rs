@@ -133,6 +133,32 @@ fn report() {
         psom.hessian_with(&mut sws, s, &mut v, &mut j, &mut h)
             .expect("hess")
     });
+    // jacobian_batch against eval_batch at the same points, and a split sweep.
+    let mut vj = vec![0.0; nq * 12];
+    let mut jj = vec![0.0; nq * 12 * dims];
+    let mut jws = BatchWorkspace::new();
+    let tb = best_of(3, || {
+        psom.eval_batch_with(&mut ws, &pts, &mut out).expect("eval")
+    });
+    let tjb = best_of(3, || {
+        psom.jacobian_batch_with(&mut jws, &pts, &mut vj, &mut jj)
+            .expect("jac")
+    });
+    println!(
+        "jacobian_batch 5^8 x 12 at {nq} points: {:.1} ms = {:.2}x eval_batch ({:.1} ms), split k = {}",
+        tjb * 1e3,
+        tjb / tb,
+        tb * 1e3,
+        psom.jacobian_batch_split()
+    );
+    for ks in 3..=5 {
+        jws.set_split(Some(ks));
+        let t = best_of(2, || {
+            psom.jacobian_batch_with(&mut jws, &pts, &mut vj, &mut jj)
+                .expect("jac")
+        });
+        println!("  jacobian_batch split k = {ks}: {:.1} ms", t * 1e3);
+    }
     println!(
         "single point 5^8 x 12: eval {:.2} ms, jacobian {:.2} ms ({:.2}x), hessian {:.2} ms ({:.2}x)",
         te * 1e3,
@@ -153,6 +179,15 @@ fn benches(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("eval_batch_1000", |b| {
         b.iter(|| psom.eval_batch_with(&mut ws, &pts, &mut out).expect("eval"))
+    });
+    let mut jws = BatchWorkspace::new();
+    let mut vj = vec![0.0; 1000 * 12];
+    let mut jj = vec![0.0; 1000 * 96];
+    g.bench_function("jacobian_batch_1000", |b| {
+        b.iter(|| {
+            psom.jacobian_batch_with(&mut jws, &pts, &mut vj, &mut jj)
+                .expect("jac")
+        })
     });
     let mut sws = Workspace::new();
     let mut v = vec![0.0; 12];

@@ -316,8 +316,13 @@ fn jacobian_batch_equals_single_point_jacobians() {
         let (mut v1, mut j1) = (vec![0.0; 3], vec![0.0; 12]);
         psom.jacobian(&pts[i * 4..i * 4 + 4], &mut v1, &mut j1)
             .expect("jac");
-        assert_eq!(&v[i * 3..i * 3 + 3], &v1[..]);
-        assert_eq!(&j[i * 12..i * 12 + 12], &j1[..]);
+        // The batch runs a GEMM, so it agrees to rounding, not bit for bit.
+        for (a, b) in v[i * 3..i * 3 + 3].iter().zip(&v1) {
+            assert!((a - b).abs() < 1e-12, "value {a} vs {b}");
+        }
+        for (a, b) in j[i * 12..i * 12 + 12].iter().zip(&j1) {
+            assert!((a - b).abs() < 1e-11, "jacobian {a} vs {b}");
+        }
     }
     assert!(psom.jacobian_batch(&pts, &mut v, &mut j[..5]).is_err());
 }
