@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use kinedec_core::{
-    Blocks, Decomposed, DecompositionKind, LearnOptions, OutputProjection, learn, seeded_rng,
+    Blocks, Decomposed, DecompositionKind, LearnOptions, OutputProjection, PrefixMode, learn,
+    seeded_rng,
 };
 use kinedec_dh::{DhRobot, JointKind, ObservationNoise, SimulatedRobot};
 use kinedec_learners::{AnyModel, AnySpec, GmmSpec, PsomSamples, PsomSpec};
@@ -34,7 +35,10 @@ with Gaussian noise (standard deviation per position coordinate in metres and pe
 rotation-vector component in radians, seeded from --seed); --samples N fits each block's PSOM \
 by least squares from N uniformly random movements instead of one movement per grid node, \
 which averages the noise out (N must be at least the block's node count; about 4-16x is \
-useful). `kinedec eval` always measures against the true, noise-free robot.\n\n\
+useful). With noise, Algorithm 2's single reference movement puts its noise into every later \
+block; --per-sample-prefix (a random prefix per sample, target N1(ζ)⁻¹·T, no reference \
+movement) lets least squares average that out too. `kinedec eval` always measures against \
+the true, noise-free robot.\n\n\
 Prints JSON with the number of samples (robot movements, reference movements included).";
 
 /// Examples of `kinedec learn`.
@@ -83,6 +87,11 @@ pub struct LearnArgs {
     /// Projection of block outputs: gram-schmidt, polar or none.
     #[arg(long, default_value = "gram-schmidt")]
     projection: String,
+
+    /// Learn later blocks with a random prefix per sample (target N1(ζ)⁻¹·T) instead of
+    /// Algorithm 2's fixed prefix and reference movement.
+    #[arg(long, conflicts_with = "prefix")]
+    per_sample_prefix: bool,
 
     /// Use the alternative decomposition K = L2(ζ)·L1(µ).
     #[arg(long)]
@@ -359,6 +368,9 @@ pub fn run(args: LearnArgs) -> Result<()> {
     }
     if args.alternative {
         options = options.decomposition(DecompositionKind::Alternative);
+    }
+    if args.per_sample_prefix {
+        options = options.prefix_mode(PrefixMode::PerSample);
     }
     let samples = args.samples.as_deref().map(parse_samples).transpose()?;
     let specs = match samples {

@@ -97,6 +97,33 @@ fn least_squares_from_noisy_movements_beats_one_per_node() {
 }
 
 #[test]
+fn per_sample_prefix_lets_least_squares_average_all_the_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let m = learn(
+        d,
+        &[
+            "--learner",
+            "psom-trig",
+            "--noise",
+            "0.001,0.001",
+            "--samples",
+            "1296",
+            "--per-sample-prefix",
+            "--seed",
+            "1",
+        ],
+        "ps.json",
+    );
+    assert_eq!(m["samples"], 2592);
+    // A single observation is off by 1.6 mm on average; the integration test measures about
+    // 0.6 mm for this setup.
+    let e = eval_mm(d, "ps.json");
+    eprintln!("per-sample prefix, least squares: {e:.3} mm");
+    assert!(e < 1.0, "{e} mm");
+}
+
+#[test]
 fn noise_free_least_squares_with_the_exact_basis_is_exact() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
