@@ -10,10 +10,11 @@
 //! many samples there are, and it is accumulated chunk by chunk with faer GEMMs, so memory is
 //! `N²` rather than the `n·N` a QR of `H` needs (`n` is typically 4–16 × `N`). Squaring the
 //! condition number is the usual objection; here it is mild — the rows are bounded cardinal
-//! basis values, so with samples spread over the grid `κ(H)` stays small (tens to hundreds for
-//! the grids we use) — and one step of iterative refinement on the *semi-normal* equations
-//! (`δ = (HᵀH + λI)⁻¹·(Hᵀ(X − HW) − λW)`, the residual formed from `H` itself) recovers the
-//! accuracy a QR would give for such problems. [`FitSummary::condition_estimate`] reports the
+//! basis values, so with samples spread over the grid `κ(H)` stays moderate — and one step of
+//! iterative refinement on the *semi-normal* equations
+//! (`δ = (HᵀH + λI)⁻¹·(Hᵀ(X − HW) − λW)`, the residual formed from `H` itself) removes most of
+//! the rounding the squaring adds (the tests recover functions in the span to 1e-9 from
+//! scattered samples). [`FitSummary::condition_estimate`] reports the
 //! conditioning so a caller can see when to add a ridge or samples.
 //!
 //! The ridge is **relative**: `λ = ridge · mean(diag(HᵀH))`, so the same value means the same
