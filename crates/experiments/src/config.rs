@@ -38,6 +38,30 @@ pub enum ExperimentKind {
     Online(OnlineStudy),
     /// Gaussian mixtures, single against decomposition (E5).
     Gmm(GmmStudy),
+    /// Inverse kinematics on learned models, scored on the true robot (SPEC §3).
+    Ik(IkStudy),
+}
+
+/// Inverse kinematics (full pose) on learned decompositions: targets are the true poses of
+/// random configurations inside a fraction of the limits (so they are reachable), and the
+/// solution is scored on the *true* robot, `‖K(θ_ik) − T‖`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IkStudy {
+    /// The robot.
+    pub robot: RobotSpec,
+    /// The decompositions (block grids), one model each.
+    pub decomposed: Vec<Vec<Grid>>,
+    /// Number of targets.
+    pub targets: usize,
+    /// Targets come from configurations uniform in this fraction of each joint's range,
+    /// centred (e.g. 0.8).
+    pub target_fraction: f64,
+    /// Uniform random test configurations for the model's own forward error.
+    pub test_points: usize,
+    /// IK starts per target (the first at the middle of the ranges).
+    pub starts: usize,
+    /// Levenberg–Marquardt iterations per start.
+    pub max_iterations: usize,
 }
 
 /// Which simulated robot.
@@ -130,6 +154,26 @@ pub struct GridStudy {
     /// Gaussian observation noise on the training movements (the test set stays exact).
     #[serde(default)]
     pub noise: Option<NoiseSpec>,
+    /// Least-squares fits from more random movements than nodes, besides the interpolating
+    /// grids above (SPEC §8).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub least_squares: Option<LeastSquaresSpec>,
+    /// Decompositions learned with the exact trigonometric basis (SPEC §8), besides the
+    /// study's own basis (block grids, normally 3 nodes per revolute joint).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub exact: Vec<Vec<Grid>>,
+}
+
+/// Least-squares PSOM fits (SPEC §8): every block (or the single map) is fitted from
+/// `per_node × nodes` uniformly random movements instead of one movement per node.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LeastSquaresSpec {
+    /// Movements per node, e.g. 4 and 16: one series of models per entry.
+    pub per_node: Vec<usize>,
+    /// Single grids (at most 10 000 nodes: the fit is a dense `N × N` solve).
+    pub single: Vec<Grid>,
+    /// Decompositions (block grids).
+    pub decomposed: Vec<Vec<Grid>>,
 }
 
 /// Gaussian observation noise of the simulated robot while learning.
@@ -282,10 +326,20 @@ const E5_TITLE: &str = "Fig. 10: GMM, 8 DOF (a = 100 mm, ±22.5°), single again
 const T1_TITLE: &str =
     "Beyond the paper: the exact trigonometric basis on the 8 DOF arm, 2, 4 and 8 blocks";
 const T2_TITLE: &str = "Beyond the paper: C-PSOM (Chebyshev nodes) on the 8 DOF arm";
-const T3_TITLE: &str =
-    "Beyond the paper: noisy observations (σ = 1 mm per axis, 0.1°) on the 8 DOF arm";
+const T3_TITLE: &str = "Beyond the paper: noisy observations (σ = 1 mm per axis, 0.1°) on the \
+                        8 DOF arm, interpolation and least squares";
+const T4_TITLE: &str = "Beyond the paper: a hyper-redundant 24 DOF arm, recursive decompositions into 6, 8 and 12 blocks";
+const T5_TITLE: &str =
+    "Beyond the paper: inverse kinematics on learned 4+4 models, error on the true 8 DOF robot";
 
-fn noisy(single: &[&str], pairs: &[(usize, usize)], test_points: usize) -> Experiment {
+/// The noisy study: interpolating grids plus least-squares fits from `per_node` random
+/// movements per node on `ls_single` and `ls_pairs`.
+fn noisy(
+    single: &[&str],
+    pairs: &[(usize, usize)],
+    ls: (&[usize], &[&str], &[(usize, usize)]),
+    test_points: usize,
+) -> Experiment {
     Experiment {
         id: "T3".into(),
         title: T3_TITLE.into(),
@@ -300,6 +354,57 @@ fn noisy(single: &[&str], pairs: &[(usize, usize)], test_points: usize) -> Exper
                 position_mm: 1.0,
                 orientation_deg: 0.1,
             }),
+            least_squares: Some(LeastSquaresSpec {
+                per_node: ls.0.to_vec(),
+                single: grids(ls.1),
+                decomposed: block_series(ls.2, 4, 2),
+            }),
+            exact: Vec::new(),
+        }),
+    }
+}
+
+/// The 24 DOF study: `q` nodes per joint for each `q` in `nodes`, in `d` blocks of `24/d`
+/// joints for each `d` in `splits`; the exact trigonometric basis on the same splits.
+fn hyper(nodes: &[usize], splits: &[usize], test_points: usize) -> Experiment {
+    const N: usize = 24;
+    let uniform = |q: usize, d: usize| {
+        let g = Grid::mixed(q, 0, N / d).unwrap_or_else(|e| panic!("preset {q}, {d}: {e}"));
+        vec![g; d]
+    };
+    Experiment {
+        id: "T4".into(),
+        title: T4_TITLE.into(),
+        kind: ExperimentKind::GridStudy(GridStudy {
+            robot: RobotSpec::PaperArm { dof: N },
+            basis: GridBasis::Equidistant,
+            test_points,
+            single: Vec::new(),
+            decomposed: splits
+                .iter()
+                .flat_map(|&d| nodes.iter().map(move |&q| uniform(q, d)))
+                .collect(),
+            hypothesis: None,
+            noise: None,
+            least_squares: None,
+            exact: splits.iter().map(|&d| uniform(3, d)).collect(),
+        }),
+    }
+}
+
+/// The IK study on the 8 DOF arm: 4+4 decompositions with `q⁴` blocks for each `q`.
+fn ik(nodes: &[usize], targets: usize, test_points: usize) -> Experiment {
+    Experiment {
+        id: "T5".into(),
+        title: T5_TITLE.into(),
+        kind: ExperimentKind::Ik(IkStudy {
+            robot: RobotSpec::PaperArm { dof: 8 },
+            decomposed: block_series(&nodes.iter().map(|&q| (q, 0)).collect::<Vec<_>>(), 4, 2),
+            targets,
+            target_fraction: 0.8,
+            test_points,
+            starts: 4,
+            max_iterations: 200,
         }),
     }
 }
@@ -325,6 +430,8 @@ fn e1(
                 min_rows,
             }),
             noise: None,
+            least_squares: None,
+            exact: Vec::new(),
         }),
     }
 }
@@ -341,6 +448,8 @@ fn e2(single: &[&str], pairs: &[(usize, usize)], test_points: usize) -> Experime
             decomposed: block_series(pairs, 4, 3),
             hypothesis: None,
             noise: None,
+            least_squares: None,
+            exact: Vec::new(),
         }),
     }
 }
@@ -392,6 +501,8 @@ fn trig(test_points: usize) -> Experiment {
             ],
             hypothesis: None,
             noise: None,
+            least_squares: None,
+            exact: Vec::new(),
         }),
     }
 }
@@ -408,6 +519,8 @@ fn chebyshev(single: &[&str], pairs: &[(usize, usize)], test_points: usize) -> E
             decomposed: block_series(pairs, 4, 2),
             hypothesis: None,
             noise: None,
+            least_squares: None,
+            exact: Vec::new(),
         }),
     }
 }
@@ -461,8 +574,15 @@ impl Plan {
                 noisy(
                     &["3^8", "4^4*3^4", "4^8", "5^4*4^4", "5^8"],
                     &mixed_pairs(3, 8, 2),
+                    (
+                        &[4, 16],
+                        &["2^8", "3^4*2^4", "3^6*2^2"],
+                        &[(3, 0), (4, 0), (5, 0), (6, 0), (7, 0)],
+                    ),
                     1000,
                 ),
+                hyper(&[3, 4, 5], &[6, 8, 12], 1000),
+                ik(&[4, 5, 6], 200, 1000),
             ],
         }
     }
@@ -505,7 +625,14 @@ impl Plan {
                 },
                 trig(300),
                 chebyshev(&["3^8", "4^8"], &[(3, 0), (4, 0), (5, 0)], 300),
-                noisy(&["3^8", "4^8"], &[(3, 0), (4, 0), (5, 0)], 300),
+                noisy(
+                    &["3^8", "4^8"],
+                    &[(3, 0), (4, 0), (5, 0)],
+                    (&[4, 16], &["2^8", "3^4*2^4"], &[(3, 0), (4, 0)]),
+                    300,
+                ),
+                hyper(&[3, 4], &[6, 12], 300),
+                ik(&[4, 5], 40, 300),
             ],
         }
     }
@@ -569,8 +696,41 @@ impl Experiment {
                         )));
                     }
                 }
+                for gs in s.decomposed.iter().chain(&s.exact) {
+                    check_blocks(gs, n)?;
+                }
+                if let Some(ls) = &s.least_squares {
+                    if ls.per_node.contains(&0) {
+                        return Err(self.bad("least_squares.per_node must be positive".into()));
+                    }
+                    for g in &ls.single {
+                        if g.dof() != n {
+                            return Err(self.bad(format!(
+                                "least-squares single grid {g} has {} joints, the robot has {n}",
+                                g.dof()
+                            )));
+                        }
+                    }
+                    for gs in &ls.decomposed {
+                        check_blocks(gs, n)?;
+                    }
+                }
+            }
+            ExperimentKind::Ik(s) => {
+                let n = s.robot.dof();
                 for gs in &s.decomposed {
                     check_blocks(gs, n)?;
+                }
+                if s.targets == 0 || s.test_points == 0 || s.starts == 0 || s.max_iterations == 0 {
+                    return Err(self.bad(
+                        "targets, test_points, starts and max_iterations must be positive".into(),
+                    ));
+                }
+                if !(s.target_fraction > 0.0 && s.target_fraction <= 1.0) {
+                    return Err(self.bad(format!(
+                        "target_fraction {} is outside (0, 1]",
+                        s.target_fraction
+                    )));
                 }
             }
             ExperimentKind::Online(s) => {

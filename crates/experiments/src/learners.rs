@@ -1,7 +1,7 @@
 //! The learners the harness plugs into the core, from `kinedec-learners`: grid learners (PSOM,
 //! C-PSOM, trigonometric basis) and Gaussian mixtures.
 
-use kinedec_learners::{GmmComponents, GmmInputs, GmmSpec, PsomSpec};
+use kinedec_learners::{GmmComponents, GmmInputs, GmmSpec, PsomSamples, PsomSpec};
 use kinedec_psom::AxisKind;
 
 use crate::Error;
@@ -23,6 +23,9 @@ impl SpecMaker for GridSpecs {
             GridBasis::Trigonometric => AxisKind::Trigonometric,
         };
         Ok(PsomSpec::per_joint(grid.nodes().to_vec(), vec![kind]))
+    }
+    fn least_squares(&self, _id: &str, spec: PsomSpec, samples: usize) -> Result<PsomSpec, Error> {
+        Ok(spec.least_squares(PsomSamples::Random(samples)))
     }
 }
 

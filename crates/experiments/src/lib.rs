@@ -26,6 +26,7 @@ mod error;
 pub mod gmm_study;
 pub mod grid;
 pub mod hypothesis;
+pub mod ik_study;
 pub mod learners;
 pub mod manifest;
 pub mod offline;

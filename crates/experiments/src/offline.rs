@@ -10,7 +10,7 @@ use crate::config::{GridBasis, GridStudy, NoiseSpec};
 use crate::grid::{Grid, blocks_label};
 use crate::hypothesis::{self, CurvePoint, samples_at_precision};
 use crate::progress::Task;
-use crate::results::{BestMatch, GridPoint, GridStudyResult};
+use crate::results::{BestMatch, GridPoint, GridStudyResult, LsSeries};
 use crate::seeds::{derive_seed, task_rng};
 use crate::testset::{TestSet, learning_error};
 
@@ -20,6 +20,23 @@ pub trait SpecMaker: Sync {
     type Spec: LearnerSpec;
     /// The spec of a grid learner with `basis` and node counts `grid`.
     fn grid(&self, id: &str, basis: GridBasis, grid: &Grid) -> Result<Self::Spec, Error>;
+    /// `spec` trained by least squares from `samples` uniformly random movements instead of
+    /// one movement per node (SPEC §8).
+    fn least_squares(
+        &self,
+        id: &str,
+        spec: Self::Spec,
+        samples: usize,
+    ) -> Result<Self::Spec, Error>;
+}
+
+/// How a model's grids are trained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Fit {
+    /// One movement per node (the paper's PSOM).
+    Interpolate,
+    /// Least squares from this many random movements per node.
+    LeastSquares(usize),
 }
 
 /// Learns a model with one grid per block on a fresh simulated copy of `robot` and scores it.
@@ -33,8 +50,9 @@ pub(crate) fn learn_point<S: SpecMaker>(
     test: &TestSet,
     seed: u64,
     noise: Option<NoiseSpec>,
+    fit: Fit,
 ) -> Result<GridPoint, Error> {
-    let (model, samples) = learn_grids(id, maker, basis, robot, grids, seed, noise)?;
+    let (model, samples) = learn_grids(id, maker, basis, robot, grids, seed, noise, fit)?;
     Ok(GridPoint {
         label: if grids.len() == 1 {
             grids[0].label()
@@ -54,7 +72,9 @@ pub(crate) type Learned<S> = (
 );
 
 /// Learns (offline, Algorithms 1 and 2) a model with one grid per block, from exact or (with
-/// `noise`) noisy observations; the noise stream is seeded from the master seed and the grids.
+/// `noise`) noisy observations; the noise stream is seeded from the master seed, the grids and
+/// the fit, and so is the stream of random least-squares movements.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn learn_grids<S: SpecMaker>(
     id: &str,
     maker: &S,
@@ -63,18 +83,31 @@ pub(crate) fn learn_grids<S: SpecMaker>(
     grids: &[Grid],
     seed: u64,
     noise: Option<NoiseSpec>,
+    fit: Fit,
 ) -> Result<Learned<S>, Error> {
     let sizes: Vec<usize> = grids.iter().map(Grid::dof).collect();
     let blocks = Blocks::from_sizes(&sizes).map_err(|e| learning_error(id, e))?;
     let specs = grids
         .iter()
-        .map(|g| maker.grid(id, basis, g))
+        .map(|g| {
+            let spec = maker.grid(id, basis, g)?;
+            match fit {
+                Fit::Interpolate => Ok(spec),
+                Fit::LeastSquares(k) => maker.least_squares(id, spec, k.saturating_mul(g.size())),
+            }
+        })
         .collect::<Result<Vec<_>, _>>()?;
+    // Interpolating models keep the streams they always had (identical result files).
+    let suffix = match fit {
+        Fit::Interpolate => String::new(),
+        Fit::LeastSquares(k) => format!("/ls{k}"),
+    };
     let mut sim = match noise {
         None => SimulatedRobot::new(robot.clone()),
         Some(n) => {
             let label: Vec<String> = grids.iter().map(Grid::to_string).collect();
-            let noise_seed = derive_seed(seed, &format!("{id}/noise/{}", label.join("+")), 0);
+            let noise_seed =
+                derive_seed(seed, &format!("{id}/noise/{}{suffix}", label.join("+")), 0);
             SimulatedRobot::with_noise(
                 robot.clone(),
                 ObservationNoise {
@@ -86,7 +119,7 @@ pub(crate) fn learn_grids<S: SpecMaker>(
             .map_err(|e| learning_error(id, e))?
         }
     };
-    let mut rng = task_rng(seed, &format!("{id}/learn"), 0);
+    let mut rng = task_rng(seed, &format!("{id}/learn{suffix}"), 0);
     let model = learn(&mut sim, &specs, &LearnOptions::new(blocks), &mut rng)
         .map_err(|e| learning_error(id, e))?;
     let samples = model.samples();
@@ -94,10 +127,40 @@ pub(crate) fn learn_grids<S: SpecMaker>(
 }
 
 /// Rough cost of learning and testing a model, for progress and scheduling.
-fn cost(grids: &[Grid], test_points: usize) -> u64 {
+fn cost(grids: &[Grid], test_points: usize, fit: Fit) -> u64 {
     let nodes: usize = grids.iter().map(Grid::size).sum();
     let eval: usize = grids.iter().map(Grid::size).max().unwrap_or(1);
-    (nodes as u64 + (eval as u64).saturating_mul(test_points as u64) / 200).max(1)
+    let base = nodes as u64 + (eval as u64).saturating_mul(test_points as u64) / 200;
+    // A least-squares fit accumulates the N × N normal matrix over k·N samples per block.
+    let ls: u64 = match fit {
+        Fit::Interpolate => 0,
+        Fit::LeastSquares(k) => grids
+            .iter()
+            .map(|g| (k as u64).saturating_mul((g.size() as u64).pow(2)) / 2000)
+            .sum(),
+    };
+    base.saturating_add(ls).max(1)
+}
+
+/// Which series of a grid study a model belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Series {
+    Single,
+    Decomposed,
+    Exact,
+    LeastSquaresSingle(usize),
+    LeastSquaresDecomposed(usize),
+}
+
+impl Series {
+    fn fit(self) -> Fit {
+        match self {
+            Series::LeastSquaresSingle(k) | Series::LeastSquaresDecomposed(k) => {
+                Fit::LeastSquares(k)
+            }
+            _ => Fit::Interpolate,
+        }
+    }
 }
 
 /// Runs a grid study: every model is an independent task (largest first, in parallel); the
@@ -111,15 +174,37 @@ pub fn run<S: SpecMaker>(
     task_for: impl FnOnce(u64) -> Task,
 ) -> Result<GridStudyResult, Error> {
     let test = TestSet::new(id, robot, study.test_points, master, &format!("{id}/test"))?;
-    let jobs: Vec<(bool, Vec<Grid>)> = study
+    let mut jobs: Vec<(Series, Vec<Grid>)> = study
         .single
         .iter()
-        .map(|g| (true, vec![g.clone()]))
-        .chain(study.decomposed.iter().map(|gs| (false, gs.clone())))
+        .map(|g| (Series::Single, vec![g.clone()]))
+        .chain(
+            study
+                .decomposed
+                .iter()
+                .map(|gs| (Series::Decomposed, gs.clone())),
+        )
+        .chain(study.exact.iter().map(|gs| (Series::Exact, gs.clone())))
         .collect();
+    if let Some(ls) = &study.least_squares {
+        for &k in &ls.per_node {
+            jobs.extend(
+                ls.single
+                    .iter()
+                    .map(|g| (Series::LeastSquaresSingle(k), vec![g.clone()])),
+            );
+        }
+        for &k in &ls.per_node {
+            jobs.extend(
+                ls.decomposed
+                    .iter()
+                    .map(|gs| (Series::LeastSquaresDecomposed(k), gs.clone())),
+            );
+        }
+    }
     let costs: Vec<u64> = jobs
         .iter()
-        .map(|(_, g)| cost(g, study.test_points))
+        .map(|(s, g)| cost(g, study.test_points, s.fit()))
         .collect();
     let task = task_for(costs.iter().sum());
     let mut order: Vec<usize> = (0..jobs.len()).collect();
@@ -128,20 +213,30 @@ pub fn run<S: SpecMaker>(
         .par_iter()
         .with_max_len(1)
         .map(|&i| {
+            let (series, grids) = &jobs[i];
+            let basis = match series {
+                Series::Exact => GridBasis::Trigonometric,
+                _ => study.basis,
+            };
             let point = learn_point(
                 id,
                 maker,
-                study.basis,
+                basis,
                 robot,
-                &jobs[i].1,
+                grids,
                 &test,
                 master,
                 study.noise,
+                series.fit(),
             )?;
+            let fit = match series.fit() {
+                Fit::Interpolate => String::new(),
+                Fit::LeastSquares(k) => format!(", least squares ×{k}"),
+            };
             task.inc(
                 costs[i],
                 &format!(
-                    "{} ({} samples): {} mm",
+                    "{}{fit} ({} samples): {} mm",
                     point.label,
                     point.samples,
                     crate::report::mm(point.stats.mean_mm)
@@ -151,12 +246,35 @@ pub fn run<S: SpecMaker>(
         })
         .collect::<Result<_, Error>>()?;
     done.sort_by_key(|(i, _)| *i);
-    let (mut single, mut decomposed) = (Vec::new(), Vec::new());
+    let (mut single, mut decomposed, mut exact) = (Vec::new(), Vec::new(), Vec::new());
+    let mut least_squares: Vec<LsSeries> = Vec::new();
     for (i, p) in done {
-        if jobs[i].0 {
-            single.push(p);
-        } else {
-            decomposed.push(p);
+        let (method, k) = match jobs[i].0 {
+            Series::Single => {
+                single.push(p);
+                continue;
+            }
+            Series::Decomposed => {
+                decomposed.push(p);
+                continue;
+            }
+            Series::Exact => {
+                exact.push(p);
+                continue;
+            }
+            Series::LeastSquaresSingle(k) => ("single", k),
+            Series::LeastSquaresDecomposed(k) => ("decomposition", k),
+        };
+        match least_squares
+            .iter_mut()
+            .find(|s| s.method == method && s.per_node == k)
+        {
+            Some(s) => s.points.push(p),
+            None => least_squares.push(LsSeries {
+                method: method.to_owned(),
+                per_node: k,
+                points: vec![p],
+            }),
         }
     }
     let curve: Vec<CurvePoint> = decomposed
@@ -193,5 +311,7 @@ pub fn run<S: SpecMaker>(
         hypothesis,
         best_match,
         matched,
+        exact,
+        least_squares,
     })
 }

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use crate::Error;
 use crate::config::{Deformation, GridBasis, OnlineStudy};
 use crate::grid::blocks_label;
-use crate::offline::{SpecMaker, learn_grids};
+use crate::offline::{Fit, SpecMaker, learn_grids};
 use crate::progress::Task;
 use crate::results::{Claim, GridPoint, OnlineCurve, OnlineResult};
 use crate::seeds::task_rng;
@@ -197,8 +197,26 @@ where
     let basis = GridBasis::Equidistant;
     let intact_test = TestSet::new(id, robot, study.test_points, master, &format!("{id}/test"))?;
     let single_grids = vec![study.single.clone()];
-    let (single, ns) = learn_grids(id, maker, basis, robot, &single_grids, master, None)?;
-    let (decomposed, nd) = learn_grids(id, maker, basis, robot, &study.decomposed, master, None)?;
+    let (single, ns) = learn_grids(
+        id,
+        maker,
+        basis,
+        robot,
+        &single_grids,
+        master,
+        None,
+        Fit::Interpolate,
+    )?;
+    let (decomposed, nd) = learn_grids(
+        id,
+        maker,
+        basis,
+        robot,
+        &study.decomposed,
+        master,
+        None,
+        Fit::Interpolate,
+    )?;
     let intact_single = GridPoint {
         label: study.single.label(),
         grids: single_grids,

@@ -6,12 +6,13 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::Error;
+use crate::grid::Grid;
 use crate::hypothesis::{HypothesisCheck, Matched};
 use crate::manifest::Manifest;
 use crate::plot::{self, Band, Series};
 use crate::results::{
-    ExperimentResult, GmmResult, GridPoint, GridStudyResult, OnlineResult, ResultFile, write_json,
-    write_text,
+    ExperimentResult, GmmResult, GridPoint, GridStudyResult, IkResult, OnlineResult, ResultFile,
+    write_json, write_text,
 };
 
 /// The paper's Table I: `(precision mm, ns, nd, ratio)`.
@@ -164,32 +165,46 @@ fn grid_study(
     summary: &mut Summary,
 ) -> Result<(), Error> {
     let id = &f.experiment.id;
-    let single_name = format!("single {}", f.experiment_basis_label());
-    let dec_name = match r.decomposed.first() {
-        Some(p) => format!(
-            "{} decomposition",
-            p.grids
-                .iter()
-                .map(|g| g.dof().to_string())
-                .collect::<Vec<_>>()
-                .join("+")
-        ),
-        None => "decomposition".to_owned(),
+    let basis = f.experiment_basis_label();
+    let single_name = format!("single {basis}");
+    let mut named: Vec<(String, Vec<GridPoint>)> = Vec::new();
+    let mut push = |name: String, p: &GridPoint| match named.iter_mut().find(|(n, _)| *n == name) {
+        Some((_, v)) => v.push(p.clone()),
+        None => named.push((name, vec![p.clone()])),
     };
-    let series = [
-        series_of(&single_name, &r.single, false),
-        series_of(&dec_name, &r.decomposed, false),
-    ];
+    for p in &r.single {
+        push(single_name.clone(), p);
+    }
+    for p in &r.decomposed {
+        push(format!("{} decomposition", split_name(p)), p);
+    }
+    for p in &r.exact {
+        push(format!("{} trigonometric basis", split_name(p)), p);
+    }
+    for l in &r.least_squares {
+        for p in &l.points {
+            let what = if l.method == "single" {
+                single_name.clone()
+            } else {
+                format!("{} decomposition", split_name(p))
+            };
+            push(format!("{what}, least squares ×{}", l.per_node), p);
+        }
+    }
+    let series: Vec<Series> = named
+        .iter()
+        .map(|(n, pts)| series_of(n, pts, false))
+        .collect();
     plot::precision_figure(
         &out.join(format!("{id}_mean.svg")),
         &format!("{id}: mean position error (bars ± 1 std)"),
         "mean position error (mm)",
         &series,
     )?;
-    let series95 = [
-        series_of(&single_name, &r.single, true),
-        series_of(&dec_name, &r.decomposed, true),
-    ];
+    let series95: Vec<Series> = named
+        .iter()
+        .map(|(n, pts)| series_of(n, pts, true))
+        .collect();
     plot::precision_figure(
         &out.join(format!("{id}_p95.svg")),
         &format!("{id}: 95 % quantile of the position error"),
@@ -327,10 +342,57 @@ fn grid_study(
         }
         md.push('\n');
     }
-    let _ = writeln!(md, "### Single {}\n", f.experiment_basis_label());
-    point_rows(md, &r.single);
+    if r.single.is_empty() {
+        let n = r
+            .decomposed
+            .iter()
+            .chain(&r.exact)
+            .next()
+            .map_or(0, |p| p.grids.iter().map(Grid::dof).sum::<usize>());
+        let _ = writeln!(
+            md,
+            "**No single map:** a single grid over all {n} joints needs `qⁿ` movements — \
+             already 3^{n} = {:.2e} for 3 nodes per joint (and 2^{n} = {:.2e} for the \
+             coarsest useful grid), which no robot can perform; only decompositions are \
+             feasible.\n",
+            3f64.powi(n as i32),
+            2f64.powi(n as i32)
+        );
+        let _ = writeln!(
+            md,
+            "With the same nodes per joint, every split represents the same map — the product \
+             grid over all joints (SPEC §9) — so the precision hardly depends on the split (only \
+             through Gram–Schmidt) while the samples `d·q^(n/d)` fall steeply with more, smaller \
+             blocks.\n"
+        );
+        let line = curve_summary(&named);
+        let _ = writeln!(md, "**Best of each series:** {line}.\n");
+        summary.experiments.entry(id.clone()).or_insert(line);
+    } else {
+        let _ = writeln!(md, "### Single {basis}\n");
+        point_rows(md, &r.single);
+    }
     let _ = writeln!(md, "### Decomposition\n");
     point_rows(md, &r.decomposed);
+    if !r.exact.is_empty() {
+        let _ = writeln!(
+            md,
+            "### Exact trigonometric basis (SPEC §8)\n\nThree nodes `1, cos θ, sin θ` per \
+             revolute joint represent every forward-kinematics entry exactly: the error is \
+             rounding, from `d·3^(n/d)` movements.\n"
+        );
+        point_rows(md, &r.exact);
+    }
+    if !r.least_squares.is_empty() {
+        least_squares_section(md, r);
+        if let Some(line) = least_squares_summary(r) {
+            let _ = writeln!(md, "**Least squares:** {line}.\n");
+            if let Some(e) = summary.experiments.get_mut(id) {
+                e.push_str("; ");
+                e.push_str(&line);
+            }
+        }
+    }
     if id == "E1" {
         let _ = writeln!(
             md,
@@ -352,6 +414,217 @@ fn grid_study(
         md.push('\n');
     }
     Ok(())
+}
+
+/// How a point's blocks split the joints: `4+4`, or `6 × 4-joint` for many equal blocks.
+fn split_name(p: &GridPoint) -> String {
+    let sizes: Vec<usize> = p.grids.iter().map(Grid::dof).collect();
+    match sizes.as_slice() {
+        [first, ..] if sizes.len() > 4 && sizes.iter().all(|s| s == first) => {
+            format!("{} × {first}-joint", sizes.len())
+        }
+        _ => sizes
+            .iter()
+            .map(usize::to_string)
+            .collect::<Vec<_>>()
+            .join("+"),
+    }
+}
+
+/// The most precise model of every series, with its samples.
+fn curve_summary(named: &[(String, Vec<GridPoint>)]) -> String {
+    named
+        .iter()
+        .filter_map(|(n, pts)| {
+            pts.iter()
+                .min_by(|a, b| a.stats.mean_mm.total_cmp(&b.stats.mean_mm))
+                .map(|p| {
+                    format!(
+                        "{n} {} mm with {} samples ({})",
+                        mm(p.stats.mean_mm),
+                        p.samples,
+                        p.label
+                    )
+                })
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Interpolation against least squares, grid by grid.
+fn least_squares_section(md: &mut String, r: &GridStudyResult) {
+    let mut ks: Vec<usize> = r.least_squares.iter().map(|l| l.per_node).collect();
+    ks.sort_unstable();
+    ks.dedup();
+    let _ = writeln!(
+        md,
+        "### Least squares from more movements than nodes (SPEC §8)\n\nEach block (or the \
+         single map) is fitted by least squares from `k·N` uniformly random noisy movements \
+         (`N` its nodes) instead of one movement per node; samples count every movement, \
+         references included. Mean position error in mm (samples).\n"
+    );
+    let _ = write!(md, "| method | grid | interpolation |");
+    for k in &ks {
+        let _ = write!(md, " least squares ×{k} |");
+    }
+    let _ = write!(md, "\n|---|---|---:|");
+    for _ in &ks {
+        let _ = write!(md, "---:|");
+    }
+    md.push('\n');
+    let cell = |p: Option<&GridPoint>| {
+        p.map_or("—".to_owned(), |p| {
+            format!("{} ({})", mm(p.stats.mean_mm), p.samples)
+        })
+    };
+    for method in ["single", "decomposition"] {
+        let interp = if method == "single" {
+            &r.single
+        } else {
+            &r.decomposed
+        };
+        let mut labels: Vec<&str> = Vec::new();
+        for l in r.least_squares.iter().filter(|l| l.method == method) {
+            for p in &l.points {
+                if !labels.contains(&p.label.as_str()) {
+                    labels.push(&p.label);
+                }
+            }
+        }
+        for label in labels {
+            let _ = write!(
+                md,
+                "| {method} | {label} | {} |",
+                cell(interp.iter().find(|p| p.label == label))
+            );
+            for k in &ks {
+                let p = r
+                    .least_squares
+                    .iter()
+                    .filter(|l| l.method == method && l.per_node == *k)
+                    .flat_map(|l| &l.points)
+                    .find(|p| p.label == label);
+                let _ = write!(md, " {} |", cell(p));
+            }
+            md.push('\n');
+        }
+    }
+    md.push('\n');
+    for l in &r.least_squares {
+        let _ = writeln!(
+            md,
+            "#### {}, least squares ×{} random movements per node\n",
+            l.method, l.per_node
+        );
+        point_rows(md, &l.points);
+    }
+}
+
+/// One line: the best least-squares decomposition against the best interpolating one.
+fn least_squares_summary(r: &GridStudyResult) -> Option<String> {
+    let best = |pts: &mut dyn Iterator<Item = &GridPoint>| {
+        pts.min_by(|a, b| a.stats.mean_mm.total_cmp(&b.stats.mean_mm))
+            .cloned()
+    };
+    let ls = r
+        .least_squares
+        .iter()
+        .filter(|l| l.method == "decomposition")
+        .max_by_key(|l| l.per_node)?;
+    let b = best(&mut ls.points.iter())?;
+    let i = best(&mut r.decomposed.iter())?;
+    let mut line = format!(
+        "the best least-squares decomposition (×{} movements per node) reaches {} mm ({}, {} \
+         samples), interpolation at best {} mm ({}, {} samples)",
+        ls.per_node,
+        mm(b.stats.mean_mm),
+        b.label,
+        b.samples,
+        mm(i.stats.mean_mm),
+        i.label,
+        i.samples
+    );
+    if let Some(s) = r
+        .least_squares
+        .iter()
+        .filter(|l| l.method == "single")
+        .max_by_key(|l| l.per_node)
+        .and_then(|l| best(&mut l.points.iter()).map(|p| (l.per_node, p)))
+    {
+        let _ = write!(
+            line,
+            "; single map by least squares (×{}) at best {} mm ({}, {} samples)",
+            s.0,
+            mm(s.1.stats.mean_mm),
+            s.1.label,
+            s.1.samples
+        );
+    }
+    Some(line)
+}
+
+fn ik(f: &ResultFile, r: &IkResult, md: &mut String, summary: &mut Summary) {
+    let id = &f.experiment.id;
+    let _ = writeln!(md, "## {id} — {}\n", f.experiment.title);
+    if let crate::config::ExperimentKind::Ik(s) = &f.experiment.kind {
+        let _ = writeln!(
+            md,
+            "{} targets: true poses `T = K(θ)` of configurations uniform in the central {:.0} % \
+             of every joint's range (so reachable); full-pose Levenberg–Marquardt on the learned \
+             model (`solve_ik`, {} starts, {} iterations each, orientation weighted 0.1 m/rad); \
+             the solution `θ_ik` is scored on the *true* robot, `‖K(θ_ik) − T‖`. The model's \
+             own forward error is on {} uniform test configurations.\n",
+            s.targets,
+            s.target_fraction * 100.0,
+            s.starts,
+            s.max_iterations,
+            s.test_points
+        );
+    }
+    let _ = writeln!(
+        md,
+        "| model | samples | model mean mm | model 95 % mm | IK mean mm | IK 95 % mm | IK max mm | IK mean ° | IK 95 % ° | IK max ° | converged on the model |"
+    );
+    let _ = writeln!(
+        md,
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for p in &r.points {
+        let (m, t) = (&p.model, &p.true_robot);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {}/{} |",
+            p.label,
+            p.samples,
+            mm(m.mean_mm),
+            mm(m.p95_mm),
+            mm(t.mean_mm),
+            mm(t.p95_mm),
+            mm(t.max_mm),
+            mm(t.mean_deg),
+            mm(t.p95_deg),
+            mm(t.max_deg),
+            p.converged,
+            p.targets
+        );
+    }
+    md.push('\n');
+    let line = r
+        .points
+        .iter()
+        .map(|p| {
+            format!(
+                "{} IK error on the true robot {} mm / {}° mean (model {} mm)",
+                p.label,
+                mm(p.true_robot.mean_mm),
+                mm(p.true_robot.mean_deg),
+                mm(p.model.mean_mm)
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    let _ = writeln!(md, "**Summary:** {line}.\n");
+    summary.experiments.insert(id.clone(), line);
 }
 
 fn online(
@@ -611,6 +884,7 @@ pub fn generate(out: &Path) -> Result<Summary, Error> {
             ExperimentResult::GridStudy(r) => grid_study(out, f, r, &mut body, &mut summary)?,
             ExperimentResult::Online(r) => online(out, f, r, &mut body, &mut summary)?,
             ExperimentResult::Gmm(r) => gmm(out, f, r, &mut body, &mut summary)?,
+            ExperimentResult::Ik(r) => ik(f, r, &mut body, &mut summary),
         }
     }
     let mut md = String::new();
@@ -681,4 +955,16 @@ single GMM on such grids can be worse than on a smaller grid; random data is bet
 single GMM. The decomposition's blocks have 3 or more nodes per joint from 162 samples on.\n\
 - **Online experiments.** The paper shows one run per method; we report mean ± std over several \
 seeded runs and try several NLMS rates for the single map (and the one-block modes), keeping the \
-best by final error, so the comparison is fair to the single map.\n\n";
+best by final error, so the comparison is fair to the single map.\n\
+- **Beyond the paper (T1–T5).** The paper has no noise, no least squares, no arm beyond 12 \
+joints and no IK accuracy figures; T1–T5 are our own studies of SPEC §8. T3 fits the PSOMs by \
+least squares from 4 and 16 random noisy movements per node: the noise part of the error falls \
+roughly like `σ·√(N/n)`, so the decomposition, whose small blocks are cheap to oversample, gets \
+well below the best interpolating model, while a single map can only be fitted on grids of at \
+most 10 000 nodes (dense normal equations), whose approximation error dominates. Orientation \
+noise on block 1 is amplified by the lever arm of the rest of the chain, which is why the noisy \
+decompositions stay above 1 mm. T4 (24 joints) has no single map at all: 3²⁴ ≈ 2.8·10¹¹ \
+movements. \
+T5's IK targets lie inside 80 % of the limits so that they are reachable; IK minimises the \
+*model's* residual, so its error on the true robot is about the model's forward error near the \
+solution, not zero.\n\n";

@@ -36,6 +36,8 @@ pub enum ExperimentResult {
     Online(OnlineResult),
     /// GMM precision against samples (E5).
     Gmm(GmmResult),
+    /// Inverse kinematics scored on the true robot (T5).
+    Ik(IkResult),
 }
 
 /// One learned model and its test error.
@@ -78,6 +80,51 @@ pub struct GridStudyResult {
     /// For every single grid, the decomposition's interpolated samples at its precision and
     /// `ln ns / ln(nd/d)` for the study's `d` blocks (the hypothesis rows, for any `d`).
     pub matched: Vec<crate::hypothesis::HypothesisRow>,
+    /// Decompositions with the exact trigonometric basis, in config order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub exact: Vec<GridPoint>,
+    /// Least-squares series: one per method and movements-per-node count.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub least_squares: Vec<LsSeries>,
+}
+
+/// Least-squares models fitted from `per_node` random movements per node.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LsSeries {
+    /// `single` or `decomposition`.
+    pub method: String,
+    /// Random movements per node.
+    pub per_node: usize,
+    /// The models, in config order.
+    pub points: Vec<GridPoint>,
+}
+
+/// Error statistics of inverse-kinematics solutions on the true robot, mm and degrees.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IkPoint {
+    /// Label, e.g. `4⁴+4⁴`.
+    pub label: String,
+    /// The block grids.
+    pub grids: Vec<Grid>,
+    /// Robot movements used to learn the model.
+    pub samples: usize,
+    /// The model's own forward error on the uniform test set.
+    pub model: ErrorStats,
+    /// `‖K(θ_ik) − T‖` on the true robot over the targets.
+    pub true_robot: ErrorStats,
+    /// Mean residual of the IK solution on the model, mm (how well IK solved the model).
+    pub model_residual_mean_mm: f64,
+    /// Targets whose solve met the tolerances on the model.
+    pub converged: usize,
+    /// Targets.
+    pub targets: usize,
+}
+
+/// Results of an IK study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IkResult {
+    /// One entry per decomposition, in config order.
+    pub points: Vec<IkPoint>,
 }
 
 /// One learning curve: mean ± std over the runs at each checkpoint.
@@ -148,13 +195,13 @@ pub struct GmmResult {
 }
 
 fn stats_header() -> &'static str {
-    "mean_mm,std_mm,p95_mm,max_mm,mean_deg,p95_deg"
+    "mean_mm,std_mm,p95_mm,max_mm,mean_deg,p95_deg,max_deg"
 }
 
 fn stats_csv(s: &ErrorStats) -> String {
     format!(
-        "{},{},{},{},{},{}",
-        s.mean_mm, s.std_mm, s.p95_mm, s.max_mm, s.mean_deg, s.p95_deg
+        "{},{},{},{},{},{},{}",
+        s.mean_mm, s.std_mm, s.p95_mm, s.max_mm, s.mean_deg, s.p95_deg, s.max_deg
     )
 }
 
@@ -165,7 +212,17 @@ impl ResultFile {
         match &self.result {
             ExperimentResult::GridStudy(r) => {
                 let _ = writeln!(out, "method,grids,samples,{}", stats_header());
-                for (method, pts) in [("single", &r.single), ("decomposition", &r.decomposed)] {
+                let ls: Vec<(String, &Vec<GridPoint>)> = r
+                    .least_squares
+                    .iter()
+                    .map(|l| (format!("{} LS x{}", l.method, l.per_node), &l.points))
+                    .collect();
+                let all = [
+                    ("single".to_owned(), &r.single),
+                    ("decomposition".to_owned(), &r.decomposed),
+                    ("exact decomposition".to_owned(), &r.exact),
+                ];
+                for (method, pts) in all.into_iter().chain(ls) {
                     for p in pts {
                         let grids: Vec<String> = p.grids.iter().map(Grid::to_string).collect();
                         let _ = writeln!(
@@ -176,6 +233,28 @@ impl ResultFile {
                             stats_csv(&p.stats)
                         );
                     }
+                }
+            }
+            ExperimentResult::Ik(r) => {
+                let _ = writeln!(
+                    out,
+                    "grids,samples,targets,converged,model_residual_mean_mm,model_{},true_{}",
+                    stats_header().replace(',', ",model_"),
+                    stats_header().replace(',', ",true_")
+                );
+                for p in &r.points {
+                    let grids: Vec<String> = p.grids.iter().map(Grid::to_string).collect();
+                    let _ = writeln!(
+                        out,
+                        "{},{},{},{},{},{},{}",
+                        grids.join("+"),
+                        p.samples,
+                        p.targets,
+                        p.converged,
+                        p.model_residual_mean_mm,
+                        stats_csv(&p.model),
+                        stats_csv(&p.true_robot)
+                    );
                 }
             }
             ExperimentResult::Online(r) => {

@@ -9,6 +9,7 @@ use kinedec_dh::{DhRobot, presets};
 use crate::Error;
 use crate::config::{Experiment, ExperimentKind, Plan, RobotSpec};
 use crate::gmm_study::{self, GmmMaker};
+use crate::ik_study;
 use crate::manifest::{self, Manifest};
 use crate::offline::{self, SpecMaker};
 use crate::online;
@@ -88,6 +89,10 @@ where
         ExperimentKind::Gmm(s) => {
             let robot = robot(id, s.robot)?;
             ExperimentResult::Gmm(gmm_study::run(id, s, &robot, gmms, seed, task_for)?)
+        }
+        ExperimentKind::Ik(s) => {
+            let robot = robot(id, s.robot)?;
+            ExperimentResult::Ik(ik_study::run(id, s, &robot, grids, seed, task_for)?)
         }
     })
 }

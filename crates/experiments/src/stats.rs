@@ -17,6 +17,9 @@ pub struct ErrorStats {
     pub mean_deg: f64,
     /// 95 % quantile of the orientation error, degrees.
     pub p95_deg: f64,
+    /// Largest orientation error, degrees (absent from result files written before it existed).
+    #[serde(default)]
+    pub max_deg: f64,
 }
 
 /// Mean and (population) standard deviation.
@@ -40,6 +43,7 @@ impl ErrorStats {
             max_mm: s.position_max * 1e3,
             mean_deg: s.orientation_mean.to_degrees(),
             p95_deg: s.orientation_q95.to_degrees(),
+            max_deg: s.orientation_max.to_degrees(),
         }
     }
 }

@@ -35,6 +35,19 @@ fn shrink(e: &mut Experiment) {
             if let Some(h) = &mut s.hypothesis {
                 h.min_rows = 1;
             }
+            s.exact.truncate(1);
+            if let Some(ls) = &mut s.least_squares {
+                ls.per_node = vec![4];
+                ls.single.retain(|g| g.size() <= 256);
+                ls.decomposed.truncate(1);
+            }
+        }
+        ExperimentKind::Ik(s) => {
+            s.decomposed.truncate(1);
+            s.targets = 6;
+            s.test_points = 40;
+            s.starts = 2;
+            s.max_iterations = 60;
         }
         ExperimentKind::Online(s) => {
             s.samples = 100;
@@ -118,6 +131,10 @@ fn results_are_byte_identical_for_one_and_two_threads_and_report_regenerates() {
         "E3.json",
         "E5.json",
         "T1.json",
+        "T3.json",
+        "T4.json",
+        "T5.json",
+        "T5.csv",
         "summary.json",
     ] {
         assert!(names.contains(&want), "{want} missing from {names:?}");
@@ -152,6 +169,14 @@ fn results_are_byte_identical_for_one_and_two_threads_and_report_regenerates() {
         report
     );
     assert!(a.join("E1_mean.svg").exists() && a.join("E3_curves.svg").exists());
+    for section in [
+        "Least squares from more movements than nodes",
+        "No single map",
+        "Exact trigonometric basis",
+        "IK mean mm",
+    ] {
+        assert!(report.contains(section), "REPORT.md lacks '{section}'");
+    }
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(a.join("summary.json")).expect("summary"))
             .expect("summary is JSON");
