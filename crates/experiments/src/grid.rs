@@ -152,9 +152,15 @@ impl From<Grid> for String {
     }
 }
 
-/// Label of a decomposition's block grids: `4⁴+4⁴`.
+/// Label of a decomposition's block grids: `4⁴+4⁴`; more than four identical blocks are
+/// written as a count, `12 × 5²` (twelve blocks of 5² nodes).
 pub fn blocks_label(grids: &[Grid]) -> String {
-    grids.iter().map(Grid::label).collect::<Vec<_>>().join("+")
+    match grids {
+        [first, ..] if grids.len() > 4 && grids.iter().all(|g| g == first) => {
+            format!("{} × {}", grids.len(), first.label())
+        }
+        _ => grids.iter().map(Grid::label).collect::<Vec<_>>().join("+"),
+    }
 }
 
 #[cfg(test)]
@@ -178,6 +184,13 @@ mod tests {
         assert_eq!(
             blocks_label(&vec![Grid::uniform(4, 4).expect("valid"); 2]),
             "4⁴+4⁴"
+        );
+        let g = Grid::uniform(5, 2).expect("valid");
+        assert_eq!(blocks_label(&vec![g.clone(); 12]), "12 × 5²");
+        let h = Grid::uniform(4, 2).expect("valid");
+        assert_eq!(
+            blocks_label(&[g.clone(), g.clone(), g.clone(), g.clone(), h]),
+            "5²+5²+5²+5²+4²"
         );
     }
 
