@@ -131,12 +131,46 @@ pub fn precision_figure(
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(legend_corner(series, (x0, x1), (y0, y1)))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
         .map_err(|e| plot_err(path, e))?;
     root.present().map_err(|e| plot_err(path, e))
+}
+
+/// The corner of a log–log figure that hides the fewest points under the legend (upper right
+/// on ties): the legend takes about the outer 45 % of the width and 35 % of the height.
+fn legend_corner(series: &[Series], x: (f64, f64), y: (f64, f64)) -> SeriesLabelPosition {
+    let frac = |v: f64, (lo, hi): (f64, f64)| (v.ln() - lo.ln()) / (hi.ln() - lo.ln());
+    let pts: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+        .map(|p| (frac(p.0, x), frac(p.1, y)))
+        .collect();
+    let corners = [
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::LowerLeft, false, false),
+    ];
+    let hidden = |right: bool, upper: bool| {
+        pts.iter()
+            .filter(|(px, py)| {
+                (if right { *px > 0.55 } else { *px < 0.45 })
+                    && (if upper { *py > 0.65 } else { *py < 0.35 })
+            })
+            .count()
+    };
+    let mut best = (SeriesLabelPosition::UpperRight, usize::MAX);
+    for (pos, right, upper) in corners {
+        let n = hidden(right, upper);
+        if n < best.1 {
+            best = (pos, n);
+        }
+    }
+    best.0
 }
 
 /// Learning curves (log y) with ± std bands.
