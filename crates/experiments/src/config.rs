@@ -833,6 +833,64 @@ mod tests {
     }
 
     #[test]
+    fn studies_beyond_the_paper_have_their_settings() {
+        let plan = Plan::full(1);
+        let find = |id: &str| {
+            plan.experiments
+                .iter()
+                .find(|e| e.id == id)
+                .map(|e| e.kind.clone())
+        };
+        let Some(ExperimentKind::GridStudy(t3)) = find("T3") else {
+            panic!("T3 is a grid study")
+        };
+        let ls = t3.least_squares.expect("T3 fits by least squares");
+        assert_eq!(ls.per_node, [4, 16]);
+        assert!(ls.single.iter().all(|g| g.size() <= 10_000));
+        let Some(ExperimentKind::GridStudy(t4)) = find("T4") else {
+            panic!("T4 is a grid study")
+        };
+        assert_eq!(t4.robot.dof(), 24);
+        assert!(t4.single.is_empty(), "no single map over 24 joints");
+        let splits: Vec<usize> = t4.exact.iter().map(Vec::len).collect();
+        assert_eq!(splits, [6, 8, 12]);
+        let exact: Vec<usize> = t4
+            .exact
+            .iter()
+            .map(|gs| gs.iter().map(Grid::size).sum())
+            .collect();
+        assert_eq!(exact, [6 * 81, 8 * 27, 12 * 9]);
+        let Some(ExperimentKind::Ik(t5)) = find("T5") else {
+            panic!("T5 is an IK study")
+        };
+        assert_eq!(
+            (t5.robot.dof(), t5.targets, t5.decomposed.len()),
+            (8, 200, 3)
+        );
+    }
+
+    #[test]
+    fn bad_least_squares_and_ik_settings_are_rejected() {
+        let mut plan = Plan::quick(1)
+            .only(&["T3".into(), "T5".into()])
+            .expect("known");
+        plan.validate().expect("preset is valid");
+        for e in &mut plan.experiments {
+            match &mut e.kind {
+                ExperimentKind::GridStudy(s) => {
+                    if let Some(ls) = &mut s.least_squares {
+                        ls.per_node.push(0);
+                    }
+                }
+                ExperimentKind::Ik(s) => s.target_fraction = 1.5,
+                _ => {}
+            }
+            let err = e.validate().expect_err("rejected");
+            assert!(err.to_string().contains(&e.id), "{err}");
+        }
+    }
+
+    #[test]
     fn inconsistent_configs_are_rejected() {
         let mut plan = Plan::quick(1).only(&["E3".into()]).expect("known");
         if let ExperimentKind::Online(s) = &mut plan.experiments[0].kind {
