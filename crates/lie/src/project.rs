@@ -69,7 +69,8 @@ fn any_orthogonal(x: &Vector3<f64>) -> Vector3<f64> {
 
 /// Gram–Schmidt orthonormalisation of the columns x, y, z, in that order.
 ///
-/// `x` is normalised; `y` loses its component along `x` and is normalised; `z` is then the
+/// `x` is normalised; `y` loses its component along `x` (twice, for accuracy) and is
+/// normalised; `z` is then the
 /// unique unit vector completing a right-handed frame, `x × y`. For any input whose third column
 /// has a positive component along `x × y` this is exactly classical Gram–Schmidt; it always
 /// returns a rotation (determinant +1), so a learner's sign error on `z` cannot produce a
@@ -107,7 +108,13 @@ pub fn gram_schmidt(m: &Matrix3<f64>) -> Matrix3<f64> {
     let y_raw = cy - x * x.dot(&cy);
     let ny = y_raw.norm();
     let y = if ny > TINY * s && ny.is_finite() {
-        y_raw * (1.0 / ny)
+        // One re-orthogonalisation ("twice is enough"): when `y` is nearly parallel to `x`,
+        // the first pass leaves an error of order ε·|cy|/|y_raw| along `x`; the second brings
+        // it to rounding level, so the output is orthonormal to machine precision and the
+        // projection is idempotent.
+        let y1 = y_raw * (1.0 / ny);
+        let y2 = y1 - x * x.dot(&y1);
+        y2 * (1.0 / y2.norm())
     } else {
         any_orthogonal(&x)
     };
