@@ -2,43 +2,14 @@
 //! zero-error model, IK reaches the target on the true robot, adaptation learns a longer tool;
 //! bad input exits with status 2 and exactly one `kinedec: error:` line.
 
+mod common;
+
+use common::{run_bad, run_ok};
 use std::path::{Path, PathBuf};
 
-use assert_cmd::cargo::cargo_bin_cmd;
 use kinedec_dh::presets;
 use kinedec_lie::{Se3, Vector3};
 use serde_json::Value;
-
-fn run_ok(args: &[&str], dir: &Path) -> Value {
-    let out = cargo_bin_cmd!("kinedec")
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
-fn run_bad(args: &[&str], dir: &Path, needle: &str) {
-    let out = cargo_bin_cmd!("kinedec")
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{args:?}");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let errors: Vec<&str> = stderr
-        .lines()
-        .filter(|l| l.starts_with("kinedec: error:"))
-        .collect();
-    assert_eq!(errors.len(), 1, "{stderr}");
-    assert!(errors[0].contains(needle), "{args:?}: {stderr}");
-    assert!(out.stdout.is_empty());
-}
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);

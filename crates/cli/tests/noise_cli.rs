@@ -3,41 +3,12 @@
 //! robot; noise-free least squares with the exact basis is exact; runs are reproducible; bad
 //! values exit with status 2 and one `kinedec: error:` line.
 
+mod common;
+
+use common::{run_bad, run_ok};
 use std::path::Path;
 
-use assert_cmd::cargo::cargo_bin_cmd;
 use serde_json::Value;
-
-fn run_ok(args: &[&str], dir: &Path) -> Value {
-    let out = cargo_bin_cmd!("kinedec")
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
-fn run_bad(args: &[&str], dir: &Path, needle: &str) {
-    let out = cargo_bin_cmd!("kinedec")
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{args:?}");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let errors: Vec<&str> = stderr
-        .lines()
-        .filter(|l| l.starts_with("kinedec: error:"))
-        .collect();
-    assert_eq!(errors.len(), 1, "{stderr}");
-    assert!(errors[0].contains(needle), "{args:?}: {stderr}");
-    assert!(out.stdout.is_empty());
-}
 
 fn learn(dir: &Path, extra: &[&str], out: &str) -> Value {
     let mut args = vec![
