@@ -137,6 +137,20 @@ impl Psom {
         self.jacobian_batch_with(&mut BatchWorkspace::new(), points, values_out, jac_out)
     }
 
+    /// The number of points in a row-major `n_points × dims` batch, or an error when
+    /// `points.len()` is not a multiple of the dimension count.
+    fn batch_len(&self, points: &[f64]) -> Result<usize, PsomError> {
+        let n = self.dims();
+        if !points.len().is_multiple_of(n) {
+            return Err(PsomError::LengthMismatch {
+                what: "points (must be a multiple of dims)",
+                expected: (points.len() / n + 1) * n,
+                got: points.len(),
+            });
+        }
+        Ok(points.len() / n)
+    }
+
     /// [`Psom::jacobian_batch`] with reusable scratch and tuning (split, chunk, threads as for
     /// [`Psom::eval_batch_with`]).
     pub fn jacobian_batch_with(
@@ -148,14 +162,7 @@ impl Psom {
     ) -> Result<(), PsomError> {
         let n = self.dims();
         let m = self.outputs;
-        if !points.len().is_multiple_of(n) {
-            return Err(PsomError::LengthMismatch {
-                what: "points (must be a multiple of dims)",
-                expected: (points.len() / n + 1) * n,
-                got: points.len(),
-            });
-        }
-        let nq = points.len() / n;
+        let nq = self.batch_len(points)?;
         check_len("values_out", values_out, nq * m)?;
         check_len("jac_out", jac_out, nq * m * n)?;
         check_finite("points", points)?;
@@ -350,14 +357,7 @@ impl Psom {
     ) -> Result<(), PsomError> {
         let n = self.dims();
         let m = self.outputs;
-        if !points.len().is_multiple_of(n) {
-            return Err(PsomError::LengthMismatch {
-                what: "points (must be a multiple of dims)",
-                expected: (points.len() / n + 1) * n,
-                got: points.len(),
-            });
-        }
-        let nq = points.len() / n;
+        let nq = self.batch_len(points)?;
         check_len("out", out, nq * m)?;
         check_finite("points", points)?;
         if nq == 0 {
