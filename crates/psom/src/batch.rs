@@ -393,20 +393,7 @@ impl Psom {
                 let part = &mut ws.partial[..c * r];
                 // Kronecker rows of the leading k bases.
                 let fill = |(row, p): (&mut [f64], &[f64]), l: &mut Vec<f64>| {
-                    row[0] = 1.0;
-                    let mut cur = 1;
-                    for j in 0..k {
-                        let ax = &grid.axes()[j];
-                        let q = ax.nodes;
-                        basis::values(ax.kind, grid.coords(j), grid.denoms(j), p[j], &mut l[..q]);
-                        for i in (0..cur).rev() {
-                            let v = row[i];
-                            for b in (0..q).rev() {
-                                row[i * q + b] = v * l[b];
-                            }
-                        }
-                        cur *= q;
-                    }
+                    kron_row(grid, 0..k, p, row, l);
                 };
                 if seq {
                     let mut l = vec![0.0; qmax];
