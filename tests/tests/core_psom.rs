@@ -10,8 +10,7 @@ use kinedec_core::{
     evaluate_robot, learn, learn_with, solve_ik, uniform_configs,
 };
 use kinedec_dh::{DhRobot, JointKind, SimulatedRobot, presets};
-use kinedec_learners::{AnyModel, PsomSpec};
-use kinedec_psom::AxisKind;
+use kinedec_learners::{AnyModel, AxisKind, PsomSpec};
 use kinedec_robot::{Robot, RobotError};
 use proptest::prelude::*;
 use rand::SeedableRng;

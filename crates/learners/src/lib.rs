@@ -63,3 +63,11 @@ pub use any::{AnyModel, AnySpec};
 pub use error::LearnerError;
 pub use gmm::{GmmComponents, GmmInputs, GmmModel, GmmSpec};
 pub use psom::{DEFAULT_RIDGE, PsomFit, PsomModel, PsomSamples, PsomSpec};
+
+/// Axis kind of a PSOM grid (equidistant, Chebyshev, trigonometric), the type of
+/// [`PsomSpec::kinds`]; re-exported so callers need not depend on `kinedec-psom`.
+pub use kinedec_psom::AxisKind;
+
+/// Covariance shape of a Gaussian mixture, the type of [`GmmSpec::covariance`]; re-exported so
+/// callers need not depend on `kinedec-gmm`.
+pub use kinedec_gmm::CovarianceType;
