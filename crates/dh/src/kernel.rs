@@ -4,59 +4,13 @@
 //! Both variants perform the same floating-point operations in the same order, so a batch
 //! gives bit-identical poses to single calls.
 
-use kinedec_lie::{Matrix3, Se3, Vector3};
+use kinedec_lie::trig::{sin_cos, sin_cos_lanes};
+use kinedec_lie::{Affine, Se3};
 
 use crate::joint::{Convention, Joint, JointKind};
-use crate::trig::{sin_cos, sin_cos_lanes};
 
 /// Configurations evaluated together by [`Chain::fk_lanes`].
 pub(crate) const LANES: usize = 8;
-
-/// A rigid motion as three rotation columns and a translation (no checks, no nalgebra).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Affine {
-    /// Rotation columns x, y, z.
-    pub c: [[f64; 3]; 3],
-    /// Translation.
-    pub p: [f64; 3],
-}
-
-impl Affine {
-    pub fn from_se3(t: &Se3) -> Self {
-        let r = t.rotation();
-        let p = t.translation();
-        Affine {
-            c: std::array::from_fn(|j| std::array::from_fn(|i| r[(i, j)])),
-            p: [p.x, p.y, p.z],
-        }
-    }
-
-    pub fn to_se3(self) -> Se3 {
-        let [x, y, z] = self.c;
-        Se3::from_parts_unchecked(
-            Matrix3::new(
-                x[0], y[0], z[0], //
-                x[1], y[1], z[1], //
-                x[2], y[2], z[2],
-            ),
-            Vector3::new(self.p[0], self.p[1], self.p[2]),
-        )
-    }
-
-    /// `self · other`.
-    #[inline(always)]
-    pub fn mul(&self, other: &Affine) -> Affine {
-        let apply = |v: &[f64; 3]| -> [f64; 3] {
-            std::array::from_fn(|i| self.c[0][i] * v[0] + self.c[1][i] * v[1] + self.c[2][i] * v[2])
-        };
-        let c = [apply(&other.c[0]), apply(&other.c[1]), apply(&other.c[2])];
-        let q = apply(&other.p);
-        Affine {
-            c,
-            p: [q[0] + self.p[0], q[1] + self.p[1], q[2] + self.p[2]],
-        }
-    }
-}
 
 /// One joint's constants, ready for the inner loop.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -49,7 +49,6 @@ mod kernel;
 pub mod presets;
 mod robot;
 mod sim;
-mod trig;
 
 pub use error::DhError;
 pub use joint::{Convention, Joint, JointKind};

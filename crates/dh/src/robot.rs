@@ -1,13 +1,13 @@
 //! [`DhRobot`]: a validated DH chain with base and tool; FK, link frames, Jacobians, batches.
 
-use kinedec_lie::{Se3, Vector3};
+use kinedec_lie::{Affine, Se3, Vector3};
 use nalgebra::Matrix6xX;
 use rand::{Rng, RngExt};
 use rayon::prelude::*;
 
 use crate::DhError;
 use crate::joint::{Convention, Joint, JointKind};
-use crate::kernel::{Affine, Chain, LANES};
+use crate::kernel::{Chain, LANES};
 
 /// Batches with at least this many configurations are split across rayon's threads.
 const PARALLEL_MIN_CONFIGS: usize = 4096;

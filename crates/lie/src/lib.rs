@@ -42,6 +42,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod affine;
 mod dual_quat;
 mod error;
 mod jacobians;
@@ -49,7 +50,9 @@ mod project;
 mod se3;
 mod se3_exp_log;
 pub mod so3;
+pub mod trig;
 
+pub use affine::Affine;
 pub use dual_quat::DualQuaternion;
 pub use error::LieError;
 pub use project::{Projection, gram_schmidt, polar};

@@ -1,6 +1,18 @@
 //! A branch-free `sin_cos` that the compiler vectorises across configurations: Cody–Waite
 //! reduction by π/2 and fdlibm's minimax kernels on [−π/4, π/4] (error ≤ 2 ulp of 1 for
 //! |x| < 2²⁰; larger arguments fall back to the standard library).
+//!
+//! The forward-kinematics kernels of `kinedec-dh` and `kinedec-chain` evaluate one `sin_cos`
+//! per revolute joint and configuration; `f64::sin_cos` is a libm call that blocks
+//! vectorisation, these are plain arithmetic. [`sin_cos`] and one lane of [`sin_cos_lanes`]
+//! give bit-identical results, so a batch kernel built on the lanes agrees bit for bit with
+//! the single-configuration kernel built on the scalar.
+//!
+//! ```
+//! let (s, c) = kinedec_lie::trig::sin_cos(0.5);
+//! assert!((s - 0.5f64.sin()).abs() < 4.0 * f64::EPSILON);
+//! assert!((c - 0.5f64.cos()).abs() < 4.0 * f64::EPSILON);
+//! ```
 
 use std::f64::consts::FRAC_2_PI;
 
@@ -49,7 +61,7 @@ fn sin_cos_reduced(x: f64) -> (f64, f64) {
 
 /// `(sin x, cos x)`; bit-identical to one lane of [`sin_cos_lanes`].
 #[inline(always)]
-pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() < REDUCTION_LIMIT {
         sin_cos_reduced(x)
     } else {
@@ -59,7 +71,7 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
 
 /// `sin_cos` of every lane, vectorised; same results as [`sin_cos`] lane by lane.
 #[inline(always)]
-pub(crate) fn sin_cos_lanes<const L: usize>(x: &[f64; L], s: &mut [f64; L], c: &mut [f64; L]) {
+pub fn sin_cos_lanes<const L: usize>(x: &[f64; L], s: &mut [f64; L], c: &mut [f64; L]) {
     for l in 0..L {
         (s[l], c[l]) = sin_cos_reduced(x[l]);
     }
