@@ -49,6 +49,7 @@ mod kernel;
 pub mod presets;
 mod robot;
 mod sim;
+mod to_chain;
 
 pub use error::DhError;
 pub use joint::{Convention, Joint, JointKind};

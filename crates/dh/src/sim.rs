@@ -1,149 +1,73 @@
-//! [`SimulatedRobot`]: a DH robot behind the [`Robot`] trait, with limits, optional Gaussian
-//! observation noise from a seeded generator, and a movement counter.
+//! [`SimulatedRobot`]: a DH robot behind the [`kinedec_robot::Robot`] trait — the generic
+//! [`kinedec_chain::Simulated`] wrapper (limits, optional Gaussian observation noise from a
+//! seeded generator, a movement counter) over [`DhRobot`]'s [`Kinematics`] implementation.
+//!
+//! ```
+//! use kinedec_dh::{presets, SimulatedRobot};
+//! use kinedec_robot::Robot;
+//! let mut robot = SimulatedRobot::new(presets::paper_arm(5)?);
+//! let pose = robot.move_and_observe(&[0.1, 0.2, 0.3, 0.4, 0.5]).unwrap();
+//! assert!(robot.move_and_observe(&[1.0, 0.0, 0.0, 0.0, 0.0]).is_err()); // beyond 45°
+//! assert_eq!(robot.movements(), 1);
+//! # Ok::<(), kinedec_dh::DhError>(())
+//! ```
 
-use kinedec_lie::{Se3, Vector3, so3};
-use kinedec_robot::{Robot, RobotError, check_joints};
-use rand::{Rng, SeedableRng};
-use rand_distr::{Distribution, StandardNormal};
-use rand_xoshiro::Xoshiro256PlusPlus;
+use kinedec_chain::{Kinematics, Simulated};
+use kinedec_lie::Se3;
+use nalgebra::Matrix6xX;
 
 use crate::{DhError, DhRobot};
 
-/// Gaussian observation noise on the end-effector pose.
-///
-/// The observed pose is `(R · exp([σ_o n_o]×), t + σ_p n_p)` with `n_p, n_o ~ N(0, I₃)`:
-/// `position_sigma` (metres) per axis of the world frame, `orientation_sigma` (radians) per
-/// axis of a small rotation applied in the end-effector frame (right perturbation). Each
-/// observation draws the three position components first, then the three rotation ones.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ObservationNoise {
-    /// Standard deviation of each position coordinate, metres.
-    pub position_sigma: f64,
-    /// Standard deviation of each rotation-vector component, radians.
-    pub orientation_sigma: f64,
-}
+pub use kinedec_chain::ObservationNoise;
 
-impl ObservationNoise {
-    /// No noise.
-    pub const NONE: ObservationNoise = ObservationNoise {
-        position_sigma: 0.0,
-        orientation_sigma: 0.0,
-    };
+/// A simulated DH robot: moves within its limits and reports only the end-effector pose
+/// (see [`kinedec_chain::Simulated`]).
+pub type SimulatedRobot = Simulated<DhRobot>;
 
-    fn is_none(&self) -> bool {
-        self.position_sigma == 0.0 && self.orientation_sigma == 0.0
-    }
-}
+impl Kinematics for DhRobot {
+    type Error = DhError;
 
-/// A simulated robot: moves within its limits and reports only the end-effector pose.
-///
-/// Each successful [`Robot::move_and_observe`] counts one movement; a rejected one (wrong
-/// length, non-finite or out-of-limits joint) moves nothing and counts nothing. With noise,
-/// the draws come from a `Xoshiro256PlusPlus` seeded by the caller, so the same seed and the
-/// same sequence of movements give the same observations.
-///
-/// ```
-/// use kinedec_dh::{presets, SimulatedRobot};
-/// use kinedec_robot::Robot;
-/// let mut robot = SimulatedRobot::new(presets::paper_arm(5)?);
-/// let pose = robot.move_and_observe(&[0.1, 0.2, 0.3, 0.4, 0.5]).unwrap();
-/// assert!(robot.move_and_observe(&[1.0, 0.0, 0.0, 0.0, 0.0]).is_err()); // beyond 45°
-/// assert_eq!(robot.movements(), 1);
-/// # Ok::<(), kinedec_dh::DhError>(())
-/// ```
-#[derive(Debug, Clone)]
-pub struct SimulatedRobot {
-    robot: DhRobot,
-    limits: Vec<(f64, f64)>,
-    noise: ObservationNoise,
-    rng: Xoshiro256PlusPlus,
-    movements: usize,
-}
-
-impl SimulatedRobot {
-    /// A noise-free simulated robot.
-    pub fn new(robot: DhRobot) -> Self {
-        SimulatedRobot {
-            limits: robot.limits(),
-            robot,
-            noise: ObservationNoise::NONE,
-            rng: Xoshiro256PlusPlus::seed_from_u64(0),
-            movements: 0,
-        }
+    fn name(&self) -> &str {
+        DhRobot::name(self)
     }
 
-    /// A simulated robot whose observations carry `noise`, drawn from a generator seeded with
-    /// `seed`. Negative or non-finite standard deviations are an error.
-    pub fn with_noise(robot: DhRobot, noise: ObservationNoise, seed: u64) -> Result<Self, DhError> {
-        for (name, value) in [
-            ("position_sigma", noise.position_sigma),
-            ("orientation_sigma", noise.orientation_sigma),
-        ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(DhError::InvalidParameter {
-                    name,
-                    value,
-                    reason: "a standard deviation must be finite and ≥ 0",
-                });
-            }
-        }
-        Ok(SimulatedRobot {
-            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
-            noise,
-            ..SimulatedRobot::new(robot)
-        })
-    }
-
-    /// The robot being simulated (its true kinematics).
-    pub fn robot(&self) -> &DhRobot {
-        &self.robot
-    }
-
-    /// The observation noise.
-    pub fn noise(&self) -> ObservationNoise {
-        self.noise
-    }
-
-    /// A joint vector uniform inside the limits (see [`DhRobot::random_configuration`]).
-    pub fn random_configuration<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<Vec<f64>, DhError> {
-        self.robot.random_configuration(rng)
-    }
-
-    fn observe(&mut self, pose: Se3) -> Se3 {
-        if self.noise.is_none() {
-            return pose;
-        }
-        let mut normal3 = |sigma: f64| {
-            let mut v = [0.0; 3];
-            for x in &mut v {
-                let z: f64 = StandardNormal.sample(&mut self.rng);
-                *x = sigma * z;
-            }
-            Vector3::from(v)
-        };
-        let dp = normal3(self.noise.position_sigma);
-        let dw = normal3(self.noise.orientation_sigma);
-        Se3::from_parts_unchecked(pose.rotation() * so3::exp(&dw), pose.translation() + dp)
-    }
-}
-
-impl Robot for SimulatedRobot {
     fn dof(&self) -> usize {
-        self.robot.dof()
+        DhRobot::dof(self)
     }
 
     fn limits(&self) -> Vec<(f64, f64)> {
-        self.limits.clone()
+        DhRobot::limits(self)
     }
 
-    fn move_and_observe(&mut self, q: &[f64]) -> Result<Se3, RobotError> {
-        check_joints(q, &self.limits)?;
-        let pose = self.robot.fk_unchecked(q);
-        self.movements += 1;
-        Ok(self.observe(pose))
+    fn fk(&self, q: &[f64]) -> Result<Se3, DhError> {
+        DhRobot::fk(self, q)
     }
 
-    fn movements(&self) -> usize {
-        self.movements
+    fn fk_unchecked(&self, q: &[f64]) -> Se3 {
+        DhRobot::fk_unchecked(self, q)
+    }
+
+    fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) -> Result<(), DhError> {
+        DhRobot::fk_batch(self, qs, out)
+    }
+
+    fn jacobian(&self, q: &[f64]) -> Result<Matrix6xX<f64>, DhError> {
+        DhRobot::jacobian(self, q)
+    }
+
+    fn with_tool(&self, flange_t: &Se3) -> Result<Self, DhError> {
+        DhRobot::with_tool(self, flange_t)
+    }
+
+    fn with_base(&self, world_t: &Se3) -> Result<Self, DhError> {
+        DhRobot::with_base(self, world_t)
+    }
+
+    fn with_encoder_offsets(&self, delta: &[f64]) -> Result<Self, DhError> {
+        DhRobot::with_encoder_offsets(self, delta)
+    }
+
+    fn with_tool_extension(&self, extra_len: f64) -> Result<Self, DhError> {
+        DhRobot::with_tool_extension(self, extra_len)
     }
 }

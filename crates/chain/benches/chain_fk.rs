@@ -1,0 +1,2 @@
+//! Criterion benchmarks of chain FK (filled in below).
+fn main() {}
