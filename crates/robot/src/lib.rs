@@ -48,6 +48,15 @@ pub enum RobotError {
         /// A human-readable reason.
         reason: String,
     },
+    /// The link to the robot failed: its driver process or connection broke the protocol,
+    /// timed out or died, or a recorded observation could not be used. The message names the
+    /// movement and the offending value (it comes from the crate that owns the link, e.g.
+    /// `kinedec-driver`).
+    #[error("{message}")]
+    Link {
+        /// A human-readable account of the failure.
+        message: String,
+    },
 }
 
 /// A serial robot that can be moved and whose end-effector pose can be observed.
