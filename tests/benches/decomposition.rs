@@ -1,5 +1,9 @@
 //! Criterion benches of the composed model on the paper's 8-DOF arm (5⁴ + 5⁴ PSOM): learning,
 //! prediction, batch prediction, the Jacobian of eq. 12, and IK.
+//!
+//! Run with `cargo bench -p kinedec-tests --bench decomposition`. It lives in the harness crate
+//! because it needs a learner (`kinedec-learners`) and a robot model (`kinedec-dh`), neither of
+//! which `kinedec-core` may depend on, not even for development.
 
 use std::hint::black_box;
 
