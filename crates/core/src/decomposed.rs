@@ -1,16 +1,16 @@
 //! [`Decomposed`]: the composed model `N(θ) = N1(θ_B1)·…·Nd(θ_Bd)`, its prediction, Jacobian
 //! (eq. 12) and file format.
 
-use kinedec_lie::{Matrix3, Matrix4, Se3, Vec12, Vector3, compose_raw};
+use kinedec_lie::{
+    Matrix3, Matrix4, Se3, Vec12, compose_raw, raw_affine, raw_derivative, raw_rotation,
+    raw_translation, so3, to_vec12,
+};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::blocks::{check_inside, check_ranges};
 use crate::model::{PoseModel, RawJacobian};
-use crate::project::{
-    OutputProjection, projection_derivative, raw_affine, raw_derivative, raw_rotation, to_pose,
-    to_vec12, vee,
-};
+use crate::project::{OutputProjection, to_pose};
 use crate::{Blocks, CoreError, Result};
 
 /// The format tag written into every model file.
@@ -428,11 +428,11 @@ impl<M: PoseModel> Decomposed<M> {
                     let m3 = raw_rotation(&rj.value);
                     for c in 0..k {
                         let col = rj.column(c);
-                        let dr = projection_derivative(p, &m3, &raw_rotation(&col));
+                        let dr = p.derivative(&m3, &raw_rotation(&col));
                         let mut dm = Matrix4::zeros();
                         dm.fixed_view_mut::<3, 3>(0, 0).copy_from(&dr);
                         dm.fixed_view_mut::<3, 1>(0, 3)
-                            .copy_from(&Vector3::new(col[9], col[10], col[11]));
+                            .copy_from(&raw_translation(&col));
                         dj.push(dm);
                     }
                 }
@@ -476,7 +476,7 @@ impl<M: PoseModel> Decomposed<M> {
         for c in 0..n {
             let col = raw.column(c);
             let dr: Matrix3<f64> = raw_rotation(&col);
-            let w = vee(&(dr * rt));
+            let w = so3::vee(&(dr * rt));
             for i in 0..3 {
                 jac[i * n + c] = w[i];
                 jac[(3 + i) * n + c] = col[9 + i];

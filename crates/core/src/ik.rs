@@ -9,7 +9,6 @@ use serde::{Deserialize, Serialize};
 use crate::blocks::check_inside;
 use crate::learn::uniform_in;
 use crate::model::PoseModel;
-use crate::project::so3_log;
 use crate::{CoreError, Decomposed, Result};
 
 /// What the IK matches.
@@ -102,7 +101,7 @@ struct Residual {
 
 fn residual(pose: &Se3, target: &Se3, o: &IkOptions) -> Residual {
     let ep = target.translation() - pose.translation();
-    let eo = so3_log(&(target.rotation() * pose.rotation().transpose()));
+    let eo = kinedec_lie::so3::log(&(target.rotation() * pose.rotation().transpose()));
     let r = match o.mode {
         IkMode::Position => DVector::from_column_slice(&[ep.x, ep.y, ep.z]) * o.position_weight,
         IkMode::Pose => DVector::from_column_slice(&[

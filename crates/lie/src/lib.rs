@@ -51,13 +51,18 @@ mod se3;
 mod se3_exp_log;
 pub mod so3;
 pub mod trig;
+mod vec12;
 
 pub use affine::Affine;
 pub use dual_quat::DualQuaternion;
 pub use error::LieError;
-pub use project::{Projection, gram_schmidt, polar};
-pub use se3::{Se3, Vec12, compose_raw};
+pub use project::{Projection, gram_schmidt, gram_schmidt_derivative, polar, polar_derivative};
+pub use se3::{Se3, Vec12};
 pub use se3_exp_log::{hat6, split_tangent, tangent, vee6};
+pub use vec12::{
+    compose_raw, raw_affine, raw_derivative, raw_rotation, raw_translation, to_vec12,
+    vec12_from_parts,
+};
 
 /// Re-export of the nalgebra types used in this crate's public API.
 pub use nalgebra::{Matrix3, Matrix4, Matrix6, UnitDualQuaternion, Vector3, Vector6};

@@ -43,6 +43,32 @@ impl Projection {
             Projection::Polar => polar(m),
         }
     }
+
+    /// The directional derivative of [`Projection::apply`] at `m` along `dm`,
+    /// `d/dh apply(m + h·dm)` at `h = 0` (analytic: [`gram_schmidt_derivative`],
+    /// [`polar_derivative`]).
+    ///
+    /// It is what the chain rule through a projected block output needs (the composed
+    /// Jacobian, eq. 12). Where [`Projection::apply`] falls back to a constant (degenerate
+    /// input), the derivative is zero.
+    ///
+    /// ```
+    /// use kinedec_lie::{Matrix3, Projection, so3};
+    /// let m = Matrix3::new(1.1, 0.2, -0.3, 0.1, 0.9, 0.2, -0.2, 0.3, 1.2);
+    /// let dm = Matrix3::new(0.3, -0.1, 0.2, 0.5, 0.1, -0.4, 0.2, 0.7, 0.1);
+    /// for p in [Projection::GramSchmidt, Projection::Polar] {
+    ///     let (r, dr) = (p.apply(&m), p.derivative(&m, &dm));
+    ///     // A rotation's tangent: Rᵀ·dR is skew-symmetric.
+    ///     let w = r.transpose() * dr;
+    ///     assert!((w + w.transpose()).norm() < 1e-12);
+    /// }
+    /// ```
+    pub fn derivative(self, m: &Matrix3<f64>, dm: &Matrix3<f64>) -> Matrix3<f64> {
+        match self {
+            Projection::GramSchmidt => gram_schmidt_derivative(m, dm),
+            Projection::Polar => polar_derivative(m, dm),
+        }
+    }
 }
 
 const TINY: f64 = 1e-12;
@@ -147,4 +173,116 @@ pub fn polar(m: &Matrix3<f64>) -> Matrix3<f64> {
     } else {
         gram_schmidt(m)
     }
+}
+
+/// `(m, dm)` divided by the largest absolute entry of `m` when that is outside
+/// `[1e-150, 1e150]` (both projections are scale-invariant, so their derivative at `c·m` along
+/// `dm` is the derivative at `m` along `dm / c`); `None` for non-finite input.
+fn rescaled_pair(m: &Matrix3<f64>, dm: &Matrix3<f64>) -> Option<(Matrix3<f64>, Matrix3<f64>)> {
+    if !m.iter().chain(dm.iter()).all(|v| v.is_finite()) {
+        return None;
+    }
+    let s = m.amax();
+    if s > 0.0 && !(1e-150..=1e150).contains(&s) {
+        Some((m / s, dm / s))
+    } else {
+        Some((*m, *dm))
+    }
+}
+
+/// The directional derivative of [`gram_schmidt`] at `m` along `dm` (analytic).
+///
+/// With `x = cx/‖cx‖` and `y = ŷ/‖ŷ‖`, `ŷ = cy − x(x·cy)`, the derivative of a normalisation
+/// `u/‖u‖` along `du` is `(du − n(n·du))/‖u‖`, and `dz = dx × y + x × dy`. Only the `x` and
+/// `y` columns of `dm` matter, as only those of `m` are read. Where [`gram_schmidt`] uses a
+/// fallback (an `x` column, or the part of `y` orthogonal to it, of norm ≤ 1e-12 of the largest
+/// entry of the two columns), and for non-finite input, the derivative is zero.
+///
+/// ```
+/// use kinedec_lie::{Matrix3, gram_schmidt, gram_schmidt_derivative};
+/// let m = Matrix3::new(2.0, 0.5, 0.1, 0.0, 1.0, 0.3, 0.0, 0.2, 0.9);
+/// let dm = Matrix3::new(0.1, -0.4, 7.0, 0.3, 0.2, -9.0, -0.2, 0.5, 3.0);
+/// let h = 1e-6;
+/// let fd = (gram_schmidt(&(m + dm * h)) - gram_schmidt(&(m - dm * h))) / (2.0 * h);
+/// assert!((gram_schmidt_derivative(&m, &dm) - fd).norm() < 1e-8);
+/// ```
+pub fn gram_schmidt_derivative(m: &Matrix3<f64>, dm: &Matrix3<f64>) -> Matrix3<f64> {
+    let Some((m, dm)) = rescaled_pair(m, dm) else {
+        return Matrix3::zeros();
+    };
+    let cx: Vector3<f64> = m.column(0).into_owned();
+    let cy: Vector3<f64> = m.column(1).into_owned();
+    let dcx: Vector3<f64> = dm.column(0).into_owned();
+    let dcy: Vector3<f64> = dm.column(1).into_owned();
+    let s = cx.amax().max(cy.amax());
+    let nx = cx.norm();
+    if nx <= TINY * s || s == 0.0 {
+        return Matrix3::zeros();
+    }
+    let x = cx / nx;
+    let dx = (dcx - x * x.dot(&dcx)) / nx;
+    let xy = x.dot(&cy);
+    let y_raw = cy - x * xy;
+    let ny = y_raw.norm();
+    if ny <= TINY * s {
+        return Matrix3::zeros();
+    }
+    let dy_raw = dcy - dx * xy - x * (dx.dot(&cy) + x.dot(&dcy));
+    let y = y_raw / ny;
+    let dy = (dy_raw - y * y.dot(&dy_raw)) / ny;
+    let dz = dx.cross(&y) + x.cross(&dy);
+    Matrix3::from_columns(&[dx, dy, dz])
+}
+
+/// The directional derivative of [`polar`] at `m` along `dm` (analytic).
+///
+/// Write `m = R·S` with `R = polar(m)` and `S` symmetric (`S = V·diag(σ1, σ2, ±σ3)·Vᵀ` from the
+/// SVD `m = U·Σ·Vᵀ`, the sign being that of `det(U Vᵀ)`). Differentiating, `Rᵀ·dm = Ω·S + dS`
+/// with `Ω = Rᵀ·dR` skew, so the skew part gives the Sylvester equation
+/// `Ω·S + S·Ω = Rᵀ·dm − dmᵀ·R`, which is diagonal in the basis `V`:
+/// `Ω'ᵢⱼ = A'ᵢⱼ / (sᵢ + sⱼ)`. Then `dR = R·V·Ω'·Vᵀ`. Where `sᵢ + sⱼ` vanishes (rank
+/// deficiency: the nearest rotation is not unique there, nor differentiable) that entry is
+/// set to zero; non-finite and zero input give zero.
+///
+/// ```
+/// use kinedec_lie::{Matrix3, polar_derivative, so3};
+/// // At a rotation R the derivative is R·skew(Rᵀ·dm): the skew part of the perturbation.
+/// let r = so3::exp(&kinedec_lie::Vector3::new(0.4, -0.3, 0.8));
+/// let dm = Matrix3::new(0.1, -0.4, 0.7, 0.3, 0.2, -0.9, -0.2, 0.5, 0.3);
+/// let a = r.transpose() * dm;
+/// let expected = r * (a - a.transpose()) / 2.0;
+/// assert!((polar_derivative(&r, &dm) - expected).norm() < 1e-12);
+/// ```
+pub fn polar_derivative(m: &Matrix3<f64>, dm: &Matrix3<f64>) -> Matrix3<f64> {
+    let Some((m, dm)) = rescaled_pair(m, dm) else {
+        return Matrix3::zeros();
+    };
+    let scale = m.amax();
+    if scale == 0.0 {
+        return Matrix3::zeros();
+    }
+    let svd = m.svd(true, true);
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+        return Matrix3::zeros();
+    };
+    let d = (u * v_t).determinant().signum();
+    let d = if d == 0.0 { 1.0 } else { d };
+    let sigma = svd.singular_values;
+    // The same rotation as `polar`: U·diag(1, 1, d)·Vᵀ, the sign on the smallest singular
+    // value (`svd` sorts them in decreasing order).
+    let flip = Vector3::new(1.0, 1.0, d);
+    let s = sigma.component_mul(&flip);
+    let r = u * Matrix3::from_diagonal(&flip) * v_t;
+    let v = v_t.transpose();
+    let a = r.transpose() * dm;
+    let a = v_t * (a - a.transpose()) * v;
+    let omega = Matrix3::from_fn(|i, j| {
+        let denom = s[i] + s[j];
+        if i == j || denom.abs() <= TINY * scale {
+            0.0
+        } else {
+            a[(i, j)] / denom
+        }
+    });
+    r * v * omega * v_t
 }

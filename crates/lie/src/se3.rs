@@ -5,6 +5,7 @@ use std::ops::Mul;
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::vec12::{raw_rotation, raw_translation, vec12_from_parts};
 use crate::{LieError, Projection};
 
 /// The 12 free entries of a homogeneous matrix, as learners predict them:
@@ -241,14 +242,14 @@ impl Se3 {
         let raw = raw_rotation(v);
         Ok(Self {
             rotation: projection.apply(&raw),
-            translation: Vector3::new(v[9], v[10], v[11]),
+            translation: raw_translation(v),
         })
     }
 
     /// A pose from a 12-vector that already holds a rotation, checked like
     /// [`Se3::from_parts`].
     pub fn try_from_vec12(v: &Vec12) -> Result<Self, LieError> {
-        Self::from_parts(raw_rotation(v), Vector3::new(v[9], v[10], v[11]))
+        Self::from_parts(raw_rotation(v), raw_translation(v))
     }
 
     /// Distance between the translations, `‖t_a − t_b‖` (metres).
@@ -270,40 +271,6 @@ impl Se3 {
         let cos2 = d.trace() - 1.0; // = 2 cos θ
         sin2.atan2(cos2)
     }
-}
-
-/// The raw 3×3 block of a 12-vector.
-fn raw_rotation(v: &Vec12) -> Matrix3<f64> {
-    Matrix3::new(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8])
-}
-
-/// Composes two raw 12-vectors as affine maps `[A|a]·[B|b] = [AB | A b + a]`, with no
-/// projection: the product of learned outputs *before* Gram–Schmidt (used by the
-/// product-grid identity of SPEC §9).
-pub fn compose_raw(a: &Vec12, b: &Vec12) -> Vec12 {
-    let ra = raw_rotation(a);
-    let rb = raw_rotation(b);
-    let r = ra * rb;
-    let t = ra * Vector3::new(b[9], b[10], b[11]) + Vector3::new(a[9], a[10], a[11]);
-    vec12_from_parts(&r, &t)
-}
-
-/// The 12-vector of a rotation block and a translation (rotation row-major, then translation).
-fn vec12_from_parts(r: &Matrix3<f64>, t: &Vector3<f64>) -> Vec12 {
-    [
-        r[(0, 0)],
-        r[(0, 1)],
-        r[(0, 2)],
-        r[(1, 0)],
-        r[(1, 1)],
-        r[(1, 2)],
-        r[(2, 0)],
-        r[(2, 1)],
-        r[(2, 2)],
-        t.x,
-        t.y,
-        t.z,
-    ]
 }
 
 impl Mul<&Se3> for &Se3 {
@@ -337,6 +304,7 @@ impl Mul<Se3> for &Se3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::compose_raw;
 
     #[test]
     fn vec12_layout_is_rotation_row_major_then_translation() {
