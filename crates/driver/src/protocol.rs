@@ -223,22 +223,20 @@ pub struct Hello {
 }
 
 impl Hello {
-    /// The hello line, without the newline.
+    /// The hello line, without the newline; fields in the documented order
+    /// (`kinedec_driver`, `name`, `dof`, `limits`).
     pub fn to_line(&self) -> String {
-        let mut o = serde_json::Map::new();
-        o.insert("kinedec_driver".into(), PROTOCOL_VERSION.into());
+        let mut line = format!("{{\"kinedec_driver\":{PROTOCOL_VERSION}");
         if let Some(name) = &self.name {
-            o.insert("name".into(), name.clone().into());
+            line += &format!(",\"name\":{}", Value::from(name.as_str()));
         }
-        o.insert("dof".into(), self.dof.into());
+        line += &format!(",\"dof\":{}", self.dof);
         if let Some(limits) = &self.limits {
-            let l: Vec<Value> = limits
-                .iter()
-                .map(|&(lo, hi)| Value::from(vec![lo, hi]))
-                .collect();
-            o.insert("limits".into(), l.into());
+            let pairs: Vec<[f64; 2]> = limits.iter().map(|&(lo, hi)| [lo, hi]).collect();
+            line += &format!(",\"limits\":{}", serde_json::json!(pairs));
         }
-        Value::Object(o).to_string()
+        line.push('}');
+        line
     }
 }
 
@@ -269,12 +267,15 @@ pub enum Answer {
 
 /// The answer line `{"id":k,"pose":[[…],[…],[…],[0,0,0,1]]}`, without the newline.
 pub fn pose_line(id: u64, pose: &Se3) -> String {
-    serde_json::json!({"id": id, "pose": pose.to_rows()}).to_string()
+    format!(
+        "{{\"id\":{id},\"pose\":{}}}",
+        serde_json::json!(pose.to_rows())
+    )
 }
 
 /// The answer line `{"id":k,"error":"why"}`, without the newline.
 pub fn error_line(id: u64, why: &str) -> String {
-    serde_json::json!({"id": id, "error": why}).to_string()
+    format!("{{\"id\":{id},\"error\":{}}}", Value::from(why))
 }
 
 /// Parses `line` as a JSON object and then as `T` (which denies unknown and duplicate fields).

@@ -35,7 +35,11 @@ pub fn serve<R: Robot + ?Sized>(
         dof: robot.dof(),
         limits: finite.then_some(limits),
     };
-    writeln!(output, "{}", hello.to_line())
+    // One write per line: a line split over two TCP segments waits for a delayed ACK.
+    let mut first = hello.to_line();
+    first.push('\n');
+    output
+        .write_all(first.as_bytes())
         .and_then(|()| output.flush())
         .map_err(io("writing the hello line"))?;
     let mut answered = 0u64;
@@ -57,11 +61,13 @@ pub fn serve<R: Robot + ?Sized>(
                 },
             });
         }
-        let reply = match robot.move_and_observe(&request.joints) {
+        let mut reply = match robot.move_and_observe(&request.joints) {
             Ok(pose) => pose_line(request.id, &pose),
             Err(e) => error_line(request.id, &e.to_string()),
         };
-        writeln!(output, "{reply}")
+        reply.push('\n');
+        output
+            .write_all(reply.as_bytes())
             .and_then(|()| output.flush())
             .map_err(io("writing an answer"))?;
         answered += 1;

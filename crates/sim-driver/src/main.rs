@@ -100,6 +100,7 @@ fn run(args: &Args) -> Result<(), String> {
             let _ = std::io::stderr().flush();
             for stream in listener.incoming() {
                 let stream = stream.map_err(|e| format!("accepting a connection: {e}"))?;
+                let _ = stream.set_nodelay(true);
                 let reader = BufReader::new(stream.try_clone().map_err(|e| e.to_string())?);
                 let mut robot = simulated(args)?;
                 if let Err(e) = kinedec_driver::serve(&mut robot, name, reader, &stream) {

@@ -1,5 +1,8 @@
 //! Helpers shared by the integration tests: robots that log or fail, temporary paths.
 
+// Each test binary uses a different part of this module.
+#![allow(dead_code)]
+
 use std::path::PathBuf;
 
 use kinedec_lie::Se3;
