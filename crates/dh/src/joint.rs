@@ -56,7 +56,12 @@ pub enum JointKind {
 /// assert_eq!(j.kind, JointKind::Revolute { d: 0.0 });
 /// assert_eq!(j.limits, Some((-0.5, 0.5)));
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Its serde form is one entry of a robot file's `joints` (docs/THEORY.md §10), e.g.
+/// `{"type": "revolute", "a": 0.2, "alpha": 0.0, "d": 0.1, "offset": 0.0, "limits": [-1, 1]}`,
+/// validated on deserialisation like a robot file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "crate::json::RawJoint", into = "crate::json::RawJoint")]
 pub struct Joint {
     /// Revolute (`d` fixed) or prismatic (`θ` fixed).
     pub kind: JointKind,

@@ -1,300 +1,344 @@
-//! The JSON robot format of SPEC §10: reading with field-naming validation, writing.
+//! The JSON robot format of docs/THEORY.md §10: serde types with field-naming validation.
 //!
-//! Reading walks a `serde_json::Value` by hand rather than deriving `Deserialize`, so that
-//! every error names the exact field (`joints[2].limits`, `base[1][3]`) and says what was
-//! found instead (`null` is how serde_json writes NaN, so it gets its own message).
+//! The file format *is* the serde form of [`DhRobot`] (and of [`Joint`]): both derive
+//! `Serialize`/`Deserialize` through the raw structs below (`#[serde(try_from, into)]`), so a
+//! robot embedded in a user's own config reads and writes exactly like a robot file, with the
+//! same checks. Each check sits on the smallest type that can make it — a finite number, an
+//! ordered limit pair, a rigid 4×4 pose, a joint's kind against its fixed parameter, a
+//! non-empty chain — so that a path-tracking deserializer (`serde_path_to_error`, used by
+//! [`DhRobot::from_json_str`]) names the exact field: `joints[2].limits: lower 1.0 > upper
+//! 0.5`, `base[1][3]: invalid type: null, …`. Unknown and duplicate fields are errors (a
+//! misspelt `"alhpa"` must not silently become 0), and objects are required where the format
+//! has objects (a derived struct would also accept a positional array).
 
+use std::fmt;
+use std::marker::PhantomData;
 use std::path::Path;
 
 use kinedec_lie::Se3;
-use serde_json::{Map, Value, json};
+use serde::de::{self, Deserializer, MapAccess, Visitor};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
 
 use crate::joint::{Convention, Joint, JointKind};
 use crate::{DhError, DhRobot};
 
-const TOP_FIELDS: &[&str] = &["name", "convention", "joints", "base", "tool"];
-const REVOLUTE_FIELDS: &[&str] = &["type", "a", "alpha", "d", "offset", "limits"];
-const PRISMATIC_FIELDS: &[&str] = &["type", "a", "alpha", "theta", "offset", "limits"];
+/// What a number field expects; serde_json writes NaN and infinity as `null`, hence the hint.
+const FINITE: &str =
+    "a finite number (NaN and infinity are not allowed; serde_json writes them as null)";
 
-fn kind_of(v: &Value) -> &'static str {
-    match v {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Array(_) => "an array",
-        Value::Object(_) => "an object",
-    }
-}
+/// A finite `f64`: the only kind of number a robot description holds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[serde(transparent)]
+struct Finite(f64);
 
-fn number(v: &Value, field: &str) -> Result<f64, DhError> {
-    match v {
-        Value::Number(n) => match n.as_f64() {
-            Some(x) if x.is_finite() => Ok(x),
-            _ => Err(DhError::invalid(
-                field,
-                format!("{n} is not a finite number"),
-            )),
-        },
-        Value::Null => Err(DhError::invalid(
-            field,
-            "expected a number, got null (NaN and infinity are not allowed; \
-             serde_json writes them as null)",
-        )),
-        other => Err(DhError::invalid(
-            field,
-            format!("expected a number, got {}", kind_of(other)),
-        )),
-    }
-}
-
-fn optional_number(obj: &Map<String, Value>, key: &str, field: &str) -> Result<f64, DhError> {
-    obj.get(key)
-        .map_or(Ok(0.0), |v| number(v, &format!("{field}.{key}")))
-}
-
-fn check_fields(obj: &Map<String, Value>, allowed: &[&str], field: &str) -> Result<(), DhError> {
-    match obj.keys().find(|k| !allowed.contains(&k.as_str())) {
-        Some(k) => Err(DhError::invalid(
-            if field.is_empty() {
-                k.clone()
-            } else {
-                format!("{field}.{k}")
-            },
-            format!("unknown field (expected one of: {})", allowed.join(", ")),
-        )),
-        None => Ok(()),
-    }
-}
-
-fn matrix(v: &Value, field: &str) -> Result<Se3, DhError> {
-    let rows = v.as_array().ok_or_else(|| {
-        DhError::invalid(
-            field,
-            format!(
-                "expected a 4×4 matrix as 4 arrays of 4 numbers, got {}",
-                kind_of(v)
-            ),
-        )
-    })?;
-    if rows.len() != 4 {
-        return Err(DhError::invalid(
-            field,
-            format!("expected 4 rows, got {}", rows.len()),
-        ));
-    }
-    let mut m = [[0.0; 4]; 4];
-    for (i, row) in rows.iter().enumerate() {
-        let entries = row.as_array().ok_or_else(|| {
-            DhError::invalid(
-                format!("{field}[{i}]"),
-                format!("expected a row of 4 numbers, got {}", kind_of(row)),
-            )
-        })?;
-        if entries.len() != 4 {
-            return Err(DhError::invalid(
-                format!("{field}[{i}]"),
-                format!("expected 4 entries, got {}", entries.len()),
-            ));
+impl<'de> Deserialize<'de> for Finite {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct FiniteVisitor;
+        impl Visitor<'_> for FiniteVisitor {
+            type Value = Finite;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(FINITE)
+            }
+            fn visit_f64<E: de::Error>(self, x: f64) -> Result<Finite, E> {
+                if x.is_finite() {
+                    Ok(Finite(x))
+                } else {
+                    Err(E::invalid_value(de::Unexpected::Float(x), &self))
+                }
+            }
+            fn visit_i64<E: de::Error>(self, x: i64) -> Result<Finite, E> {
+                Ok(Finite(x as f64))
+            }
+            fn visit_u64<E: de::Error>(self, x: u64) -> Result<Finite, E> {
+                Ok(Finite(x as f64))
+            }
         }
-        for (j, e) in entries.iter().enumerate() {
-            m[i][j] = number(e, &format!("{field}[{i}][{j}]"))?;
+        d.deserialize_f64(FiniteVisitor)
+    }
+}
+
+/// An optional number that, when present, must be a number: `"d": null` is an error, not a
+/// silent 0 (`Option`'s own impl would read `null` as absent).
+fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<Option<T>, D::Error> {
+    T::deserialize(d).map(Some)
+}
+
+/// Deserializes `T` from a map only: derived structs also accept a sequence, positionally,
+/// which a robot file never means. `expecting` names what was wanted in the error.
+fn from_map<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+    expecting: &'static str,
+) -> Result<T, D::Error> {
+    struct MapOnly<T>(PhantomData<T>, &'static str);
+    impl<'de, T: Deserialize<'de>> Visitor<'de> for MapOnly<T> {
+        type Value = T;
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            f.write_str(self.1)
+        }
+        fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
+            T::deserialize(de::value::MapAccessDeserializer::new(map))
         }
     }
-    Se3::from_rows(&m).map_err(|e| {
-        DhError::invalid(
-            field,
+    d.deserialize_map(MapOnly(PhantomData, expecting))
+}
+
+/// Joint limits `[lower, upper]`, finite and ordered.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "[Finite; 2]", into = "[f64; 2]")]
+struct Limits(f64, f64);
+
+impl TryFrom<[Finite; 2]> for Limits {
+    type Error = String;
+    fn try_from([Finite(lo), Finite(hi)]: [Finite; 2]) -> Result<Self, String> {
+        if lo > hi {
+            return Err(format!("lower {lo:?} > upper {hi:?}"));
+        }
+        Ok(Limits(lo, hi))
+    }
+}
+
+impl From<Limits> for [f64; 2] {
+    fn from(Limits(lo, hi): Limits) -> Self {
+        [lo, hi]
+    }
+}
+
+/// A base or tool transform: a row-major 4×4 matrix of a rigid motion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "[[Finite; 4]; 4]", into = "[[f64; 4]; 4]")]
+struct Pose(Se3);
+
+impl Default for Pose {
+    fn default() -> Self {
+        Pose(Se3::identity())
+    }
+}
+
+impl TryFrom<[[Finite; 4]; 4]> for Pose {
+    type Error = String;
+    fn try_from(rows: [[Finite; 4]; 4]) -> Result<Self, String> {
+        let m = rows.map(|row| row.map(|Finite(x)| x));
+        Se3::from_rows(&m).map(Pose).map_err(|e| {
             format!(
                 "not a rigid transform: {e} (write rotation entries with at least 9 \
                  significant digits)"
-            ),
-        )
-    })
+            )
+        })
+    }
 }
 
-fn joint(v: &Value, field: &str) -> Result<Joint, DhError> {
-    let obj = v.as_object().ok_or_else(|| {
-        DhError::invalid(field, format!("expected an object, got {}", kind_of(v)))
-    })?;
-    let ty = match obj.get("type") {
-        None => {
-            return Err(DhError::invalid(
-                format!("{field}.type"),
-                "missing (\"revolute\" or \"prismatic\")",
-            ));
-        }
-        Some(Value::String(s)) => s.as_str(),
-        Some(other) => {
-            return Err(DhError::invalid(
-                format!("{field}.type"),
-                format!(
-                    "expected \"revolute\" or \"prismatic\", got {}",
-                    kind_of(other)
-                ),
-            ));
-        }
-    };
-    let kind = match ty {
-        "revolute" => {
-            if obj.contains_key("theta") {
-                return Err(DhError::invalid(
-                    format!("{field}.theta"),
-                    "a revolute joint's θ is its joint variable; use \"offset\" for a constant \
-                     added to it",
-                ));
+impl From<Pose> for [[f64; 4]; 4] {
+    fn from(Pose(t): Pose) -> Self {
+        t.to_rows()
+    }
+}
+
+/// The `type` of a joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum JointType {
+    Revolute,
+    Prismatic,
+}
+
+/// A joint as written in the file: `d` only on revolute, `theta` only on prismatic joints.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JointFields {
+    #[serde(rename = "type")]
+    kind: JointType,
+    #[serde(default)]
+    a: Finite,
+    #[serde(default)]
+    alpha: Finite,
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    d: Option<Finite>,
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    theta: Option<Finite>,
+    #[serde(default)]
+    offset: Finite,
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    limits: Option<Limits>,
+}
+
+/// The serde form of [`Joint`]: an object (see [`JointFields`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(transparent)]
+pub(crate) struct RawJoint(JointFields);
+
+impl<'de> Deserialize<'de> for RawJoint {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        from_map(d, "a joint object").map(RawJoint)
+    }
+}
+
+impl TryFrom<RawJoint> for Joint {
+    type Error = String;
+    fn try_from(RawJoint(j): RawJoint) -> Result<Self, String> {
+        let kind = match (j.kind, j.d, j.theta) {
+            (JointType::Revolute, d, None) => JointKind::Revolute {
+                d: d.unwrap_or_default().0,
+            },
+            (JointType::Prismatic, None, theta) => JointKind::Prismatic {
+                theta: theta.unwrap_or_default().0,
+            },
+            (JointType::Revolute, _, Some(_)) => {
+                return Err(
+                    "a revolute joint has no \"theta\": its θ is the joint variable; \
+                     use \"offset\" for a constant added to it"
+                        .to_owned(),
+                );
             }
-            check_fields(obj, REVOLUTE_FIELDS, field)?;
-            JointKind::Revolute {
-                d: optional_number(obj, "d", field)?,
+            (JointType::Prismatic, Some(_), _) => {
+                return Err(
+                    "a prismatic joint has no \"d\": its d is the joint variable; \
+                     use \"offset\" for a constant added to it"
+                        .to_owned(),
+                );
             }
-        }
-        "prismatic" => {
-            if obj.contains_key("d") {
-                return Err(DhError::invalid(
-                    format!("{field}.d"),
-                    "a prismatic joint's d is its joint variable; use \"offset\" for a constant \
-                     added to it",
-                ));
-            }
-            check_fields(obj, PRISMATIC_FIELDS, field)?;
-            JointKind::Prismatic {
-                theta: optional_number(obj, "theta", field)?,
-            }
-        }
-        other => {
-            return Err(DhError::invalid(
-                format!("{field}.type"),
-                format!("unknown joint type \"{other}\" (expected \"revolute\" or \"prismatic\")"),
-            ));
-        }
-    };
-    let limits = match obj.get("limits") {
-        None => None,
-        Some(Value::Array(pair)) if pair.len() == 2 => {
-            let lo = number(&pair[0], &format!("{field}.limits[0]"))?;
-            let hi = number(&pair[1], &format!("{field}.limits[1]"))?;
-            if lo > hi {
-                return Err(DhError::invalid(
-                    format!("{field}.limits"),
-                    format!("lower {lo:?} > upper {hi:?}"),
-                ));
-            }
-            Some((lo, hi))
-        }
-        Some(Value::Array(pair)) => {
-            return Err(DhError::invalid(
-                format!("{field}.limits"),
-                format!(
-                    "expected [lower, upper], got an array of {} entries",
-                    pair.len()
-                ),
-            ));
-        }
-        Some(other) => {
-            return Err(DhError::invalid(
-                format!("{field}.limits"),
-                format!(
-                    "expected [lower, upper] (omit the field for an unbounded joint), got {}",
-                    kind_of(other)
-                ),
-            ));
-        }
-    };
-    Ok(Joint {
-        kind,
-        a: optional_number(obj, "a", field)?,
-        alpha: optional_number(obj, "alpha", field)?,
-        offset: optional_number(obj, "offset", field)?,
-        limits,
-    })
+        };
+        Ok(Joint {
+            kind,
+            a: j.a.0,
+            alpha: j.alpha.0,
+            offset: j.offset.0,
+            limits: j.limits.map(|Limits(lo, hi)| (lo, hi)),
+        })
+    }
+}
+
+impl From<Joint> for RawJoint {
+    fn from(j: Joint) -> Self {
+        let (kind, d, theta) = match j.kind {
+            JointKind::Revolute { d } => (JointType::Revolute, Some(Finite(d)), None),
+            JointKind::Prismatic { theta } => (JointType::Prismatic, None, Some(Finite(theta))),
+        };
+        RawJoint(JointFields {
+            kind,
+            a: Finite(j.a),
+            alpha: Finite(j.alpha),
+            d,
+            theta,
+            offset: Finite(j.offset),
+            limits: j.limits.map(|(lo, hi)| Limits(lo, hi)),
+        })
+    }
+}
+
+/// A non-empty joint list.
+fn chain<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Joint>, D::Error> {
+    let joints = Vec::<Joint>::deserialize(d)?;
+    if joints.is_empty() {
+        return Err(de::Error::custom(
+            "the chain is empty; a robot needs at least one joint",
+        ));
+    }
+    Ok(joints)
+}
+
+/// A robot as written in the file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotFields {
+    #[serde(default)]
+    name: String,
+    convention: Convention,
+    #[serde(deserialize_with = "chain")]
+    joints: Vec<Joint>,
+    #[serde(default)]
+    base: Pose,
+    #[serde(default)]
+    tool: Pose,
+}
+
+/// The serde form of [`DhRobot`]: an object (see [`RobotFields`]).
+#[derive(Debug, Clone, Serialize)]
+#[serde(transparent)]
+pub(crate) struct RawRobot(RobotFields);
+
+impl<'de> Deserialize<'de> for RawRobot {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        from_map(d, "a robot object").map(RawRobot)
+    }
+}
+
+impl TryFrom<RawRobot> for DhRobot {
+    type Error = DhError;
+    fn try_from(RawRobot(r): RawRobot) -> Result<Self, DhError> {
+        DhRobot::new(r.name, r.convention, r.joints, r.base.0, r.tool.0)
+    }
+}
+
+impl From<DhRobot> for RawRobot {
+    fn from(robot: DhRobot) -> Self {
+        RawRobot(RobotFields {
+            name: robot.name().to_owned(),
+            convention: robot.convention(),
+            joints: robot.joints().to_vec(),
+            base: Pose(*robot.base()),
+            tool: Pose(*robot.tool()),
+        })
+    }
 }
 
 /// A [`DhError::Json`] from a serde_json syntax error (position kept apart from the message).
 pub(crate) fn json_error(e: serde_json::Error) -> DhError {
+    DhError::Json {
+        line: e.line(),
+        column: e.column(),
+        message: without_position(&e),
+    }
+}
+
+/// serde_json's message without its trailing ` at line L column C`.
+fn without_position(e: &serde_json::Error) -> String {
     let mut message = e.to_string();
     if let Some(at) = message.rfind(" at line ") {
         message.truncate(at);
     }
-    DhError::Json {
-        line: e.line(),
-        column: e.column(),
-        message,
+    message
+}
+
+/// A syntax error as [`DhError::Json`], anything else as [`DhError::InvalidRobot`] at the
+/// path where it happened.
+fn path_error(e: serde_path_to_error::Error<serde_json::Error>) -> DhError {
+    let field = match e.path().to_string() {
+        root if root == "." => "(top level)".to_owned(),
+        path => path,
+    };
+    let inner = e.into_inner();
+    match inner.classify() {
+        serde_json::error::Category::Data => DhError::invalid(field, without_position(&inner)),
+        _ => json_error(inner),
     }
 }
 
 impl TryFrom<&Value> for DhRobot {
     type Error = DhError;
 
-    /// Reads the SPEC §10 format from a parsed JSON value (see [`DhRobot::from_json_str`]).
+    /// Reads the docs/THEORY.md §10 format from a parsed JSON value (see
+    /// [`DhRobot::from_json_str`]; a value has already lost duplicate keys).
     fn try_from(v: &Value) -> Result<Self, DhError> {
-        let obj = v.as_object().ok_or_else(|| {
-            DhError::invalid(
-                "(top level)",
-                format!("expected a robot object, got {}", kind_of(v)),
-            )
-        })?;
-        check_fields(obj, TOP_FIELDS, "")?;
-        let name = match obj.get("name") {
-            None => String::new(),
-            Some(Value::String(s)) => s.clone(),
-            Some(other) => {
-                return Err(DhError::invalid(
-                    "name",
-                    format!("expected a string, got {}", kind_of(other)),
-                ));
-            }
-        };
-        let convention = match obj.get("convention") {
-            None => {
-                return Err(DhError::invalid(
-                    "convention",
-                    "missing (\"standard\" or \"modified\")",
-                ));
-            }
-            Some(Value::String(s)) if s == "standard" => Convention::Standard,
-            Some(Value::String(s)) if s == "modified" => Convention::Modified,
-            Some(Value::String(s)) => {
-                return Err(DhError::invalid(
-                    "convention",
-                    format!("unknown convention \"{s}\" (expected \"standard\" or \"modified\")"),
-                ));
-            }
-            Some(other) => {
-                return Err(DhError::invalid(
-                    "convention",
-                    format!(
-                        "expected \"standard\" or \"modified\", got {}",
-                        kind_of(other)
-                    ),
-                ));
-            }
-        };
-        let joints = match obj.get("joints") {
-            None => return Err(DhError::invalid("joints", "missing")),
-            Some(Value::Array(js)) => js
-                .iter()
-                .enumerate()
-                .map(|(i, j)| joint(j, &format!("joints[{i}]")))
-                .collect::<Result<Vec<_>, _>>()?,
-            Some(other) => {
-                return Err(DhError::invalid(
-                    "joints",
-                    format!("expected an array of joints, got {}", kind_of(other)),
-                ));
-            }
-        };
-        let base = obj
-            .get("base")
-            .map_or(Ok(Se3::identity()), |v| matrix(v, "base"))?;
-        let tool = obj
-            .get("tool")
-            .map_or(Ok(Se3::identity()), |v| matrix(v, "tool"))?;
-        DhRobot::new(name, convention, joints, base, tool)
+        let raw: RawRobot = serde_path_to_error::deserialize(v).map_err(path_error)?;
+        DhRobot::try_from(raw)
     }
 }
 
 impl DhRobot {
-    /// Reads a robot from the JSON format of SPEC §10, validated.
+    /// Reads a robot from the JSON format of docs/THEORY.md §10, validated.
     ///
     /// `name` is optional (empty), `base` and `tool` optional (identity), `a`, `alpha`, `d`
     /// (revolute), `theta` (prismatic) and `offset` optional (0), `limits` optional
@@ -310,8 +354,10 @@ impl DhRobot {
     /// assert_eq!(err.to_string(), "joints[0].limits: lower 1.0 > upper 0.5");
     /// ```
     pub fn from_json_str(text: &str) -> Result<Self, DhError> {
-        let value: Value = serde_json::from_str(text).map_err(json_error)?;
-        DhRobot::try_from(&value)
+        let mut de = serde_json::Deserializer::from_str(text);
+        let raw: RawRobot = serde_path_to_error::deserialize(&mut de).map_err(path_error)?;
+        de.end().map_err(json_error)?;
+        DhRobot::try_from(raw)
     }
 
     /// Reads a robot from a JSON file (see [`DhRobot::from_json_str`]).
@@ -324,38 +370,13 @@ impl DhRobot {
         DhRobot::from_json_str(&text)
     }
 
-    /// The robot as a JSON value in the SPEC §10 format (all fields written).
+    /// The robot as a JSON value in the docs/THEORY.md §10 format (its serde form).
     pub fn to_json_value(&self) -> Value {
-        let joints: Vec<Value> = self
-            .joints()
-            .iter()
-            .map(|j| {
-                let mut obj = Map::new();
-                let (ty, key, fixed) = match j.kind {
-                    JointKind::Revolute { d } => ("revolute", "d", d),
-                    JointKind::Prismatic { theta } => ("prismatic", "theta", theta),
-                };
-                obj.insert("type".into(), json!(ty));
-                obj.insert("a".into(), json!(j.a));
-                obj.insert("alpha".into(), json!(j.alpha));
-                obj.insert(key.into(), json!(fixed));
-                obj.insert("offset".into(), json!(j.offset));
-                if let Some((lo, hi)) = j.limits {
-                    obj.insert("limits".into(), json!([lo, hi]));
-                }
-                Value::Object(obj)
-            })
-            .collect();
-        json!({
-            "name": self.name(),
-            "convention": self.convention().as_str(),
-            "joints": joints,
-            "base": self.base().to_rows(),
-            "tool": self.tool().to_rows(),
-        })
+        // Finite numbers and string keys only: serialising a robot cannot fail.
+        serde_json::to_value(self).expect("a DhRobot always serialises to JSON")
     }
 
-    /// The robot as JSON in the SPEC §10 format, laid out for people (fields in the spec's
+    /// The robot as JSON in the docs/THEORY.md §10 format, laid out for people (fields in the spec's
     /// order, one joint and one matrix row per line); reads back to an equal robot.
     pub fn to_json_string(&self) -> String {
         let num = |x: f64| Value::from(x).to_string();
@@ -395,18 +416,5 @@ impl DhRobot {
             matrix(self.base()),
             matrix(self.tool())
         )
-    }
-}
-
-impl serde::Serialize for DhRobot {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        self.to_json_value().serialize(s)
-    }
-}
-
-impl<'de> serde::Deserialize<'de> for DhRobot {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let value = Value::deserialize(d)?;
-        DhRobot::try_from(&value).map_err(serde::de::Error::custom)
     }
 }

@@ -14,8 +14,9 @@
 //!   `[ω; v]`), and a batch API ([`DhRobot::fk_batch`]) fast enough to score learners on
 //!   millions of configurations: the inner loop works on 3×4 affine frames, specialised to the
 //!   DH structure, with one `sin_cos` per revolute joint.
-//! * **The JSON format** of SPEC §10 ([`DhRobot::from_json_str`], [`DhRobot::to_json_string`]),
-//!   validated on load with errors that name the field.
+//! * **The JSON format** of docs/THEORY.md §10 ([`DhRobot::from_json_str`],
+//!   [`DhRobot::to_json_string`]), validated on load with errors that name the field. It is
+//!   the serde form of [`DhRobot`], so a robot embeds in a user's own config unchanged.
 //! * **Presets** ([`presets`]): the paper's uniform arms and published arms such as the
 //!   PUMA 560, UR5, Stanford arm and Panda.
 //! * **Deformations** (`with_tool_extension`, `with_uniform_encoder_offset`, `with_base`,

@@ -4,7 +4,7 @@
 //! All real-arm parameters are in metres and radians, as published (sources in each
 //! function's documentation); their values were cross-checked against Peter Corke's Robotics
 //! Toolbox for Python (see `tests/tests/dh_presets.rs`). The JSON files under
-//! `crates/dh/presets/` hold the same robots in the SPEC §10 format, and a test keeps them
+//! `crates/dh/presets/` hold the same robots in the docs/THEORY.md §10 format, and a test keeps them
 //! equal to the functions here.
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};

@@ -40,7 +40,13 @@ const CONFIGS_PER_TASK: usize = 1024;
 /// assert!((pose.translation().y - 2.0).abs() < 1e-12);
 /// # Ok::<(), kinedec_dh::DhError>(())
 /// ```
-#[derive(Debug, Clone, PartialEq)]
+///
+/// A `DhRobot` is `Serialize` and `Deserialize` in the robot-file format of docs/THEORY.md §10,
+/// with the same validation as [`DhRobot::from_json_str`], so it can sit in a user's own
+/// config struct; wrap the deserializer in `serde_path_to_error` to get the full field path
+/// of an error (`cell.robot.joints[2].limits: lower 1.0 > upper 0.5`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "crate::json::RawRobot", into = "crate::json::RawRobot")]
 pub struct DhRobot {
     name: String,
     convention: Convention,

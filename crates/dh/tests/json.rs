@@ -107,46 +107,65 @@ fn invalid_values_name_the_field() {
         ),
         (
             r#"[{"type": "revolute", "a": null}]"#,
-            "joints[0].a: expected a number, got null (NaN and infinity are not allowed; serde_json writes them as null)",
+            "joints[0].a: invalid type: null, expected a finite number (NaN and infinity are not allowed; serde_json writes them as null)",
         ),
         (
             r#"[{"type": "revolute", "alpha": "90deg"}]"#,
-            "joints[0].alpha: expected a number, got a string",
+            "joints[0].alpha: invalid type: string \"90deg\", expected a finite number (NaN and infinity are not allowed; serde_json writes them as null)",
         ),
         (
             r#"[{"type": "revolute", "limits": [0.0, null]}]"#,
-            "joints[0].limits[1]: expected a number, got null (NaN and infinity are not allowed; serde_json writes them as null)",
+            "joints[0].limits[1]: invalid type: null, expected a finite number (NaN and infinity are not allowed; serde_json writes them as null)",
         ),
         (
             r#"[{"type": "revolute", "limits": [0.0]}]"#,
-            "joints[0].limits: expected [lower, upper], got an array of 1 entries",
+            "joints[0].limits: invalid length 1, expected an array of length 2",
         ),
         (
             r#"[{"type": "spherical"}]"#,
-            "joints[0].type: unknown joint type \"spherical\" (expected \"revolute\" or \"prismatic\")",
+            "joints[0].type: unknown variant `spherical`, expected `revolute` or `prismatic`",
         ),
-        (
-            r#"[{"a": 0.1}]"#,
-            "joints[0].type: missing (\"revolute\" or \"prismatic\")",
-        ),
+        (r#"[{"a": 0.1}]"#, "joints[0]: missing field `type`"),
         (
             r#"[{"type": "revolute", "alhpa": 0.1}]"#,
-            "joints[0].alhpa: unknown field (expected one of: type, a, alpha, d, offset, limits)",
+            "joints[0].alhpa: unknown field `alhpa`, expected one of `type`, `a`, `alpha`, `d`, `theta`, `offset`, `limits`",
         ),
         (
             r#"[{"type": "revolute", "theta": 0.1}]"#,
-            "joints[0].theta: a revolute joint's θ is its joint variable; use \"offset\" for a constant added to it",
+            "joints[0]: a revolute joint has no \"theta\": its θ is the joint variable; use \"offset\" for a constant added to it",
         ),
         (
             r#"[{"type": "prismatic", "d": 0.1}]"#,
-            "joints[0].d: a prismatic joint's d is its joint variable; use \"offset\" for a constant added to it",
+            "joints[0]: a prismatic joint has no \"d\": its d is the joint variable; use \"offset\" for a constant added to it",
         ),
         (
             "[]",
             "joints: the chain is empty; a robot needs at least one joint",
         ),
-        ("{}", "joints: expected an array of joints, got an object"),
-        ("[1]", "joints[0]: expected an object, got a number"),
+        ("{}", "joints: invalid type: map, expected a sequence"),
+        (
+            "[1]",
+            "joints[0]: invalid type: integer `1`, expected a joint object",
+        ),
+        // A derived struct would read this positionally; a joint must be an object.
+        (
+            r#"[["revolute", 0.1]]"#,
+            "joints[0]: invalid type: sequence, expected a joint object",
+        ),
+        // `null` is not "absent" (it is how serde_json writes NaN).
+        (
+            r#"[{"type": "revolute", "d": null}]"#,
+            "joints[0].d: invalid type: null, expected a finite number (NaN and infinity are not allowed; serde_json writes them as null)",
+        ),
+        (
+            r#"[{"type": "revolute", "limits": null}]"#,
+            "joints[0].limits: invalid type: null, expected an array of length 2",
+        ),
+        // A duplicate key is an error, not "the last one wins".
+        (
+            r#"[{"type": "revolute", "a": 0.1, "a": 0.2}]"#,
+            "joints[0]: duplicate field `a`",
+        ),
     ];
     for (joints, expected) in cases {
         check_error(&with_joints(joints), expected);
@@ -159,48 +178,48 @@ fn bad_top_level_fields_and_matrices_name_the_field() {
     let cases: Vec<(String, &str)> = vec![
         (
             good.replace("\"standard\"", "\"craig\""),
-            "convention: unknown convention \"craig\" (expected \"standard\" or \"modified\")",
+            "convention: unknown variant `craig`, expected `standard` or `modified`",
         ),
         (
             good.replace("\"convention\": \"standard\",", ""),
-            "convention: missing (\"standard\" or \"modified\")",
+            "(top level): missing field `convention`",
         ),
         (
             good.replace("\"name\": \"example\"", "\"nmae\": \"example\""),
-            "nmae: unknown field (expected one of: name, convention, joints, base, tool)",
+            "nmae: unknown field `nmae`, expected one of `name`, `convention`, `joints`, `base`, `tool`",
         ),
         (
             good.replace("\"name\": \"example\"", "\"name\": 3"),
-            "name: expected a string, got a number",
+            "name: invalid type: integer `3`, expected a string",
         ),
         (
             good.replace(
                 "[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],",
                 "[[1,0,0,0],[0,1,0,0],[0,0,1,0]],",
             ),
-            "base: expected 4 rows, got 3",
+            "base: invalid length 3, expected an array of length 4",
         ),
         (
             good.replace(
                 "[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],",
                 "[[1,0,0,0],[0,1,0],[0,0,1,0],[0,0,0,1]],",
             ),
-            "base[1]: expected 4 entries, got 3",
+            "base[1]: invalid length 3, expected an array of length 4",
         ),
         (
             good.replace(
                 "[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],",
                 "[[1,0,0,0],[0,1,0,null],[0,0,1,0],[0,0,0,1]],",
             ),
-            "base[1][3]: expected a number, got null (NaN and infinity are not allowed; serde_json writes them as null)",
+            "base[1][3]: invalid type: null, expected a finite number (NaN and infinity are not allowed; serde_json writes them as null)",
         ),
         (
             good.replace("[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]\n", "5\n"),
-            "tool: expected a 4×4 matrix as 4 arrays of 4 numbers, got a number",
+            "tool: invalid type: integer `5`, expected an array of length 4",
         ),
         (
             "[1, 2]".to_owned(),
-            "(top level): expected a robot object, got an array",
+            "(top level): invalid type: sequence, expected a robot object",
         ),
     ];
     for (text, expected) in &cases {
@@ -257,4 +276,104 @@ fn missing_file_is_an_io_error_naming_the_path() {
             .starts_with("cannot read /nonexistent/robot.json: "),
         "{e}"
     );
+}
+
+/// A user's own config with robots inside it.
+#[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Cell {
+    name: String,
+    robot: DhRobot,
+    spare: Option<DhRobot>,
+}
+
+#[test]
+fn a_robot_embedded_in_a_users_config_round_trips_in_the_file_format() {
+    let robot = presets::stanford()
+        .with_tool(&kinedec_lie::Se3::from_rotation_x(0.3))
+        .unwrap()
+        .with_uniform_encoder_offset(0.1)
+        .unwrap();
+    let cell = Cell {
+        name: "cell-3".to_owned(),
+        robot: robot.clone(),
+        spare: Some(presets::ur5()),
+    };
+    let text = serde_json::to_string_pretty(&cell).unwrap();
+    let back: Cell = serde_json::from_str(&text).unwrap();
+    assert_eq!(back, cell);
+    // The embedded form is exactly a robot file: it loads with the file reader, and equals
+    // the robot's own JSON value.
+    let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(value["robot"], robot.to_json_value());
+    assert_eq!(
+        DhRobot::from_json_str(&value["robot"].to_string()).unwrap(),
+        robot
+    );
+    // And a robot file embeds as it is.
+    let file = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/puma560.json"),
+    )
+    .unwrap();
+    let text = format!(r#"{{"name": "c", "robot": {file}, "spare": null}}"#);
+    let cell: Cell = serde_json::from_str(&text).unwrap();
+    assert_eq!(cell.robot, presets::by_name("puma560").unwrap());
+}
+
+#[test]
+fn a_bad_embedded_robot_reports_the_full_field_path() {
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            r#"[{"type": "revolute"}, {"type": "revolute", "limits": [1.0, 0.5]}]"#,
+            "robot.joints[1].limits",
+            "lower 1.0 > upper 0.5",
+        ),
+        (
+            r#"[{"type": "revolute", "alhpa": 0.1}]"#,
+            "robot.joints[0].alhpa",
+            "unknown field `alhpa`",
+        ),
+        (
+            r#"[{"type": "prismatic", "d": 0.1}]"#,
+            "robot.joints[0]",
+            "a prismatic joint has no \"d\"",
+        ),
+        ("[]", "robot.joints", "the chain is empty"),
+    ];
+    for (joints, path, message) in cases {
+        let text = format!(
+            r#"{{"name": "c", "robot": {}, "spare": null}}"#,
+            with_joints(joints)
+        );
+        let mut de = serde_json::Deserializer::from_str(&text);
+        let e = serde_path_to_error::deserialize::<_, Cell>(&mut de).unwrap_err();
+        assert_eq!(e.path().to_string(), *path, "{joints}");
+        assert!(e.inner().to_string().starts_with(message), "{joints}: {e}");
+        // Plain serde_json rejects it too, with the same message.
+        let plain = serde_json::from_str::<Cell>(&text).unwrap_err();
+        assert!(plain.to_string().starts_with(message), "{plain}");
+    }
+    let text = format!(
+        r#"{{"name": "c", "robot": {}, "spare": {}}}"#,
+        with_joints(GOOD_JOINTS),
+        with_joints(GOOD_JOINTS).replace("[0,1,0,0]", "[0,1,0,null]")
+    );
+    let mut de = serde_json::Deserializer::from_str(&text);
+    let e = serde_path_to_error::deserialize::<_, Cell>(&mut de).unwrap_err();
+    assert_eq!(e.path().to_string(), "spare.base[1][3]");
+}
+
+#[test]
+fn a_joint_alone_has_the_same_serde_form() {
+    let j = kinedec_dh::Joint::prismatic(0.1, 0.2, 0.3)
+        .with_offset(0.05)
+        .with_limits(0.0, 0.4);
+    let text = serde_json::to_string(&j).unwrap();
+    assert_eq!(
+        text,
+        r#"{"type":"prismatic","a":0.1,"alpha":0.2,"theta":0.3,"offset":0.05,"limits":[0.0,0.4]}"#
+    );
+    assert_eq!(serde_json::from_str::<kinedec_dh::Joint>(&text).unwrap(), j);
+    let e = serde_json::from_str::<kinedec_dh::Joint>(r#"{"type": "revolute", "limits": [2, 1]}"#)
+        .unwrap_err();
+    assert!(e.to_string().starts_with("lower 2.0 > upper 1.0"), "{e}");
 }
