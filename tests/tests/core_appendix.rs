@@ -71,6 +71,16 @@ fn two_references_give_sub_models_related_by_the_constant_of_eq_24() {
         assert!(max_pose_diff(&pa[1], &(c.inverse() * pb[1])) < 1e-9);
         assert!(max_pose_diff(&a.predict(&q).unwrap(), &b.predict(&q).unwrap()) < 1e-9);
     }
+    // The library's change of reference (Decomposed::with_reference) gives b's sub-models from
+    // a alone, without a robot movement.
+    let moved = a.clone().with_reference(&r2).unwrap();
+    for q in uniform_configs(&arm.limits(), 20, &mut rng(2)).unwrap() {
+        let pm = moved.block_poses(&q).unwrap();
+        let pb = b.block_poses(&q).unwrap();
+        for j in 0..2 {
+            assert!(max_pose_diff(&pm[j], &pb[j]) < 1e-9, "block {j}");
+        }
+    }
 }
 
 #[test]

@@ -126,7 +126,8 @@ proptest! {
     fn composed_jacobian_matches_finite_differences(
         case in case_strategy(),
         fractions in prop::collection::vec(0.0..1.0f64, 7),
-        warp in 0.0..0.05f64,
+        // Exact sub-models (warp 0, checked against the robot's Jacobian below) half the time.
+        warp in prop_oneof![Just(0.0), 0.0..0.05f64],
     ) {
         let truths = true_forward_blocks(&case.robot, &case.blocks, &case.reference);
         let models: Vec<FnModel> = truths

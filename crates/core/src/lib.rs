@@ -66,6 +66,7 @@ mod blocks;
 mod decomposed;
 mod error;
 mod eval;
+mod gauge;
 mod ik;
 mod learn;
 mod model;
@@ -78,6 +79,7 @@ pub use decomposed::{
 };
 pub use error::{CoreError, Result};
 pub use eval::{ErrorReport, ErrorStats, evaluate, evaluate_robot, uniform_configs};
+pub use gauge::Gauged;
 pub use ik::{IkMode, IkOptions, IkSolution, solve_ik};
 pub use learn::{LearnOptions, Observer, PrefixMode, learn, learn_with, uniform_in};
 pub use model::{LearnerSpec, PoseModel, RawJacobian, check_input};

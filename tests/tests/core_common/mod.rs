@@ -48,7 +48,8 @@ fn joint_strategy() -> impl Strategy<Value = JointParams> {
         })
 }
 
-fn pose_strategy() -> impl Strategy<Value = Se3> {
+/// A random rigid motion (ZXZ Euler angles, translation in a 2 m cube).
+pub fn pose_strategy() -> impl Strategy<Value = Se3> {
     (
         -3.0..3.0f64,
         -3.0..3.0f64,
