@@ -5,10 +5,10 @@
 //!
 //! A record line is `{"move":[q1,…,qn],"pose":[[…],[…],[…],[0,0,0,1]]}` followed by `\n`,
 //! written with one `write` call and flushed. With [`SyncPolicy::EveryLine`] (the default)
-//! each line is also `fsync`ed, so it survives a power cut, not just a crash or kill; that
-//! costs about a millisecond per movement on an ordinary disk (measured in this crate's
-//! `record` tests' notes, `docs/DRIVER.md`), nothing beside the seconds a real robot
-//! takes to move.
+//! each line is also `fsync`ed, so it survives a power cut, not just a crash or kill. On the
+//! project machine that costs 2.6 ms per movement against 3.4 µs for a flush only and 58 µs
+//! for an `fsync` every 100 lines (`cargo run --release -p kinedec-driver --example
+//! record_cost`) — nothing beside the seconds a real robot takes to move.
 
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
