@@ -4,13 +4,12 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use kinedec_core::{OnlineOptions, adapt, evaluate, seeded_rng, uniform_configs};
+use kinedec_core::{OnlineOptions, adapt, seeded_rng};
 use kinedec_dh::SimulatedRobot;
-use kinedec_robot::RobotError;
 use serde_json::json;
 
+use crate::common::{check_model_robot, error_against, load_model, print_json, test_configs};
 use crate::io::RobotArgs;
-use crate::learn::{check_model_robot, load_model, parse_list, print_json};
 
 /// One-line help of `kinedec adapt`.
 pub const ABOUT: &str = "Adapt a learned model online to a changed robot (Algorithm 3)";
@@ -43,12 +42,12 @@ pub struct AdaptArgs {
     samples: usize,
 
     /// Rates, one per block (or one per updated block with --only).
-    #[arg(long, value_name = "R1,R2,...")]
-    rates: Option<String>,
+    #[arg(long, value_name = "R1,R2,...", value_delimiter = ',')]
+    rates: Option<Vec<f64>>,
 
     /// Update only these blocks (numbered from 1), e.g. 2.
-    #[arg(long, value_name = "J[,J...]")]
-    only: Option<String>,
+    #[arg(long, value_name = "J[,J...]", value_delimiter = ',')]
+    only: Option<Vec<usize>>,
 
     /// Test configurations for the before/after error.
     #[arg(long, default_value_t = 1000)]
@@ -72,15 +71,12 @@ pub fn run(args: AdaptArgs) -> Result<()> {
     let robot = args.robot.load()?;
     let mut model = load_model(&args.model)?;
     check_model_robot(&model, &robot)?;
-    if args.test == 0 {
-        bail!("--test must be at least 1");
-    }
+    let tests = test_configs(&model, args.test, args.seed.wrapping_add(1))?;
     let mut options = OnlineOptions::new();
-    if let Some(r) = &args.rates {
-        options = options.rates(parse_list(r, "--rates")?);
+    if let Some(r) = args.rates {
+        options = options.rates(r);
     }
-    if let Some(o) = &args.only {
-        let blocks: Vec<usize> = parse_list(o, "--only")?;
+    if let Some(blocks) = &args.only {
         let d = model.blocks().len();
         let zero_based = blocks
             .iter()
@@ -93,13 +89,7 @@ pub fn run(args: AdaptArgs) -> Result<()> {
             .collect::<Result<Vec<_>>>()?;
         options = options.only(zero_based);
     }
-    let tests = uniform_configs(
-        model.ranges(),
-        args.test,
-        &mut seeded_rng(args.seed.wrapping_add(1)),
-    )?;
-    let truth = |q: &[f64]| Ok(robot.fk(q).map_err(RobotError::from)?);
-    let before = evaluate(&model, truth, &tests)?;
+    let before = error_against(&model, &robot, &tests)?;
     let every = args
         .samples
         .checked_div(args.curve)
@@ -114,7 +104,7 @@ pub fn run(args: AdaptArgs) -> Result<()> {
         &mut seeded_rng(args.seed),
         |step| {
             if (step.sample + 1) % every == 0 {
-                let s = evaluate(step.model, truth, &tests)?;
+                let s = error_against(step.model, &robot, &tests)?;
                 curve.push(
                     json!({"samples": step.movements, "position_mean_mm": s.position_mean_mm()}),
                 );
@@ -122,7 +112,7 @@ pub fn run(args: AdaptArgs) -> Result<()> {
             Ok(())
         },
     )?;
-    let after = evaluate(&model, truth, &tests)?;
+    let after = error_against(&model, &robot, &tests)?;
     model
         .save(&args.out)
         .with_context(|| format!("cannot write the model to {}", args.out.display()))?;
@@ -135,8 +125,8 @@ pub fn run(args: AdaptArgs) -> Result<()> {
             options.active.as_deref(),
         )?
         .per_block(),
-        "before": before.report(),
-        "after": after.report(),
+        "before": before,
+        "after": after,
         "curve": curve,
         "out": args.out.display().to_string(),
     }))

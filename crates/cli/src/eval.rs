@@ -4,12 +4,10 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::Args;
-use kinedec_core::{evaluate, seeded_rng, uniform_configs};
-use kinedec_robot::RobotError;
 use serde_json::json;
 
+use crate::common::{check_model_robot, error_against, load_model, print_json, test_configs};
 use crate::io::RobotArgs;
-use crate::learn::{check_model_robot, load_model, print_json};
 
 /// One-line help of `kinedec eval`.
 pub const ABOUT: &str = "Error statistics of a learned model against a robot's true poses";
@@ -48,19 +46,12 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let robot = args.robot.load()?;
     let model = load_model(&args.model)?;
     check_model_robot(&model, &robot)?;
-    if args.test == 0 {
-        anyhow::bail!("--test must be at least 1");
-    }
-    let tests = uniform_configs(model.ranges(), args.test, &mut seeded_rng(args.seed))?;
-    let stats = evaluate(
-        &model,
-        |q| Ok(robot.fk(q).map_err(RobotError::from)?),
-        &tests,
-    )?;
+    let tests = test_configs(&model, args.test, args.seed)?;
+    let stats = error_against(&model, &robot, &tests)?;
     print_json(&json!({
         "samples": model.samples(),
         "blocks": model.blocks().sizes(),
         "test": args.test,
-        "error": stats.report(),
+        "error": stats,
     }))
 }

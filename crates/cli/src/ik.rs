@@ -8,8 +8,8 @@ use kinedec_core::{IkOptions, seeded_rng, solve_ik};
 use kinedec_lie::Se3;
 use serde_json::{Value, json};
 
-use crate::io::{self, load_robot_file};
-use crate::learn::{check_model_robot, load_model, print_json};
+use crate::common::{check_model_robot, load_model, print_json};
+use crate::io;
 
 /// One-line help of `kinedec ik`.
 pub const ABOUT: &str = "Inverse kinematics on a learned model";
@@ -83,11 +83,7 @@ fn read_targets(path: &Path) -> Result<Vec<Se3>> {
 pub fn run(args: IkArgs) -> Result<()> {
     let model = load_model(&args.model)?;
     let targets = read_targets(&args.target)?;
-    let robot = match (&args.robot, &args.preset) {
-        (Some(p), _) => Some(load_robot_file(p)?),
-        (None, Some(name)) => Some(kinedec_dh::presets::by_name(name)?),
-        (None, None) => None,
-    };
+    let robot = io::load_robot(args.robot.as_deref(), args.preset.as_deref())?;
     if let Some(r) = &robot {
         check_model_robot(&model, r)?;
     }

@@ -18,7 +18,7 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 #[derive(Debug, Clone, Args)]
 #[group(id = "robot-source", required = true, multiple = false)]
 pub struct RobotArgs {
-    /// Robot description (JSON, SPEC §10: standard/modified DH, SI units).
+    /// Robot description (JSON, docs/THEORY.md §10: standard/modified DH, SI units).
     #[arg(long, value_name = "FILE")]
     pub robot: Option<PathBuf>,
 
@@ -31,19 +31,24 @@ pub struct RobotArgs {
 impl RobotArgs {
     /// Loads and validates the robot.
     pub fn load(&self) -> Result<DhRobot> {
-        match (&self.robot, &self.preset) {
-            (Some(path), _) => load_robot_file(path),
-            (None, Some(name)) => Ok(presets::by_name(name)?),
-            (None, None) => bail!("give a robot with --robot FILE or --preset NAME"),
-        }
+        load_robot(self.robot.as_deref(), self.preset.as_deref())?
+            .ok_or_else(|| anyhow!("give a robot with --robot FILE or --preset NAME"))
+    }
+}
+
+/// The robot of `--robot FILE` or else `--preset NAME`, if either is given.
+pub fn load_robot(file: Option<&Path>, preset: Option<&str>) -> Result<Option<DhRobot>> {
+    match (file, preset) {
+        (Some(path), _) => load_robot_file(path).map(Some),
+        (None, Some(name)) => Ok(Some(presets::by_name(name)?)),
+        (None, None) => Ok(None),
     }
 }
 
 /// Loads a robot file; errors say which file and which field.
 pub fn load_robot_file(path: &Path) -> Result<DhRobot> {
     let (source, text) = read_input(Some(path))?;
-    let value = parse_json(&text, &source)?;
-    DhRobot::try_from(&value).with_context(|| source.clone())
+    DhRobot::from_json_str(&text).with_context(|| source.clone())
 }
 
 /// The name used for a source in messages: the path, or `<stdin>`.

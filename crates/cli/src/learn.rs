@@ -1,19 +1,18 @@
 //! `kinedec learn`: learn a decomposed model of a (simulated) robot from end-effector poses and
-//! save it as one JSON file; shared helpers of the model subcommands (`eval`, `ik`, `adapt`).
+//! save it as one JSON file.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{Context, Result, anyhow, bail};
-use clap::Args;
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
 use kinedec_core::{
-    Blocks, Decomposed, DecompositionKind, LearnOptions, OutputProjection, PrefixMode, learn,
-    seeded_rng,
+    Blocks, DecompositionKind, LearnOptions, OutputProjection, PrefixMode, learn, seeded_rng,
 };
-use kinedec_dh::{DhRobot, JointKind, ObservationNoise, SimulatedRobot};
-use kinedec_learners::{AnyModel, AnySpec, GmmSpec, PsomSamples, PsomSpec};
-use kinedec_psom::AxisKind;
+use kinedec_dh::{DhRobot, ObservationNoise, SimulatedRobot};
+use kinedec_learners::{AnySpec, AxisKind, GmmInputs, GmmSpec, PsomSamples, PsomSpec};
 use serde_json::json;
 
+use crate::common::print_json;
 use crate::io::RobotArgs;
 
 /// One-line help of `kinedec learn`.
@@ -56,37 +55,58 @@ pub struct LearnArgs {
     robot: RobotArgs,
 
     /// psom, psom-chebyshev, psom-trig, gmm or gmm:K.
-    #[arg(long, default_value = "psom")]
-    learner: String,
+    #[arg(long, default_value = "psom", value_parser = parse_learner)]
+    learner: Learner,
 
     /// Nodes per joint: one number for all joints, or one per joint (5,5,4,...).
     /// Default 5 (3 for psom-trig).
-    #[arg(long, value_name = "Q[,Q...]")]
-    nodes: Option<String>,
+    #[arg(long, value_name = "Q[,Q...]", value_delimiter = ',')]
+    nodes: Option<Vec<usize>>,
 
     /// Block sizes in joint order, e.g. 4,4.
-    #[arg(long, value_name = "K1,K2,...", conflicts_with = "chains")]
-    blocks: Option<String>,
+    #[arg(
+        long,
+        value_name = "K1,K2,...",
+        value_delimiter = ',',
+        conflicts_with = "chains"
+    )]
+    blocks: Option<Vec<usize>>,
 
     /// Number of blocks by the paper's rule (default 2).
     #[arg(long, value_name = "D")]
     chains: Option<usize>,
 
     /// Reference configuration θ̃, one value per joint (default: middle of the limits).
-    #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
-    reference: Option<String>,
+    #[arg(
+        long,
+        value_name = "Q1,Q2,...",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    reference: Option<Vec<f64>>,
 
     /// Fixed prefix θ̂, one value per joint (default: the reference).
-    #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
-    prefix: Option<String>,
+    #[arg(
+        long,
+        value_name = "Q1,Q2,...",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    prefix: Option<Vec<f64>>,
 
     /// Training ranges lo:hi per joint (needed for joints without limits).
-    #[arg(long, value_name = "LO:HI,...", allow_hyphen_values = true)]
-    ranges: Option<String>,
+    #[arg(
+        long,
+        value_name = "LO:HI,...",
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        value_parser = parse_range
+    )]
+    ranges: Option<Vec<(f64, f64)>>,
 
-    /// Projection of block outputs: gram-schmidt, polar or none.
-    #[arg(long, default_value = "gram-schmidt")]
-    projection: String,
+    /// Projection of block outputs.
+    #[arg(long, value_enum, default_value_t = Projection::GramSchmidt)]
+    projection: Projection,
 
     /// Learn later blocks with a random prefix per sample (target N1(ζ)⁻¹·T) instead of
     /// Algorithm 2's fixed prefix and reference movement.
@@ -103,13 +123,18 @@ pub struct LearnArgs {
 
     /// PSOM only: fit each block by least squares from N random movements (N >= its nodes)
     /// instead of one movement per node.
-    #[arg(long, value_name = "N", allow_hyphen_values = true)]
-    samples: Option<String>,
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = parse_samples)]
+    samples: Option<usize>,
 
     /// Observation noise of the simulated robot: position sigma (m) and orientation sigma
     /// (rad per rotation-vector component), e.g. 0.001,0.001.
-    #[arg(long, value_name = "POS_M,ROT_RAD", allow_hyphen_values = true)]
-    noise: Option<String>,
+    #[arg(
+        long,
+        value_name = "POS_M,ROT_RAD",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    noise: Option<Vec<f64>>,
 
     /// Seed of the random generator (training inputs and, derived from it, the noise).
     #[arg(long, default_value_t = 0)]
@@ -120,89 +145,152 @@ pub struct LearnArgs {
     out: PathBuf,
 }
 
-/// Parses a comma-separated list; errors name the option and the entry.
-pub fn parse_list<T: std::str::FromStr>(text: &str, option: &str) -> Result<Vec<T>> {
-    text.split(',')
-        .enumerate()
-        .map(|(i, s)| {
-            s.trim()
-                .parse::<T>()
-                .map_err(|_| anyhow!("{option}: entry {i} ({:?}) is not a valid number", s.trim()))
-        })
-        .collect()
+/// The learner families of `--learner`; `gmm` may carry a component count (`gmm:K`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum LearnerKind {
+    /// PSOM on equidistant nodes (the paper's).
+    Psom,
+    /// PSOM on Chebyshev nodes (C-PSOM).
+    PsomChebyshev,
+    /// PSOM with the trigonometric basis on revolute joints.
+    PsomTrig,
+    /// Gaussian mixture regression.
+    Gmm,
 }
 
-fn parse_ranges(text: &str) -> Result<Vec<(f64, f64)>> {
-    text.split(',')
-        .enumerate()
-        .map(|(i, s)| {
-            let (a, b) = s
-                .split_once(':')
-                .ok_or_else(|| anyhow!("--ranges: entry {i} ({s:?}) is not LO:HI"))?;
-            let lo: f64 = a
-                .trim()
-                .parse()
-                .map_err(|_| anyhow!("--ranges: entry {i}: {a:?} is not a number"))?;
-            let hi: f64 = b
-                .trim()
-                .parse()
-                .map_err(|_| anyhow!("--ranges: entry {i}: {b:?} is not a number"))?;
-            Ok((lo, hi))
-        })
-        .collect()
+/// A parsed `--learner`: the family and, for `gmm:K`, the component count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Learner {
+    kind: LearnerKind,
+    components: Option<usize>,
 }
 
-/// Parses `--projection`.
-pub fn parse_projection(text: &str) -> Result<OutputProjection> {
-    match text {
-        "gram-schmidt" => Ok(OutputProjection::GramSchmidt),
-        "polar" => Ok(OutputProjection::Polar),
-        "none" => Ok(OutputProjection::None),
-        other => bail!("--projection: unknown {other:?} (use gram-schmidt, polar or none)"),
+impl std::fmt::Display for Learner {
+    /// The spelling the user gave, e.g. `psom-trig` or `gmm:40`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some(v) = self.kind.to_possible_value() {
+            f.write_str(v.get_name())?;
+        }
+        match self.components {
+            Some(k) => write!(f, ":{k}"),
+            None => Ok(()),
+        }
+    }
+}
+
+const LEARNER_HINT: &str = "use psom, psom-chebyshev, psom-trig, gmm or gmm:K";
+
+/// Parses `--learner`: a [`LearnerKind`] name, and `:K` after `gmm`.
+fn parse_learner(text: &str) -> Result<Learner, String> {
+    let (name, components) = match text.split_once(':') {
+        Some((name, k)) => (name, Some(k)),
+        None => (text, None),
+    };
+    let kind = LearnerKind::from_str(name, false)
+        .map_err(|_| format!("unknown {text:?} ({LEARNER_HINT})"))?;
+    let components = match components {
+        None => None,
+        Some(k) if kind == LearnerKind::Gmm => Some(
+            k.parse::<usize>()
+                .ok()
+                .filter(|&k| k > 0)
+                .ok_or_else(|| format!("the component count {k:?} is not a positive number"))?,
+        ),
+        Some(_) => return Err(format!("only gmm takes a component count ({LEARNER_HINT})")),
+    };
+    Ok(Learner { kind, components })
+}
+
+/// `--projection`, mapped onto [`OutputProjection`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Projection {
+    /// Gram–Schmidt on the rotation columns (the paper's).
+    GramSchmidt,
+    /// The nearest rotation (polar decomposition).
+    Polar,
+    /// No projection of block outputs (raw affine composition).
+    None,
+}
+
+impl From<Projection> for OutputProjection {
+    fn from(p: Projection) -> Self {
+        match p {
+            Projection::GramSchmidt => OutputProjection::GramSchmidt,
+            Projection::Polar => OutputProjection::Polar,
+            Projection::None => OutputProjection::None,
+        }
+    }
+}
+
+/// Parses one `--ranges` entry `LO:HI`.
+fn parse_range(text: &str) -> Result<(f64, f64), String> {
+    let (lo, hi) = text
+        .split_once(':')
+        .ok_or_else(|| format!("{text:?} is not LO:HI"))?;
+    let number = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("{s:?} in {text:?} is not a number"))
+    };
+    Ok((number(lo)?, number(hi)?))
+}
+
+/// Parses `--samples N` (a positive integer).
+fn parse_samples(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if n > 0 => Ok(n),
+        _ => Err(format!(
+            "{:?} is not a positive whole number of movements",
+            text.trim()
+        )),
     }
 }
 
 /// The per-block learner specs for `learner` (see the help) on `robot` split by `blocks`.
-pub fn block_specs(
-    learner: &str,
-    nodes: Option<&str>,
+fn block_specs(
+    learner: Learner,
+    nodes: Option<&[usize]>,
     gmm_samples: Option<usize>,
     robot: &DhRobot,
     blocks: &Blocks,
 ) -> Result<Vec<AnySpec>> {
     let n = robot.dof();
-    let default_nodes = if learner == "psom-trig" { 3 } else { 5 };
-    let nodes: Vec<usize> = match nodes {
-        Some(t) => parse_list(t, "--nodes")?,
-        None => vec![default_nodes],
+    let default_nodes = if learner.kind == LearnerKind::PsomTrig {
+        3
+    } else {
+        5
     };
-    let nodes = match nodes.len() {
-        1 => vec![nodes[0]; n],
-        len if len == n => nodes,
-        len => bail!("--nodes: {len} entries for a robot with {n} joints (give 1 or {n})"),
+    let nodes = match nodes {
+        None => vec![default_nodes; n],
+        Some(&[q]) => vec![q; n],
+        Some(q) if q.len() == n => q.to_vec(),
+        Some(q) => bail!(
+            "--nodes: {} entries for a robot with {n} joints (give 1 or {n})",
+            q.len()
+        ),
     };
     if let Some(j) = nodes.iter().position(|&q| q == 0) {
         bail!("--nodes: joint {j} has 0 nodes");
     }
-    let revolute: Vec<bool> = robot
-        .joints()
-        .iter()
-        .map(|j| matches!(j.kind, JointKind::Revolute { .. }))
-        .collect();
+    if gmm_samples.is_some() && learner.kind != LearnerKind::Gmm {
+        bail!("--gmm-samples is for gmm learners; use --samples with {learner}");
+    }
     blocks
         .ranges()
         .into_iter()
         .map(|r| {
             let q = nodes[r.clone()].to_vec();
-            Ok(match learner {
-                "psom" => PsomSpec::per_joint(q, vec![AxisKind::Equidistant]).into(),
-                "psom-chebyshev" => PsomSpec::per_joint(q, vec![AxisKind::Chebyshev]).into(),
-                "psom-trig" => {
+            Ok(match learner.kind {
+                LearnerKind::Psom => PsomSpec::per_joint(q, vec![AxisKind::Equidistant]).into(),
+                LearnerKind::PsomChebyshev => {
+                    PsomSpec::per_joint(q, vec![AxisKind::Chebyshev]).into()
+                }
+                LearnerKind::PsomTrig => {
                     let (q, kinds): (Vec<usize>, Vec<AxisKind>) = q
                         .iter()
-                        .zip(&revolute[r.clone()])
-                        .map(|(&q, &rev)| {
-                            if rev {
+                        .zip(&robot.joints()[r.clone()])
+                        .map(|(&q, joint)| {
+                            if joint.is_revolute() {
                                 (q, AxisKind::Trigonometric)
                             } else {
                                 (2, AxisKind::Equidistant)
@@ -223,71 +311,49 @@ pub fn block_specs(
                     }
                     PsomSpec::per_joint(q, kinds).into()
                 }
-                g if g == "gmm" || g.starts_with("gmm:") => {
-                    let count = match gmm_samples {
-                        Some(c) => c,
-                        None => q.iter().product(),
-                    };
-                    let k = match g.strip_prefix("gmm:") {
-                        Some(k) => k.parse::<usize>().map_err(|_| {
-                            anyhow!("--learner: {g:?}: the component count {k:?} is not a number")
-                        })?,
-                        None => (count / 10).max(1),
-                    };
-                    let mut spec = match gmm_samples {
+                LearnerKind::Gmm => {
+                    let count = gmm_samples.unwrap_or_else(|| q.iter().product());
+                    let k = learner.components.unwrap_or((count / 10).max(1));
+                    match gmm_samples {
                         Some(c) => GmmSpec::random(k, c),
-                        None => GmmSpec::grid(k, 1),
-                    };
-                    if gmm_samples.is_none() {
-                        spec.inputs = kinedec_learners::GmmInputs::Grid(q);
+                        None => {
+                            let mut spec = GmmSpec::grid(k, 1);
+                            spec.inputs = GmmInputs::Grid(q);
+                            spec
+                        }
                     }
-                    spec.into()
+                    .into()
                 }
-                other => bail!(
-                    "--learner: unknown {other:?} (use psom, psom-chebyshev, psom-trig, gmm or gmm:K)"
-                ),
             })
         })
         .collect()
 }
 
-/// Parses `--noise POS_M,ROT_RAD`: two finite standard deviations `>= 0`.
-pub fn parse_noise(text: &str) -> Result<ObservationNoise> {
-    let v: Vec<f64> = parse_list(text, "--noise")?;
-    if v.len() != 2 {
+/// Checks `--noise POS_M,ROT_RAD`: two finite standard deviations `>= 0`.
+fn noise_from(values: &[f64]) -> Result<ObservationNoise> {
+    let &[position_sigma, orientation_sigma] = values else {
         bail!(
-            "--noise: {} entries ({text:?}); give POS_M,ROT_RAD, e.g. 0.001,0.001",
-            v.len()
+            "--noise: {} entries; give POS_M,ROT_RAD, e.g. 0.001,0.001",
+            values.len()
         );
-    }
+    };
     for (value, what) in [
-        (v[0], "position sigma (m)"),
-        (v[1], "orientation sigma (rad)"),
+        (position_sigma, "position sigma (m)"),
+        (orientation_sigma, "orientation sigma (rad)"),
     ] {
         if !(value.is_finite() && value >= 0.0) {
             bail!("--noise: {what} = {value} must be finite and >= 0");
         }
     }
     Ok(ObservationNoise {
-        position_sigma: v[0],
-        orientation_sigma: v[1],
+        position_sigma,
+        orientation_sigma,
     })
-}
-
-/// Parses `--samples N` (a positive integer).
-pub fn parse_samples(text: &str) -> Result<usize> {
-    match text.trim().parse::<usize>() {
-        Ok(n) if n > 0 => Ok(n),
-        _ => bail!(
-            "--samples: {:?} is not a positive whole number of movements",
-            text.trim()
-        ),
-    }
 }
 
 /// Switches every PSOM spec to least squares from `samples` random movements per block;
 /// errors for non-PSOM learners or a block with more nodes than `samples`.
-pub fn least_squares_specs(specs: Vec<AnySpec>, samples: usize) -> Result<Vec<AnySpec>> {
+fn least_squares_specs(specs: Vec<AnySpec>, samples: usize) -> Result<Vec<AnySpec>> {
     specs
         .into_iter()
         .enumerate()
@@ -308,9 +374,9 @@ pub fn least_squares_specs(specs: Vec<AnySpec>, samples: usize) -> Result<Vec<An
 }
 
 /// The split from `--blocks` / `--chains` (default 2 chains).
-pub fn parse_blocks(blocks: Option<&str>, chains: Option<usize>, n: usize) -> Result<Blocks> {
+fn blocks_from(blocks: Option<&[usize]>, chains: Option<usize>, n: usize) -> Result<Blocks> {
     let b = match (blocks, chains) {
-        (Some(t), _) => Blocks::from_sizes(&parse_list::<usize>(t, "--blocks")?)?,
+        (Some(sizes), _) => Blocks::from_sizes(sizes)?,
         (None, Some(d)) => Blocks::paper_rule(n, d)?,
         (None, None) => Blocks::paper_rule(n, 2.min(n))?,
     };
@@ -318,53 +384,27 @@ pub fn parse_blocks(blocks: Option<&str>, chains: Option<usize>, n: usize) -> Re
     Ok(b)
 }
 
-/// Loads and validates a model file.
-pub fn load_model(path: &Path) -> Result<Decomposed<AnyModel>> {
-    Ok(Decomposed::<AnyModel>::load(path)?)
-}
-
-/// Checks that a model and a robot have the same number of joints.
-pub fn check_model_robot(model: &Decomposed<AnyModel>, robot: &DhRobot) -> Result<()> {
-    if model.dof() != robot.dof() {
-        bail!(
-            "the model has {} joints but the robot {:?} has {}",
-            model.dof(),
-            robot.name(),
-            robot.dof()
-        );
-    }
-    Ok(())
-}
-
-/// Prints a JSON value on stdout.
-pub fn print_json(v: &serde_json::Value) -> Result<()> {
-    let text = serde_json::to_string_pretty(v).context("cannot serialise the result")?;
-    println!("{text}");
-    Ok(())
-}
-
 /// Runs `kinedec learn`.
 pub fn run(args: LearnArgs) -> Result<()> {
     let robot = args.robot.load()?;
     let n = robot.dof();
-    let blocks = parse_blocks(args.blocks.as_deref(), args.chains, n)?;
+    let blocks = blocks_from(args.blocks.as_deref(), args.chains, n)?;
     let specs = block_specs(
-        &args.learner,
+        args.learner,
         args.nodes.as_deref(),
         args.gmm_samples,
         &robot,
         &blocks,
     )?;
-    let mut options =
-        LearnOptions::new(blocks.clone()).projection(parse_projection(&args.projection)?);
-    if let Some(r) = &args.reference {
-        options = options.reference(parse_list(r, "--reference")?);
+    let mut options = LearnOptions::new(blocks.clone()).projection(args.projection.into());
+    if let Some(r) = args.reference {
+        options = options.reference(r);
     }
-    if let Some(p) = &args.prefix {
-        options = options.prefix(parse_list(p, "--prefix")?);
+    if let Some(p) = args.prefix {
+        options = options.prefix(p);
     }
-    if let Some(r) = &args.ranges {
-        options = options.ranges(parse_ranges(r)?);
+    if let Some(r) = args.ranges {
+        options = options.ranges(r);
     }
     if args.alternative {
         options = options.decomposition(DecompositionKind::Alternative);
@@ -372,12 +412,11 @@ pub fn run(args: LearnArgs) -> Result<()> {
     if args.per_sample_prefix {
         options = options.prefix_mode(PrefixMode::PerSample);
     }
-    let samples = args.samples.as_deref().map(parse_samples).transpose()?;
-    let specs = match samples {
+    let specs = match args.samples {
         Some(n) => least_squares_specs(specs, n)?,
         None => specs,
     };
-    let noise = args.noise.as_deref().map(parse_noise).transpose()?;
+    let noise = args.noise.as_deref().map(noise_from).transpose()?;
     // The noise stream must not replay the training-input stream: derive its seed.
     let noise_seed = args.seed ^ 0x9e37_79b9_7f4a_7c15;
     let mut sim = match noise {
@@ -399,10 +438,10 @@ pub fn run(args: LearnArgs) -> Result<()> {
     print_json(&json!({
         "samples": model.samples(),
         "blocks": blocks.sizes(),
-        "learner": args.learner,
+        "learner": args.learner.to_string(),
         "reference": model.reference(),
-        "fit": if samples.is_some() { "least-squares" } else { "one-per-node" },
-        "samples_per_block": samples,
+        "fit": if args.samples.is_some() { "least-squares" } else { "one-per-node" },
+        "samples_per_block": args.samples,
         "noise": noise.map(|n| json!({
             "position_sigma_m": n.position_sigma,
             "orientation_sigma_rad": n.orientation_sigma,

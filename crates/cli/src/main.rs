@@ -3,12 +3,14 @@
 //! Adding a subcommand: write `src/<name>.rs` with a `#[derive(clap::Args)] pub struct
 //! <Name>Args` and `pub fn run(args: <Name>Args) -> anyhow::Result<()>`, declare the module
 //! below, add a variant to [`Command`] and an arm to the `match` in [`main`]. Shared
-//! helpers (loading robots, reading joint vectors, writing poses) live in [`io`].
+//! helpers live in [`io`] (loading robots, reading joint vectors, writing poses, errors) and
+//! [`common`] (models: loading, test sets, errors against the true robot, JSON results).
 //!
 //! Conventions every subcommand follows: stdout carries data only, stderr messages; any
 //! failure is one line `kinedec: error: …` on stderr and exit status 2 (see [`io::finish`]).
 
 mod adapt;
+mod common;
 mod eval;
 mod fk;
 mod ik;
@@ -28,7 +30,7 @@ use clap::{CommandFactory, Parser, Subcommand};
     long_about = "kinedec learns the forward kinematics of serial robots from end-effector pose \
 observations only (no markers on intermediate links), decomposing the chain into sub-chains \
 that each need far fewer samples (Ulbrich, Ruiz de Angulo, Asfour, Torras).\n\n\
-Robots are JSON files (SPEC §10: standard or modified DH, revolute and prismatic joints, \
+Robots are JSON files (docs/THEORY.md §10: standard or modified DH, revolute and prismatic joints, \
 offsets, limits, base and tool; SI units) or built-in presets. Data goes to stdout as JSON, \
 messages to stderr; bad input exits with status 2 and one line saying what is wrong.",
     after_help = "Example:\n  echo '[[0,0,0,0,0,0,0,0]]' | kinedec fk --preset paper-arm-8"

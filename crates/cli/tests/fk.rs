@@ -216,7 +216,7 @@ fn bad_files_and_robots_exit_2_with_one_line() {
     check_bad(
         &["fk", "--robot", null_a.to_str().unwrap()],
         "[]",
-        "joints[0].a: expected a number, got null",
+        "null.json: joints[0].a: invalid type: null, expected a finite number",
     );
     let malformed = f.write(
         "malformed.json",
@@ -234,7 +234,7 @@ fn bad_files_and_robots_exit_2_with_one_line() {
     check_bad(
         &["fk", "--robot", unknown.to_str().unwrap()],
         "[]",
-        "convention: unknown convention",
+        "convention: unknown variant `craig`",
     );
     check_bad(
         &["fk", "--robot", robot],
@@ -246,6 +246,16 @@ fn bad_files_and_robots_exit_2_with_one_line() {
         &["fk", "--robot", robot],
         "[[0, 0, 0.1, 0, 0, 0]]",
         "joints[0][2] = 0.1 is outside",
+    );
+    // A duplicate key is an error, not "the last one wins".
+    let duplicate = f.write(
+        "duplicate.json",
+        r#"{"convention": "standard", "joints": [{"type": "revolute", "a": 0.1, "a": 0.2}]}"#,
+    );
+    check_bad(
+        &["fk", "--robot", duplicate.to_str().unwrap()],
+        "[]",
+        "duplicate.json: joints[0]: duplicate field `a`",
     );
     check_bad(&["fk", "--preset", "r2d2"], "[]", "unknown preset `r2d2`");
 }

@@ -130,7 +130,7 @@ fn bad_noise_and_samples_are_one_line_errors() {
     bad(&["--noise", "-0.001,0"], "position sigma (m) = -0.001");
     bad(&["--noise", "0.001,NaN"], "orientation sigma (rad) = NaN");
     bad(&["--noise", "0.001"], "give POS_M,ROT_RAD");
-    bad(&["--noise", "a,b"], "--noise: entry 0");
+    bad(&["--noise", "a,b"], "invalid value 'a' for '--noise");
     bad(&["--samples", "-3"], "--samples");
     bad(&["--samples", "0"], "not a positive whole number");
     bad(
