@@ -3,7 +3,7 @@
 //!
 //! All real-arm parameters are in metres and radians, as published (sources in each
 //! function's documentation); their values were cross-checked against Peter Corke's Robotics
-//! Toolbox for Python (see `tests/tests/dh_presets.rs`). The JSON files under
+//! Toolbox for Python (see `crates/dh/tests/presets.rs`). The JSON files under
 //! `crates/dh/presets/` hold the same robots in the docs/THEORY.md §10 format, and a test keeps them
 //! equal to the functions here.
 
