@@ -5,6 +5,7 @@ use kinedec_lie::{
     Matrix3, Matrix4, Se3, Vec12, compose_raw, raw_affine, raw_derivative, raw_rotation,
     raw_translation, so3, to_vec12,
 };
+use nalgebra::Matrix6xX;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -131,23 +132,25 @@ impl<M: PoseModel> TryFrom<DecomposedRepr<M>> for Decomposed<M> {
 /// Row order `[ω; v]` (the tangent order of `kinedec-lie`): rows 0–2 are the angular velocity
 /// `ω` of the end effector, rows 3–5 the velocity `ṫ` of its origin, both expressed in the
 /// **base frame**, per unit joint velocity: `Ṙ = [ω]× R`, `ṫ = v`. Column `c` is joint `c`.
+/// This is the convention of `kinedec_dh::DhRobot::jacobian` too, so a learned Jacobian and
+/// the true one compare entry by entry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PoseJacobian {
     /// The predicted pose `base_T_ee`.
     pub pose: Se3,
-    /// 6 × n, row-major: entry `(r, c)` is `jacobian[r * n + c]`.
-    pub jacobian: Vec<f64>,
+    /// The 6 × n geometric Jacobian (rows `[ω; v]`, base frame; column `c` is joint `c`).
+    pub jacobian: Matrix6xX<f64>,
 }
 
 impl PoseJacobian {
     /// Number of joints (columns).
     pub fn dof(&self) -> usize {
-        self.jacobian.len() / 6
+        self.jacobian.ncols()
     }
 
-    /// Entry `(row, col)`.
+    /// Entry `(row, col)`, i.e. `jacobian[(row, col)]` (panics outside 6 × n).
     pub fn get(&self, row: usize, col: usize) -> f64 {
-        self.jacobian[row * self.dof() + col]
+        self.jacobian[(row, col)]
     }
 }
 
@@ -472,15 +475,14 @@ impl<M: PoseModel> Decomposed<M> {
         let n = self.dof();
         let pose = to_pose(&raw.value, self.projection.pose_projection())?;
         let rt = pose.rotation().transpose();
-        let mut jac = vec![0.0; 6 * n];
+        let mut jac = Matrix6xX::zeros(n);
         for c in 0..n {
             let col = raw.column(c);
             let dr: Matrix3<f64> = raw_rotation(&col);
             let w = so3::vee(&(dr * rt));
-            for i in 0..3 {
-                jac[i * n + c] = w[i];
-                jac[(3 + i) * n + c] = col[9 + i];
-            }
+            jac.fixed_view_mut::<3, 1>(0, c).copy_from(&w);
+            jac.fixed_view_mut::<3, 1>(3, c)
+                .copy_from(&raw_translation(&col));
         }
         Ok(PoseJacobian {
             pose,
