@@ -43,10 +43,9 @@ impl GmmMaker for GmmSpecs {
         em: &EmSettings,
     ) -> Result<GmmSpec, Error> {
         let mut spec = match inputs {
-            Inputs::Grid(g) => GmmSpec {
-                inputs: GmmInputs::Grid(g.nodes().to_vec()),
-                ..GmmSpec::random(components, 0)
-            },
+            Inputs::Grid(g) => {
+                GmmSpec::random(components, 0).with_inputs(GmmInputs::Grid(g.nodes().to_vec()))
+            }
             Inputs::Random(n) => GmmSpec::random(components, *n),
         };
         spec.components = GmmComponents::Fixed(components);

@@ -41,7 +41,23 @@ pub enum GmmInputs {
 
 /// Hyper-parameters of a GMM block learner (SPEC §6): the mixture is fitted on the joint data
 /// `(θ_B, 12 pose entries)` and regression is conditioning on the joints.
+///
+/// Build with [`GmmSpec::random`] or [`GmmSpec::grid`] and the `with_…` setters (the struct is
+/// `#[non_exhaustive]`: fields may be added, and can be read and assigned, not listed):
+///
+/// ```
+/// use kinedec_learners::{CovarianceType, GmmComponents, GmmInputs, GmmSpec};
+/// let spec = GmmSpec::random(8, 2000)
+///     .with_inputs(GmmInputs::Grid(vec![9, 9]))
+///     .with_components(GmmComponents::Select { candidates: vec![4, 8], validation_fraction: 0.25 })
+///     .with_covariance(CovarianceType::Diagonal)
+///     .with_n_init(3)
+///     .with_reg_covar(1e-6);
+/// assert_eq!(spec.inputs, GmmInputs::Grid(vec![9, 9]));
+/// assert_eq!((spec.n_init, spec.reg_covar), (3, 1e-6));
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct GmmSpec {
     /// Component count, fixed or selected.
     pub components: GmmComponents,
@@ -69,10 +85,37 @@ impl GmmSpec {
 
     /// `k` components on a grid of `nodes` nodes per joint.
     pub fn grid(k: usize, nodes: usize) -> Self {
-        Self {
-            inputs: GmmInputs::Grid(vec![nodes]),
-            ..Self::random(k, 0)
-        }
+        Self::random(k, 0).with_inputs(GmmInputs::Grid(vec![nodes]))
+    }
+
+    /// The same spec with component count `components`.
+    pub fn with_components(mut self, components: GmmComponents) -> Self {
+        self.components = components;
+        self
+    }
+
+    /// The same spec sampling at `inputs`.
+    pub fn with_inputs(mut self, inputs: GmmInputs) -> Self {
+        self.inputs = inputs;
+        self
+    }
+
+    /// The same spec with covariance shape `covariance`.
+    pub fn with_covariance(mut self, covariance: CovarianceType) -> Self {
+        self.covariance = covariance;
+        self
+    }
+
+    /// The same spec with `n_init` EM restarts.
+    pub fn with_n_init(mut self, n_init: usize) -> Self {
+        self.n_init = n_init;
+        self
+    }
+
+    /// The same spec with covariance regularisation `reg_covar`.
+    pub fn with_reg_covar(mut self, reg_covar: f64) -> Self {
+        self.reg_covar = reg_covar;
+        self
     }
 
     fn params(&self, k: usize) -> GmmParams {

@@ -26,7 +26,11 @@ use crate::error::psom_err;
 /// assert_eq!(nodes[1], vec![-1.0, 1.0]); // last joint varies fastest
 /// # Ok::<(), kinedec_core::CoreError>(())
 /// ```
+///
+/// Build with the constructors ([`PsomSpec::equidistant`], [`PsomSpec::per_joint`], …) and
+/// [`PsomSpec::with_fit`] / [`PsomSpec::least_squares`]; the struct is `#[non_exhaustive]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct PsomSpec {
     /// Nodes per joint (one entry: the same for all joints).
     pub nodes: Vec<usize>,

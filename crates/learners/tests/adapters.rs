@@ -120,14 +120,12 @@ fn gmm_regresses_the_pose_with_exact_jacobians() {
     }
     assert!(worst < 0.02, "GMR position error {worst} m");
     // Grid inputs and selection by validation.
-    let spec = GmmSpec {
-        components: GmmComponents::Select {
+    let spec = GmmSpec::random(1, 0)
+        .with_components(GmmComponents::Select {
             candidates: vec![2, 8, 16],
             validation_fraction: 0.25,
-        },
-        inputs: GmmInputs::Grid(vec![9, 9]),
-        ..GmmSpec::random(1, 0)
-    };
+        })
+        .with_inputs(GmmInputs::Grid(vec![9, 9]));
     let mut model = fit(&spec, 4);
     assert!(
         model.gmm().n_components() > 2,

@@ -89,8 +89,16 @@ pub enum SearchBounds {
     Custom(Vec<(f64, f64)>),
 }
 
-/// Settings of [`Psom::best_match`].
+/// Settings of [`Psom::best_match`]: [`BestMatchOptions::default`] and the `with_…` setters
+/// (the struct is `#[non_exhaustive]`).
+///
+/// ```
+/// use kinedec_psom::{BestMatchOptions, SearchBounds};
+/// let o = BestMatchOptions::default().with_starts(3).with_bounds(SearchBounds::Grid);
+/// assert_eq!((o.starts, o.max_iterations), (3, 100));
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct BestMatchOptions {
     /// Iteration cap per start (default 100).
     pub max_iterations: usize,
@@ -113,6 +121,34 @@ impl Default for BestMatchOptions {
             bounds: SearchBounds::Grid,
             initial_damping: 1e-3,
         }
+    }
+}
+
+impl BestMatchOptions {
+    /// The same options with iteration cap `max_iterations` per start.
+    pub fn with_max_iterations(mut self, max_iterations: usize) -> Self {
+        self.max_iterations = max_iterations;
+        self
+    }
+    /// The same options with stopping tolerance `tolerance`.
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+    /// The same options with `starts` starts.
+    pub fn with_starts(mut self, starts: usize) -> Self {
+        self.starts = starts;
+        self
+    }
+    /// The same options with box constraints `bounds`.
+    pub fn with_bounds(mut self, bounds: SearchBounds) -> Self {
+        self.bounds = bounds;
+        self
+    }
+    /// The same options with initial Marquardt damping `initial_damping`.
+    pub fn with_initial_damping(mut self, initial_damping: f64) -> Self {
+        self.initial_damping = initial_damping;
+        self
     }
 }
 

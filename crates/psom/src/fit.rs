@@ -37,10 +37,12 @@ pub const MAX_LEAST_SQUARES_NODES: usize = 10_000;
 ///
 /// ```
 /// use kinedec_psom::LeastSquaresOptions;
-/// let o = LeastSquaresOptions { ridge: 1e-9, ..Default::default() };
+/// let o = LeastSquaresOptions::with_ridge(1e-9);
 /// assert!(o.refine);
+/// assert!(!LeastSquaresOptions::default().with_refine(false).refine);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct LeastSquaresOptions {
     /// Relative ridge (Tikhonov) `≥ 0`: `λ = ridge · mean(diag(HᵀH))` is added to the diagonal.
     /// `0` (the default) is plain least squares and needs at least as many samples as nodes;
@@ -67,6 +69,12 @@ impl LeastSquaresOptions {
             ridge,
             ..Self::default()
         }
+    }
+
+    /// The same options with iterative refinement on or off.
+    pub fn with_refine(mut self, refine: bool) -> Self {
+        self.refine = refine;
+        self
     }
 }
 

@@ -123,10 +123,7 @@ fn best_match_inverts_a_forward_output_on_a_3d_map() {
         let s: Vec<f64> = (0..3).map(|_| r.random_range(-0.9..0.9)).collect();
         let x = forward(&s);
         let q = BestMatchQuery::new().outputs(&x, 1.0);
-        let opts = BestMatchOptions {
-            starts: 3,
-            ..BestMatchOptions::default()
-        };
+        let opts = BestMatchOptions::default().with_starts(3);
         let m = psom.best_match(&q, &opts).expect("search");
         for j in 0..3 {
             assert!((m.input[j] - s[j]).abs() < 1e-7, "{:?} vs {s:?}", m.input);
@@ -164,10 +161,11 @@ fn best_match_as_forward_map_and_mixed_completion() {
     assert!((m.output[0] - x[0]).abs() < 1e-7 && (m.output[2] - x[2]).abs() < 1e-7);
     // Bounds are respected.
     let far = BestMatchQuery::new().input(0, 5.0, 1.0);
-    let opts = BestMatchOptions {
-        bounds: SearchBounds::Custom(vec![(-0.5, 0.5), (-1.0, 1.0), (-1.0, 1.0)]),
-        ..BestMatchOptions::default()
-    };
+    let opts = BestMatchOptions::default().with_bounds(SearchBounds::Custom(vec![
+        (-0.5, 0.5),
+        (-1.0, 1.0),
+        (-1.0, 1.0),
+    ]));
     let m = psom.best_match(&far, &opts).expect("search");
     assert!((m.input[0] - 0.5).abs() < 1e-12);
 }
@@ -195,15 +193,9 @@ fn best_match_rejects_bad_queries() {
     let q = BestMatchQuery::new().input(1, f64::NAN, 1.0);
     assert!(psom.best_match(&q, &o).is_err());
     let q = BestMatchQuery::new().input(1, 0.0, 1.0);
-    let bad = BestMatchOptions {
-        starts: 0,
-        ..o.clone()
-    };
+    let bad = o.clone().with_starts(0);
     assert!(psom.best_match(&q, &bad).is_err());
-    let bad = BestMatchOptions {
-        bounds: SearchBounds::Custom(vec![(1.0, 0.0); 3]),
-        ..o
-    };
+    let bad = o.with_bounds(SearchBounds::Custom(vec![(1.0, 0.0); 3]));
     assert!(matches!(
         psom.best_match(&q, &bad),
         Err(PsomError::BadBounds { .. })
