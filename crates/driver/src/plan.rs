@@ -37,7 +37,11 @@ impl PlanRecorder {
                 "a plan needs at least one joint".into(),
             ));
         }
-        if let Some((j, &(lo, hi))) = limits.iter().enumerate().find(|(_, (lo, hi))| !(lo <= hi)) {
+        if let Some((j, &(lo, hi))) = limits
+            .iter()
+            .enumerate()
+            .find(|(_, (lo, hi))| lo.is_nan() || hi.is_nan() || lo > hi)
+        {
             return Err(DriverError::Invalid(format!(
                 "joint {j}: limits [{lo}, {hi}] are not an interval"
             )));

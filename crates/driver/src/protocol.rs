@@ -543,7 +543,8 @@ mod tests {
             }
         );
         assert_eq!(parse_hello(&h.to_line()).unwrap(), h);
-        let cases: &[(&str, fn(&ProtocolError) -> bool)] = &[
+        type Check = fn(&ProtocolError) -> bool;
+        let cases: &[(&str, Check)] = &[
             (r#"{"dof":3}"#, |e| {
                 matches!(
                     e,
