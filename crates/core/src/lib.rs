@@ -23,7 +23,20 @@
 //! - inverse kinematics on the model ([`solve_ik`]) and error statistics ([`evaluate`]).
 //!
 //! Block outputs are projected onto SE(3) (Gram–Schmidt by default, [`OutputProjection`])
-//! before any product or inverse.
+//! before any product or inverse. Models learned at one reference can be re-expressed for
+//! another without a movement ([`Decomposed::with_reference`], Appendix A / eq. 24; the gauge
+//! freedom behind it is [`Decomposed::gauge`]).
+//!
+//! # Jacobian convention
+//!
+//! - [`Decomposed::jacobian`] returns a [`PoseJacobian`]: the pose and its **6 × n geometric
+//!   Jacobian** as a nalgebra `Matrix6xX`, rows `[ω; v]` (angular velocity of the end
+//!   effector, then velocity of its origin, both in the base frame), column `c` for joint `c`
+//!   — the same convention as `kinedec_dh::DhRobot::jacobian`, so the two compare entry by
+//!   entry.
+//! - [`Decomposed::jacobian_raw`] and the learner seam ([`PoseModel::jacobian_raw`]) return a
+//!   [`RawJacobian`]: the derivative of the raw 12-vector ([`kinedec_lie::Vec12`] layout) as a
+//!   12 × k row-major buffer, what learners compute natively; eq. 12 composes these.
 //!
 //! ```
 //! use kinedec_core::{Blocks, Decomposed, DecomposedParts, OutputProjection, DecompositionKind,

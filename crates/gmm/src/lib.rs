@@ -31,6 +31,13 @@
 //! all reductions run in a fixed order, so a seed gives bit-identical models on any number
 //! of threads.
 //!
+//! # Jacobian convention
+//!
+//! A mixture is a generic density over plain vectors, so regression derivatives are plain
+//! buffers, not pose Jacobians: [`Conditional::jacobian`] returns `∂ŷ/∂x` as a `dy × dx`
+//! row-major `Vec<f64>` (entry `r·dx + c` is `∂ŷ_r/∂x_c`), responsibility terms included. The
+//! pose meaning is added by `kinedec-learners` and `kinedec-core`.
+//!
 //! # Data arrangement
 //!
 //! On the paper's 8-joint arm, grid-arranged training data with only two nodes per joint

@@ -16,6 +16,11 @@
 //! - [`AnySpec`] / [`AnyModel`]: serde-tagged enums (`"kind": "psom" | "gmm"`) so tools can save
 //!   and load `Decomposed<AnyModel>` without generics.
 //!
+//! Both adapters return their Jacobians in the core's learner-seam form
+//! ([`kinedec_core::RawJacobian`]: `∂(12-vector)/∂θ_B`, 12 × k row-major), built from the
+//! learners' own row-major derivative buffers; the geometric 6 × n Jacobian of a composed model
+//! (nalgebra, rows `[ω; v]`) is [`kinedec_core::Decomposed::jacobian`].
+//!
 //! ```
 //! use kinedec_core::{Blocks, Decomposed, LearnOptions, learn};
 //! use kinedec_learners::{AnyModel, PsomSpec};

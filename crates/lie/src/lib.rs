@@ -28,6 +28,11 @@
 //!   Jacobian for that side, [`Se3::error_tangent`] returns `log(T⁻¹ · T_target)` so that
 //!   `T · exp(e) = T_target`, and [`Se3::adjoint`] converts to the left (base-frame) side,
 //!   `T · exp(δ) = exp(Ad_T δ) · T`. Left Jacobians are provided for completeness.
+//! * **Jacobians** are nalgebra matrices with rows in tangent order `[ω; v]`:
+//!   [`Se3::right_jacobian`] and its relatives are [`Matrix6`]; the projection derivatives
+//!   ([`Projection::derivative`], [`gram_schmidt_derivative`], [`polar_derivative`]) are
+//!   directional, `Matrix3 → Matrix3`. A derivative of a 12-vector uses the [`Vec12`] layout
+//!   ([`raw_derivative`] gives its 4×4 form, last row zero).
 //! * **Pitfall**: `nalgebra::Isometry3::new(t, ω)` is *not* the SE(3) exponential (it puts `t`
 //!   in the translation as is); use [`Se3::exp`].
 //! * Units are SI: metres and radians.

@@ -31,6 +31,14 @@
 //!
 //! Points outside the grid are allowed everywhere: the basis polynomials simply extrapolate.
 //!
+//! # Jacobian convention
+//!
+//! A PSOM is a generic vector map `R^dims → R^outputs`, so its derivatives are plain slices,
+//! not pose Jacobians: [`Psom::jacobian`] writes `∂w/∂s` as an `outputs × dims` row-major
+//! buffer (`jac[o·dims + j] = ∂w_o/∂s_j`), and the batched forms repeat that block per point.
+//! The pose meaning (12 entries of a homogeneous matrix, geometric `[ω; v]` Jacobians) is
+//! added by `kinedec-learners` and `kinedec-core`.
+//!
 //! ```
 //! use kinedec_psom::{Axis, Grid, Psom};
 //! let grid = Grid::new(vec![Axis::trigonometric(-1.0, 1.0, 3); 2])?;
