@@ -129,14 +129,12 @@ impl TryFrom<ChainDescription> for SerialChain {
                         format!("continuous joint `{}` cannot have limits", j.name),
                     ));
                 }
-                (_, Some((lower, upper))) => {
-                    if lower.is_nan() || upper.is_nan() || lower > upper {
-                        return Err(ChainError::InvalidLimits {
-                            joint: j.name.clone(),
-                            lower,
-                            upper,
-                        });
-                    }
+                (_, Some((lower, upper))) if lower.is_nan() || upper.is_nan() || lower > upper => {
+                    return Err(ChainError::InvalidLimits {
+                        joint: j.name.clone(),
+                        lower,
+                        upper,
+                    });
                 }
                 _ => {}
             }
@@ -399,7 +397,10 @@ impl SerialChain {
     }
 
     /// A joint vector drawn uniformly inside the limits (see [`random_configuration`]).
-    pub fn random_configuration<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<Vec<f64>, ChainError> {
+    pub fn random_configuration<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+    ) -> Result<Vec<f64>, ChainError> {
         random_configuration(&self.desc.joints, rng)
     }
 

@@ -258,7 +258,9 @@ pub enum ChainError {
         upper: f64,
     },
     /// A moving joint's axis is the zero vector.
-    #[error("line {line}: joint `{joint}` has a zero axis ({axis:?}); a moving joint needs a direction")]
+    #[error(
+        "line {line}: joint `{joint}` has a zero axis ({axis:?}); a moving joint needs a direction"
+    )]
     ZeroAxis {
         /// The joint.
         joint: String,

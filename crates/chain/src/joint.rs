@@ -105,10 +105,9 @@ impl ChainJoint {
         let x = q + self.offset;
         match self.kind {
             JointType::Prismatic => Se3::from_translation(self.axis * x),
-            JointType::Revolute | JointType::Continuous => Se3::from_parts_unchecked(
-                kinedec_lie::so3::exp(&(self.axis * x)),
-                Vector3::zeros(),
-            ),
+            JointType::Revolute | JointType::Continuous => {
+                Se3::from_parts_unchecked(kinedec_lie::so3::exp(&(self.axis * x)), Vector3::zeros())
+            }
         }
     }
 }

@@ -140,6 +140,8 @@ struct Lanes {
 impl Kernel {
     /// FK of [`LANES`] configurations: `qs` holds them row-major (`LANES × dof`), `out`
     /// receives the poses. Bit-identical to [`Kernel::fk`] on each.
+    // Lane loops index several structure-of-arrays buffers at once.
+    #[allow(clippy::needless_range_loop)]
     pub fn fk_lanes(&self, qs: &[f64], out: &mut [Se3]) {
         let dof = self.steps.len();
         debug_assert_eq!(qs.len(), LANES * dof);
@@ -181,7 +183,8 @@ impl Kernel {
                         t.c[k][i][l] = c0[i][l] * v[0] + c1[i][l] * v[1] + c2[i][l] * v[2];
                     }
                     let v = &post.p;
-                    t.p[i][l] = c0[i][l] * v[0] + c1[i][l] * v[1] + c2[i][l] * v[2] + t.p[i][l];
+                    // `p + s` and `s + p` round identically: this is Affine::mul's `s + p`.
+                    t.p[i][l] += c0[i][l] * v[0] + c1[i][l] * v[1] + c2[i][l] * v[2];
                 }
             }
         }

@@ -76,21 +76,23 @@ struct Element<'a> {
 
 impl Element<'_> {
     /// The unescaped value of attribute `key`, if present.
+    /// Every attribute is checked, so a malformed one anywhere in the tag is reported.
     fn attr(&self, key: &str) -> Result<Option<String>, ChainError> {
+        let mut found = None;
         for a in self.start.attributes() {
             let a = a.map_err(|e| ChainError::Xml {
                 line: self.line,
                 message: format!("{}: {e}", self.label),
             })?;
-            if a.key.as_ref() == key.as_bytes() {
+            if found.is_none() && a.key.as_ref() == key.as_bytes() {
                 let v = a.unescape_value().map_err(|e| ChainError::Xml {
                     line: self.line,
                     message: format!("{}: attribute {key}: {e}", self.label),
                 })?;
-                return Ok(Some(v.into_owned()));
+                found = Some(v.into_owned());
             }
         }
-        Ok(None)
+        Ok(found)
     }
 
     fn required(&self, key: &str, missing: &'static str) -> Result<String, ChainError> {
@@ -297,7 +299,10 @@ fn check_names(links: &[LinkDecl], joints: &[JointDecl]) -> Result<(), ChainErro
                 line: j.line,
             });
         }
-        for (role, value) in [("<parent link=...>", &j.parent), ("<child link=...>", &j.child)] {
+        for (role, value) in [
+            ("<parent link=...>", &j.parent),
+            ("<child link=...>", &j.child),
+        ] {
             if value.is_none() {
                 return Err(ChainError::Missing {
                     element: format!("joint `{}`", j.name),

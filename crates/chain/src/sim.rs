@@ -113,7 +113,10 @@ impl<M: Kinematics> Simulated<M> {
     /// A joint vector uniform inside the limits: `lower + (upper − lower)·u`, `u ∈ [0, 1)`,
     /// one draw per joint (the stream of the models' own `random_configuration`). A joint
     /// without finite limits is an error.
-    pub fn random_configuration<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<Vec<f64>, ChainError> {
+    pub fn random_configuration<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+    ) -> Result<Vec<f64>, ChainError> {
         let mut q = Vec::with_capacity(self.limits.len());
         for (joint, &(lo, hi)) in self.limits.iter().enumerate() {
             if !(lo.is_finite() && hi.is_finite()) {

@@ -288,7 +288,7 @@ fn load(text: &str, base: Option<&str>, tip: Option<&str>) -> Result<SerialChain
             }
         };
         let axis = Vector3::from(j.axis.xyz.0);
-        if !(axis.norm() > 1e-9) {
+        if !axis.norm().is_finite() || axis.norm() <= 1e-9 {
             return Err(ChainError::ZeroAxis {
                 joint: decl.name.clone(),
                 axis: j.axis.xyz.0,

@@ -64,14 +64,22 @@ fn chain_fk_agrees_with_pinocchio_to_1e_9() {
             let want = Se3::from_rows(&s.pose).expect("a rigid reference pose");
             let got = chain.fk(&s.q).unwrap_or_else(|e| panic!("{label}: {e}"));
             let (dp, dr) = (position_error(&got, &want), rotation_error(&got, &want));
-            assert!(dp < 1e-9 && dr < 1e-9, "{label} at {:?}: {dp:e} m, {dr:e}", s.q);
+            assert!(
+                dp < 1e-9 && dr < 1e-9,
+                "{label} at {:?}: {dp:e} m, {dr:e}",
+                s.q
+            );
             worst = worst.max(dp);
             checked += 1;
             qs.extend_from_slice(&s.q);
             expected.push(got);
         }
         // The batch kernel gives the same poses bit for bit.
-        assert_eq!(chain.fk_many(&qs).expect("batch"), expected, "{label}: batch");
+        assert_eq!(
+            chain.fk_many(&qs).expect("batch"),
+            expected,
+            "{label}: batch"
+        );
     }
     assert!(checked >= 300, "{checked} poses");
     eprintln!("{checked} poses, worst position difference {worst:e} m");

@@ -43,7 +43,11 @@ fn check_against_dh(chain: &SerialChain, dh: &DhRobot, base_t_dh: &Se3) {
         let got = chain.fk(&q).expect("chain fk");
         let want = base_t_dh * dh.fk(&q).expect("dh fk");
         let (dp, dr) = (position_error(&got, &want), rotation_error(&got, &want));
-        assert!(dp < 1e-9 && dr < 1e-9, "{} at {q:?}: {dp:e} m, {dr:e}", chain.name());
+        assert!(
+            dp < 1e-9 && dr < 1e-9,
+            "{} at {q:?}: {dp:e} m, {dr:e}",
+            chain.name()
+        );
     }
 }
 
@@ -70,7 +74,10 @@ fn panda_default_tip_is_ambiguous_and_the_error_lists_the_leaves() {
     match &err {
         ChainError::SeveralLeaves { base, leaves } => {
             assert_eq!(base, "world");
-            assert_eq!(leaves, "panda_hand_tcp, panda_leftfinger, panda_rightfinger");
+            assert_eq!(
+                leaves,
+                "panda_hand_tcp, panda_leftfinger, panda_rightfinger"
+            );
         }
         other => panic!("unexpected {other}"),
     }
@@ -86,10 +93,17 @@ fn ur5e_urdf_equals_universal_robots_dh_table_and_zero_pose() {
     let chain = load("ur5e.urdf", Some("base_link_inertia"), Some("tool0"));
     check_against_dh(&chain, &dh, &Se3::identity());
     let from_base_link = load("ur5e.urdf", Some("base_link"), Some("tool0"));
-    check_against_dh(&from_base_link, &dh, &Se3::from_rotation_z(std::f64::consts::PI));
+    check_against_dh(
+        &from_base_link,
+        &dh,
+        &Se3::from_rotation_z(std::f64::consts::PI),
+    );
     // UR's zero pose of the UR5e: (a2 + a3, −(d4 + d6), d1 − d5).
     let p = zero_pose_position(&chain);
-    assert!((p - Vector3::new(-0.8172, -0.2329, 0.0628)).amax() < 1e-12, "{p}");
+    assert!(
+        (p - Vector3::new(-0.8172, -0.2329, 0.0628)).amax() < 1e-12,
+        "{p}"
+    );
 }
 
 #[test]
@@ -101,7 +115,10 @@ fn iiwa14_urdf_equals_its_dh_table_and_stands_1306_mm_tall() {
     let p = zero_pose_position(&chain);
     assert!((p - Vector3::new(0.0, 0.0, 1.306)).amax() < 1e-12, "{p}");
     let limits: Vec<f64> = chain.limits().iter().map(|l| l.1.to_degrees()).collect();
-    for (got, want) in limits.iter().zip([170.0, 120.0, 170.0, 120.0, 170.0, 120.0, 175.0]) {
+    for (got, want) in limits
+        .iter()
+        .zip([170.0, 120.0, 170.0, 120.0, 170.0, 120.0, 175.0])
+    {
         assert!((got - want).abs() < 1e-9);
     }
 }
@@ -111,14 +128,20 @@ fn gen3_urdf_equals_kinovas_dh_table_with_four_continuous_joints() {
     let chain = load("gen3.urdf", None, None);
     let kinds: Vec<JointType> = chain.joints().iter().map(|j| j.kind).collect();
     assert_eq!(
-        kinds.iter().filter(|&&k| k == JointType::Continuous).count(),
+        kinds
+            .iter()
+            .filter(|&&k| k == JointType::Continuous)
+            .count(),
         4
     );
     assert!(chain.joints()[0].limits.is_none() && chain.joints()[1].limits.is_some());
     check_against_dh(&chain, &dh_json("gen3.json"), &Se3::identity());
     // Kinova: 1187.3 mm tall, 24.6 mm off-centre at the zero pose.
     let p = zero_pose_position(&chain);
-    assert!((p - Vector3::new(0.0, -0.0246, 1.1873)).amax() < 1e-12, "{p}");
+    assert!(
+        (p - Vector3::new(0.0, -0.0246, 1.1873)).amax() < 1e-12,
+        "{p}"
+    );
 }
 
 #[test]

@@ -35,7 +35,7 @@ impl DhRobot {
     /// let panda = kinedec_dh::presets::panda();
     /// let chain = panda.to_chain()?;
     /// let q = [0.1, -0.4, 0.3, -2.0, 0.2, 1.5, 0.7];
-    /// let d = chain.fk(&q)?.translation_distance(&panda.fk(&q)?);
+    /// let d = chain.fk(&q).unwrap().translation_distance(&panda.fk(&q)?);
     /// assert!(d < 1e-12);
     /// # Ok::<(), kinedec_dh::DhError>(())
     /// ```
@@ -65,8 +65,13 @@ impl DhRobot {
                     Se3::identity(),
                 ),
             };
-            let mut joint = ChainJoint::new(format!("joint{}", i + 1), kind, after * before, Vector3::z())
-                .with_offset(j.offset);
+            let mut joint = ChainJoint::new(
+                format!("joint{}", i + 1),
+                kind,
+                after * before,
+                Vector3::z(),
+            )
+            .with_offset(j.offset);
             joint.limits = j.limits;
             joints.push(joint);
             after = next;
