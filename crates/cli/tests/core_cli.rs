@@ -251,3 +251,99 @@ fn bad_input_is_one_line_and_status_2() {
         "does not support online updates",
     );
 }
+
+#[test]
+fn list_and_enum_options_parse_and_bad_values_name_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let arm = presets::paper_arm(5).unwrap();
+    write(d, "arm.json", &arm.to_json_string());
+    let learn = |extra: &[&str]| {
+        let mut args = vec!["learn", "--robot", "arm.json", "--out", "m.json"];
+        args.extend_from_slice(extra);
+        args.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let ok = |extra: &[&str]| {
+        let args = learn(extra);
+        run_ok(&args.iter().map(String::as_str).collect::<Vec<_>>(), d)
+    };
+    let bad = |extra: &[&str], needle: &str| {
+        let args = learn(extra);
+        run_bad(
+            &args.iter().map(String::as_str).collect::<Vec<_>>(),
+            d,
+            needle,
+        );
+    };
+    // Lists: one value per joint, negative values, one value for all joints; enums by name.
+    let m = ok(&[
+        "--learner",
+        "psom-trig",
+        "--nodes",
+        "3,3,3,3,3",
+        "--blocks",
+        "2,3",
+        "--reference",
+        "-0.1,0,0.1,0,-0.2",
+        "--ranges",
+        "-0.7:0.7,-0.7:0.7,-0.5:0.5,-0.7:0.7,-0.7:0.7",
+        "--projection",
+        "polar",
+    ]);
+    assert_eq!(m["blocks"], serde_json::json!([2, 3]));
+    assert_eq!(m["learner"], "psom-trig");
+    assert_eq!(
+        m["reference"],
+        serde_json::json!([-0.1, 0.0, 0.1, 0.0, -0.2])
+    );
+    let m = ok(&["--learner", "gmm:4", "--nodes", "2"]);
+    assert_eq!(m["learner"], "gmm:4");
+    let eval = run_ok(
+        &[
+            "eval", "--robot", "arm.json", "--model", "m.json", "--test", "50",
+        ],
+        d,
+    );
+    assert_eq!(eval["error"]["count"], 50);
+
+    bad(
+        &["--projection", "qr"],
+        "possible values: gram-schmidt, polar, none",
+    );
+    bad(&["--learner", "psom:3"], "only gmm takes a component count");
+    bad(
+        &["--learner", "gmm:0"],
+        "the component count \"0\" is not a positive number",
+    );
+    bad(&["--nodes", "3,x"], "invalid value 'x' for '--nodes");
+    bad(&["--blocks", "2,-3"], "--blocks");
+    bad(&["--ranges", "-1:1,0.5"], "\"0.5\" is not LO:HI");
+    bad(
+        &["--ranges", "-1:one"],
+        "\"one\" in \"-1:one\" is not a number",
+    );
+    bad(
+        &["--reference", "0,0,zero,0,0"],
+        "invalid value 'zero' for '--reference",
+    );
+    bad(
+        &["--gmm-samples", "10"],
+        "--gmm-samples is for gmm learners",
+    );
+    run_bad(
+        &[
+            "adapt", "--robot", "arm.json", "--model", "m.json", "--rates", "0.5,half", "--out",
+            "x.json",
+        ],
+        d,
+        "invalid value 'half' for '--rates",
+    );
+    run_bad(
+        &[
+            "adapt", "--robot", "arm.json", "--model", "m.json", "--only", "one", "--out", "x.json",
+        ],
+        d,
+        "invalid value 'one' for '--only",
+    );
+    assert!(!d.join("x.json").exists());
+}
