@@ -1,5 +1,5 @@
 //! The gauge freedom of a decomposition and the change of reference (Appendix A, eq. 24;
-//! `docs/THEORY.md` §3): [`Gauged`] sub-models, [`Decomposed::gauge`] and
+//! `docs/THEORY.md` §2): [`Gauged`] sub-models, [`Decomposed::gauge`] and
 //! [`Decomposed::with_reference`].
 //!
 //! A composed model `N = N1·N2·…·Nd` is unchanged when constants are slipped between adjacent
