@@ -340,8 +340,7 @@ fn evaluation_against_the_robot_and_a_shared_observer() {
     let by_fn = evaluate(&first, |q| Ok(arm.fk(q).map_err(RobotError::from)?), &tests).unwrap();
     assert_eq!(by_robot, by_fn);
     assert_eq!(robot.movements(), first.samples() + 100);
-    let report = by_fn.report();
-    assert_eq!(report.count, 100);
-    assert!((report.position_mean_mm - by_fn.position_mean * 1e3).abs() < 1e-12);
-    assert!(report.position_q95_mm <= report.position_max_mm);
+    assert_eq!(by_fn.count, 100);
+    assert!((by_fn.position_mean_mm() - by_fn.position_mean * 1e3).abs() < 1e-12);
+    assert!(by_fn.position_q95_mm() <= by_fn.position_max_mm());
 }

@@ -1,9 +1,9 @@
-//! Accuracy oracle: single PSOMs of the paper's 8-DOF arm against the numpy reference (SPEC §9).
+//! Accuracy oracle: single PSOMs of the paper's 8-DOF arm against the numpy reference (docs/THEORY.md §9).
 //!
 //! 8 identical standard DH segments (α = 90°, a = 0.2 m, d = 0), joints uniform in ±45°; one PSOM
 //! of the 12 pose entries on an equidistant grid, 1000 uniform random test configurations.
 //! Reference mean position errors (independent numpy implementation): 3⁸ → 48.4 mm,
-//! 4⁸ → 5.49 mm, 5⁸ → 0.330 mm; ours must agree within 10 %.
+//! 4⁸ → 5.49 mm, 5⁸ → 0.330 mm; ours must agree within 5 % (our test set is not theirs).
 
 use kinedec_psom::{Axis, Grid, Psom};
 use rand::{RngExt, SeedableRng};
@@ -40,32 +40,29 @@ fn mean_position_error_mm(q: usize) -> f64 {
     1000.0 * total / n as f64
 }
 
-#[test]
-fn single_psom_4_pow_8_matches_the_reference_precision() {
-    let e = mean_position_error_mm(4);
-    eprintln!("single 4^8 PSOM: mean position error {e:.3} mm");
+/// Asserts that the `q⁸` map's mean error is within 5 % of the independent `want_mm`.
+fn check(q: usize, want_mm: f64) {
+    let e = mean_position_error_mm(q);
+    eprintln!("single {q}^8 PSOM: mean position error {e:.4} mm (reference {want_mm} mm)");
+    let rel = (e - want_mm).abs() / want_mm;
     assert!(
-        (e - 5.5).abs() <= 0.55,
-        "4^8 mean position error {e:.3} mm, reference 5.5 mm"
+        rel <= 0.05,
+        "{q}^8 mean position error {e:.4} mm, reference {want_mm} mm ({:.1} % off)",
+        100.0 * rel
     );
 }
 
 #[test]
 fn single_psom_3_pow_8_matches_the_reference_precision() {
-    let e = mean_position_error_mm(3);
-    eprintln!("single 3^8 PSOM: mean position error {e:.3} mm");
-    assert!(
-        (e - 48.0).abs() <= 4.8,
-        "3^8 mean position error {e:.2} mm, reference 48 mm"
-    );
+    check(3, 48.4);
+}
+
+#[test]
+fn single_psom_4_pow_8_matches_the_reference_precision() {
+    check(4, 5.49);
 }
 
 #[test]
 fn single_psom_5_pow_8_matches_the_reference_precision() {
-    let e = mean_position_error_mm(5);
-    eprintln!("single 5^8 PSOM: mean position error {e:.4} mm");
-    assert!(
-        (e - 0.330).abs() <= 0.033,
-        "5^8 mean position error {e:.4} mm, reference 0.330 mm"
-    );
+    check(5, 0.330);
 }

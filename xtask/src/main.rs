@@ -1,19 +1,23 @@
 //! `cargo xtask`: project automation. It only shells out to cargo.
 //!
-//! - `cargo xtask reproduce [--quick] [--only E1,E3] [--seed N] [--jobs N] [--out DIR]` builds
-//!   the experiment harness in release mode and runs the paper's experiments; the exit status is
-//!   the harness's (1 when the hypothesis check fails).
+//! - `cargo xtask reproduce [--quick | --plan FILE] [--only E1,E3] [--seed N] [--jobs N]
+//!   [--out DIR]` builds the experiment harness in release mode and runs the paper's experiments
+//!   (or the user's own plan file); the exit status is the harness's (1 when the hypothesis check
+//!   fails, 2 on bad input such as a plan file that does not fit the schema).
 //! - `cargo xtask reproduce report [--out DIR]` regenerates the figures, `REPORT.md` and
 //!   `summary.json` from the result files without re-running anything.
 
 use std::process::{Command, ExitCode};
 
 const USAGE: &str = "\
-usage: cargo xtask reproduce [--quick] [--only E1,E3] [--seed N] [--jobs N] [--out DIR] [--plain]
+usage: cargo xtask reproduce [--quick | --plan FILE] [--only E1,E3] [--seed N] [--jobs N]
+                             [--out DIR] [--plain]
        cargo xtask reproduce report [--out DIR]
 
 Runs the paper's experiments (kinedec-experiments, release build) and writes results, SVG
-figures, REPORT.md, summary.json and manifest.json to DIR (default target/reproduce).";
+figures, REPORT.md, summary.json and manifest.json to DIR (default target/reproduce).
+--plan FILE runs your own plan (JSON, the schema of crates/experiments/plans/full.json); a
+file that does not fit gives one line naming the file and the field, and exit status 2.";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -21,9 +21,24 @@ pub fn uniform_configs(
     Ok((0..count).map(|_| uniform_in(ranges, rng)).collect())
 }
 
-/// Error statistics of predicted poses against true ones, in SI units (metres, radians).
-/// [`ErrorStats::report`] gives millimetres and degrees for people.
+/// Error statistics of predicted poses against true ones: the one statistics type of the
+/// workspace (the command line's `eval`/`adapt` output and the experiment result files).
+///
+/// The fields are SI (metres, radians). The serde form is for people, in millimetres and
+/// degrees: `count`, `position_mean_mm`, `position_std_mm`, `position_q95_mm`,
+/// `position_max_mm`, `orientation_mean_deg`, `orientation_q95_deg`, `orientation_max_deg`;
+/// reading it back converts to SI again (equal up to rounding of the unit conversion).
+///
+/// ```
+/// use kinedec_core::ErrorStats;
+/// let s = ErrorStats::from_errors(&[0.001, 0.003], &[0.0, 0.02]).unwrap();
+/// assert!((s.position_mean_mm() - 2.0).abs() < 1e-12);
+/// let json = serde_json::to_value(s).unwrap();
+/// assert_eq!(json["count"], 2);
+/// assert!((json["position_max_mm"].as_f64().unwrap() - 3.0).abs() < 1e-12);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(into = "InMmDeg", from = "InMmDeg")]
 pub struct ErrorStats {
     /// Number of test configurations.
     pub count: usize,
@@ -43,25 +58,48 @@ pub struct ErrorStats {
     pub orientation_max: f64,
 }
 
-/// [`ErrorStats`] in millimetres and degrees (the JSON the command line prints).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ErrorReport {
-    /// Number of test configurations.
-    pub count: usize,
-    /// Mean position error (mm).
-    pub position_mean_mm: f64,
-    /// Standard deviation of the position error (mm).
-    pub position_std_mm: f64,
-    /// 95 % quantile of the position error (mm).
-    pub position_q95_mm: f64,
-    /// Largest position error (mm).
-    pub position_max_mm: f64,
-    /// Mean orientation error (degrees).
-    pub orientation_mean_deg: f64,
-    /// 95 % quantile of the orientation error (degrees).
-    pub orientation_q95_deg: f64,
-    /// Largest orientation error (degrees).
-    pub orientation_max_deg: f64,
+/// The serde form of [`ErrorStats`]: millimetres and degrees.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InMmDeg {
+    count: usize,
+    position_mean_mm: f64,
+    position_std_mm: f64,
+    position_q95_mm: f64,
+    position_max_mm: f64,
+    orientation_mean_deg: f64,
+    orientation_q95_deg: f64,
+    orientation_max_deg: f64,
+}
+
+impl From<ErrorStats> for InMmDeg {
+    fn from(s: ErrorStats) -> Self {
+        Self {
+            count: s.count,
+            position_mean_mm: s.position_mean_mm(),
+            position_std_mm: s.position_std_mm(),
+            position_q95_mm: s.position_q95_mm(),
+            position_max_mm: s.position_max_mm(),
+            orientation_mean_deg: s.orientation_mean_deg(),
+            orientation_q95_deg: s.orientation_q95_deg(),
+            orientation_max_deg: s.orientation_max_deg(),
+        }
+    }
+}
+
+impl From<InMmDeg> for ErrorStats {
+    fn from(r: InMmDeg) -> Self {
+        Self {
+            count: r.count,
+            position_mean: r.position_mean_mm / 1e3,
+            position_std: r.position_std_mm / 1e3,
+            position_q95: r.position_q95_mm / 1e3,
+            position_max: r.position_max_mm / 1e3,
+            orientation_mean: r.orientation_mean_deg.to_radians(),
+            orientation_q95: r.orientation_q95_deg.to_radians(),
+            orientation_max: r.orientation_max_deg.to_radians(),
+        }
+    }
 }
 
 /// The `p`-quantile of sorted values with linear interpolation (numpy's default).
@@ -126,6 +164,10 @@ impl ErrorStats {
     pub fn position_mean_mm(&self) -> f64 {
         self.position_mean * 1e3
     }
+    /// Standard deviation of the position error in millimetres.
+    pub fn position_std_mm(&self) -> f64 {
+        self.position_std * 1e3
+    }
     /// 95 % quantile of the position error in millimetres.
     pub fn position_q95_mm(&self) -> f64 {
         self.position_q95 * 1e3
@@ -138,19 +180,13 @@ impl ErrorStats {
     pub fn orientation_mean_deg(&self) -> f64 {
         self.orientation_mean.to_degrees()
     }
-
-    /// The statistics in millimetres and degrees.
-    pub fn report(&self) -> ErrorReport {
-        ErrorReport {
-            count: self.count,
-            position_mean_mm: self.position_mean * 1e3,
-            position_std_mm: self.position_std * 1e3,
-            position_q95_mm: self.position_q95 * 1e3,
-            position_max_mm: self.position_max * 1e3,
-            orientation_mean_deg: self.orientation_mean.to_degrees(),
-            orientation_q95_deg: self.orientation_q95.to_degrees(),
-            orientation_max_deg: self.orientation_max.to_degrees(),
-        }
+    /// 95 % quantile of the orientation error in degrees.
+    pub fn orientation_q95_deg(&self) -> f64 {
+        self.orientation_q95.to_degrees()
+    }
+    /// Largest orientation error in degrees.
+    pub fn orientation_max_deg(&self) -> f64 {
+        self.orientation_max.to_degrees()
     }
 }
 
@@ -203,5 +239,48 @@ mod tests {
         assert!((s.position_q95_mm() - 8.8).abs() < 1e-12);
         assert!((s.position_max_mm() - 10.0).abs() < 1e-12);
         assert!(ErrorStats::from_errors(&[], &[]).is_err());
+    }
+
+    #[test]
+    fn serialises_in_millimetres_and_degrees_and_reads_back() {
+        let s = ErrorStats::from_errors(&[0.001, 0.002, 0.004], &[0.01, 0.02, 0.03]).unwrap();
+        let json = serde_json::to_value(s).unwrap();
+        let mut keys: Vec<&str> = json
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(String::as_str)
+            .collect();
+        keys.sort_unstable();
+        assert_eq!(
+            keys,
+            [
+                "count",
+                "orientation_max_deg",
+                "orientation_mean_deg",
+                "orientation_q95_deg",
+                "position_max_mm",
+                "position_mean_mm",
+                "position_q95_mm",
+                "position_std_mm"
+            ]
+        );
+        assert_eq!(json["position_max_mm"].as_f64(), Some(s.position_max * 1e3));
+        assert_eq!(
+            json["orientation_mean_deg"].as_f64(),
+            Some(s.orientation_mean.to_degrees())
+        );
+        let back: ErrorStats = serde_json::from_value(json).unwrap();
+        assert_eq!(back.count, 3);
+        for (a, b) in [
+            (back.position_mean, s.position_mean),
+            (back.position_std, s.position_std),
+            (back.position_q95, s.position_q95),
+            (back.orientation_max, s.orientation_max),
+        ] {
+            assert!((a - b).abs() <= 1e-15 * b.abs(), "{a} against {b}");
+        }
+        let typo = r#"{"count": 1, "position_mean": 0.1}"#;
+        assert!(serde_json::from_str::<ErrorStats>(typo).is_err());
     }
 }

@@ -91,7 +91,7 @@ pub use decomposed::{
     Decomposed, DecomposedParts, DecompositionKind, MODEL_FORMAT, MODEL_VERSION, PoseJacobian,
 };
 pub use error::{CoreError, Result};
-pub use eval::{ErrorReport, ErrorStats, evaluate, evaluate_robot, uniform_configs};
+pub use eval::{ErrorStats, evaluate, evaluate_robot, uniform_configs};
 pub use gauge::Gauged;
 pub use ik::{IkMode, IkOptions, IkSolution, solve_ik};
 pub use learn::{LearnOptions, Observer, PrefixMode, learn, learn_with, uniform_in};

@@ -15,10 +15,22 @@ pub enum Error {
         reason: String,
     },
     /// An experiment configuration is inconsistent.
-    #[error("experiment {id}: {reason}")]
+    #[error("experiment {id}: {field}: {reason}")]
     BadConfig {
         /// Experiment id, e.g. `E1`.
         id: String,
+        /// Path of the offending field inside the experiment, e.g. `kind.online.rates`.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A plan cannot be read: not the schema's JSON, or a study's validation failed.
+    #[error("{file}: {path}: {reason}")]
+    BadPlan {
+        /// The plan file (or `plan 'name'` for a plan built in code).
+        file: String,
+        /// Path of the offending field, e.g. `experiments[2].kind.online.rates`.
+        path: String,
         /// What is wrong.
         reason: String,
     },

@@ -1,54 +1,23 @@
 //! The GMM study (E5): single GMM against a decomposition of GMMs, grid and random data, with
 //! the number of components chosen by validation in proportion to the samples.
 
-use kinedec_core::{Blocks, LearnOptions, LearnerSpec, learn};
+use kinedec_core::{Blocks, ErrorStats, LearnOptions, learn};
 use kinedec_dh::{DhRobot, SimulatedRobot};
 use rayon::prelude::*;
 
 use crate::Error;
-use crate::config::{Arrangement, EmSettings, GmmStudy};
+use crate::config::{Arrangement, GmmStudy, Method};
 use crate::grid::{Grid, blocks_label};
+use crate::learners::{Inputs, gmm_spec};
 use crate::progress::Task;
 use crate::results::{GmmPoint, GmmResult};
 use crate::seeds::task_rng;
 use crate::testset::{TestSet, learning_error};
 
-/// Where one block's GMM takes its training inputs.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Inputs {
-    /// On a grid with these node counts.
-    Grid(Grid),
-    /// This many uniform random inputs.
-    Random(usize),
-}
-
-impl Inputs {
-    fn samples(&self) -> usize {
-        match self {
-            Inputs::Grid(g) => g.size(),
-            Inputs::Random(n) => *n,
-        }
-    }
-}
-
-/// Builds GMM learner specs.
-pub trait GmmMaker: Sync {
-    /// The learner spec type.
-    type Spec: LearnerSpec;
-    /// A GMM with `components` full-covariance components fitted on `inputs`.
-    fn gmm(
-        &self,
-        id: &str,
-        inputs: &Inputs,
-        components: usize,
-        em: &EmSettings,
-    ) -> Result<Self::Spec, Error>;
-}
-
 /// One model of the study before component selection.
 #[derive(Debug, Clone)]
 struct Job {
-    method: &'static str,
+    method: Method,
     arrangement: Arrangement,
     label: String,
     sizes: Vec<usize>,
@@ -59,7 +28,7 @@ fn jobs(study: &GmmStudy, n: usize) -> Vec<Job> {
     let mut v = Vec::new();
     for g in &study.single_grids {
         v.push(Job {
-            method: "single",
+            method: Method::Single,
             arrangement: Arrangement::Grid,
             label: g.label(),
             sizes: vec![n],
@@ -68,7 +37,7 @@ fn jobs(study: &GmmStudy, n: usize) -> Vec<Job> {
     }
     for gs in &study.decomposed_grids {
         v.push(Job {
-            method: "decomposition",
+            method: Method::Decomposition,
             arrangement: Arrangement::Grid,
             label: blocks_label(gs),
             sizes: gs.iter().map(Grid::dof).collect(),
@@ -77,7 +46,7 @@ fn jobs(study: &GmmStudy, n: usize) -> Vec<Job> {
     }
     for &m in &study.single_random {
         v.push(Job {
-            method: "single",
+            method: Method::Single,
             arrangement: Arrangement::Random,
             label: format!("{m} random"),
             sizes: vec![n],
@@ -86,7 +55,7 @@ fn jobs(study: &GmmStudy, n: usize) -> Vec<Job> {
     }
     for &m in &study.decomposed_random {
         v.push(Job {
-            method: "decomposition",
+            method: Method::Decomposition,
             arrangement: Arrangement::Random,
             label: study
                 .blocks
@@ -125,46 +94,46 @@ fn candidates(study: &GmmStudy, job: &Job) -> Vec<Vec<usize>> {
 struct Fitted {
     samples: usize,
     validation_mm: f64,
-    stats: crate::stats::ErrorStats,
+    stats: ErrorStats,
 }
 
-#[allow(clippy::too_many_arguments)]
-fn fit_one<G: GmmMaker>(
-    id: &str,
-    maker: &G,
-    robot: &DhRobot,
-    job: &Job,
-    ks: &[usize],
-    em: &EmSettings,
-    seed: u64,
-    validation: &TestSet,
-    test: &TestSet,
-) -> Result<Fitted, Error> {
+/// What every fit of a study shares: the experiment, its settings, the robot and the two
+/// evaluation sets.
+struct Bench<'a> {
+    id: &'a str,
+    study: &'a GmmStudy,
+    robot: &'a DhRobot,
+    validation: TestSet,
+    test: TestSet,
+}
+
+/// Fits one model with `ks` components per block from the stream `seed` and scores it.
+fn fit_one(bench: &Bench<'_>, job: &Job, ks: &[usize], seed: u64) -> Result<Fitted, Error> {
+    let id = bench.id;
     let blocks = Blocks::from_sizes(&job.sizes).map_err(|e| learning_error(id, e))?;
-    let specs = job
+    let specs: Vec<_> = job
         .inputs
         .iter()
         .zip(ks)
-        .map(|(i, &k)| maker.gmm(id, i, k, em))
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut sim = SimulatedRobot::new(robot.clone());
+        .map(|(i, &k)| gmm_spec(i, k, &bench.study.em))
+        .collect();
+    let mut sim = SimulatedRobot::new(bench.robot.clone());
     let mut rng = task_rng(seed, &format!("{id}/learn"), 0);
     let model = learn(&mut sim, &specs, &LearnOptions::new(blocks), &mut rng)
         .map_err(|e| learning_error(id, format!("{}: {e}", job.label)))?;
     Ok(Fitted {
         samples: model.samples(),
-        validation_mm: validation.mean_mm(id, &model)?,
-        stats: test.evaluate(id, &model)?,
+        validation_mm: bench.validation.mean_mm(id, &model)?,
+        stats: bench.test.evaluate(id, &model)?,
     })
 }
 
 /// Runs the GMM study: every (model, component count) pair is a task; per model the count
 /// with the lowest validation error is reported with its test error.
-pub fn run<G: GmmMaker>(
+pub fn run(
     id: &str,
     study: &GmmStudy,
     robot: &DhRobot,
-    maker: &G,
     master: u64,
     task_for: impl FnOnce(u64) -> Task,
 ) -> Result<GmmResult, Error> {
@@ -176,6 +145,13 @@ pub fn run<G: GmmMaker>(
         master,
         &format!("{id}/validation"),
     )?;
+    let bench = Bench {
+        id,
+        study,
+        robot,
+        validation,
+        test,
+    };
     let jobs = jobs(study, robot.dof());
     let tasks: Vec<(usize, Vec<usize>)> = jobs
         .iter()
@@ -204,17 +180,7 @@ pub fn run<G: GmmMaker>(
         .map(|&t| {
             let (j, ks) = &tasks[t];
             let seed = crate::seeds::derive_seed(master, &format!("{id}/fit"), t as u64);
-            let f = fit_one(
-                id,
-                maker,
-                robot,
-                &jobs[*j],
-                ks,
-                &study.em,
-                seed,
-                &validation,
-                &test,
-            )?;
+            let f = fit_one(&bench, &jobs[*j], ks, seed)?;
             task.inc(
                 costs[t],
                 &format!(
@@ -237,11 +203,8 @@ pub fn run<G: GmmMaker>(
                 .filter(|(t, _)| tasks[*t].0 == j)
                 .min_by(|(_, a), (_, b)| a.validation_mm.total_cmp(&b.validation_mm))
                 .map(|(t, f)| GmmPoint {
-                    method: job.method.to_owned(),
-                    arrangement: match job.arrangement {
-                        Arrangement::Grid => "grid".to_owned(),
-                        Arrangement::Random => "random".to_owned(),
-                    },
+                    method: job.method,
+                    arrangement: job.arrangement,
                     label: job.label.clone(),
                     samples: f.samples,
                     components: tasks[*t].1.clone(),

@@ -1,7 +1,7 @@
-//! The IK study (T5, SPEC §3): inverse kinematics on learned decompositions, with the solution
+//! The IK study (T5, docs/THEORY.md §3): inverse kinematics on learned decompositions, with the solution
 //! scored on the *true* robot, `‖K(θ_ik) − T‖`, beside the model's own forward error.
 
-use kinedec_core::{ErrorStats as CoreStats, IkOptions, solve_ik};
+use kinedec_core::{ErrorStats, IkOptions, solve_ik};
 use kinedec_dh::DhRobot;
 use rand::RngExt;
 use rayon::prelude::*;
@@ -9,11 +9,10 @@ use rayon::prelude::*;
 use crate::Error;
 use crate::config::{GridBasis, IkStudy};
 use crate::grid::{Grid, blocks_label};
-use crate::offline::{Fit, SpecMaker, learn_grids};
+use crate::offline::{Fit, GridModel, Setting, learn_grids};
 use crate::progress::Task;
 use crate::results::{IkPoint, IkResult};
 use crate::seeds::task_rng;
-use crate::stats::ErrorStats;
 use crate::testset::{TestSet, learning_error};
 
 /// `count` configurations uniform in the centred `fraction` of each joint's range.
@@ -51,11 +50,10 @@ fn targets(
 
 /// Runs an IK study: one learned model per decomposition (in turn), the targets solved in
 /// parallel with per-target seeds, so the result does not depend on the thread count.
-pub fn run<S: SpecMaker>(
+pub fn run(
     id: &str,
     study: &IkStudy,
     robot: &DhRobot,
-    maker: &S,
     master: u64,
     task_for: impl FnOnce(u64) -> Task,
 ) -> Result<IkResult, Error> {
@@ -69,16 +67,18 @@ pub fn run<S: SpecMaker>(
     let mut points = Vec::with_capacity(study.decomposed.len());
     for grids in &study.decomposed {
         let label = blocks_label(grids);
-        let (model, samples) = learn_grids(
+        let at = Setting {
             id,
-            maker,
-            GridBasis::Equidistant,
             robot,
+            seed: master,
+            noise: None,
+        };
+        let what = GridModel {
+            basis: GridBasis::Equidistant,
             grids,
-            master,
-            None,
-            Fit::Interpolate,
-        )?;
+            fit: Fit::Interpolate,
+        };
+        let (model, samples) = learn_grids(&at, &what)?;
         let stream = format!(
             "{id}/ik/{}",
             grids
@@ -102,22 +102,22 @@ pub fn run<S: SpecMaker>(
         let joints: Vec<Vec<f64>> = solved.iter().map(|s| s.0.clone()).collect();
         let reached = TestSet::poses(id, robot, &joints)?;
         let true_robot =
-            CoreStats::from_poses(&reached, &goals).map_err(|e| learning_error(id, e))?;
+            ErrorStats::from_poses(&reached, &goals).map_err(|e| learning_error(id, e))?;
         let residual = solved.iter().map(|s| s.1).sum::<f64>() / solved.len().max(1) as f64;
         let point = IkPoint {
             label: label.clone(),
             grids: grids.clone(),
             samples,
             model: test.evaluate(id, &model)?,
-            true_robot: ErrorStats::from_core(&true_robot),
+            true_robot,
             model_residual_mean_mm: residual * 1e3,
             converged: solved.iter().filter(|s| s.2).count(),
             targets: goals.len(),
         };
         task.println(&format!(
             "{label} ({samples} samples): IK on the true robot {} mm mean, model {} mm",
-            crate::report::mm(point.true_robot.mean_mm),
-            crate::report::mm(point.model.mean_mm)
+            crate::report::mm(point.true_robot.position_mean_mm()),
+            crate::report::mm(point.model.position_mean_mm())
         ));
         points.push(point);
     }
@@ -128,7 +128,6 @@ pub fn run<S: SpecMaker>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learners::GridSpecs;
     use crate::progress::ProgressMode;
 
     #[test]
@@ -157,20 +156,29 @@ mod tests {
             starts: 2,
             max_iterations: 100,
         };
-        let r = run("T", &study, &robot, &GridSpecs, 3, |n| {
+        let r = run("T", &study, &robot, 3, |n| {
             Task::new(ProgressMode::Silent, "T", n)
         })
         .expect("runs");
         let p = &r.points[0];
         // Odd node counts: the middle node is block 1's node and block 2's reference at once.
         assert_eq!((p.targets, p.samples), (8, 2 * 49 - 1));
-        assert!(p.model.mean_mm < 0.5, "model {} mm", p.model.mean_mm);
+        let (model, ik) = (&p.model, &p.true_robot);
         assert!(
-            p.true_robot.mean_mm < 2.0 * p.model.max_mm + 1e-3,
-            "IK {} mm against model max {} mm",
-            p.true_robot.mean_mm,
-            p.model.max_mm
+            model.position_mean_mm() < 0.5,
+            "model {} mm",
+            model.position_mean_mm()
         );
-        assert!(p.true_robot.max_deg < 1.0, "{}°", p.true_robot.max_deg);
+        assert!(
+            ik.position_mean_mm() < 2.0 * model.position_max_mm() + 1e-3,
+            "IK {} mm against model max {} mm",
+            ik.position_mean_mm(),
+            model.position_max_mm()
+        );
+        assert!(
+            ik.orientation_max_deg() < 1.0,
+            "{}°",
+            ik.orientation_max_deg()
+        );
     }
 }

@@ -6,16 +6,17 @@
 //! is only worth something when anyone can re-run the measurement and get the same numbers, so
 //! this crate treats the experiments as *data*:
 //!
-//! * [`config`] holds one serde configuration per experiment kind (offline grid studies, online
-//!   adaptation, Gaussian mixtures) with the paper's parameters, as a `full` and a `quick`
-//!   [`config::Plan`];
+//! * [`config`] is the plan schema, one module per kind of study (offline grid studies, online
+//!   adaptation, Gaussian mixtures, inverse kinematics) with that study's validation; the
+//!   paper's parameters are the data files `plans/full.json` and `plans/quick.json`, and a
+//!   user's own plan file goes through the same loader;
 //! * [`runner`] runs any plan through the decomposition core (`kinedec-core`) — the harness
 //!   never re-implements the decomposition — in parallel, with per-task seeds derived from the
 //!   master seed ([`seeds`]) so the result files are byte-identical whatever the thread count;
 //! * [`results`] are the JSON/CSV files each experiment writes, and the *only* input of
 //!   [`report`], which draws the SVG figures ([`plot`]), writes `REPORT.md` beside the paper's
 //!   numbers and `summary.json`;
-//! * [`hypothesis`] is the check of SPEC §7: the ratio `ln ns / ln(nd/2)` at matched precision,
+//! * [`hypothesis`] is the check of docs/THEORY.md §7: the ratio `ln ns / ln(nd/2)` at matched precision,
 //!   which must average to `2 ± 0.2`.
 //!
 //! `cargo xtask reproduce` drives the `kinedec-experiments` binary built from this crate.
@@ -37,7 +38,6 @@ pub mod report;
 pub mod results;
 pub mod runner;
 pub mod seeds;
-pub mod stats;
 pub mod testset;
 
 pub use error::Error;

@@ -9,8 +9,7 @@ use std::process::ExitCode;
 
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
-use kinedec_experiments::config::Plan;
-use kinedec_experiments::learners::{GmmSpecs, GridSpecs};
+use kinedec_experiments::config::{Builtin, Plan};
 use kinedec_experiments::progress::ProgressMode;
 use kinedec_experiments::report::{self, Summary};
 use kinedec_experiments::runner::{RunOptions, run_plan};
@@ -36,16 +35,17 @@ enum Command {
         /// Only these experiments, comma-separated (E1,E2,E3,E4,E5,T1).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
-        /// Master seed.
-        #[arg(long, default_value_t = 2026)]
-        seed: u64,
+        /// Master seed (default: the plan's own, 2026 for the built-in plans).
+        #[arg(long)]
+        seed: Option<u64>,
         /// Worker threads (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
         /// Output folder.
         #[arg(long, default_value = "target/reproduce")]
         out: PathBuf,
-        /// A plan as JSON instead of the built-in `full`/`quick` (see `plan`).
+        /// Your own plan file (JSON, the schema of `plans/full.json`) instead of the built-in
+        /// `full`/`quick`; `plan --plan FILE` checks one without running it.
         #[arg(long, conflicts_with = "quick")]
         plan: Option<PathBuf>,
         /// Progress as plain lines even on a terminal.
@@ -58,20 +58,24 @@ enum Command {
         #[arg(long, default_value = "target/reproduce")]
         out: PathBuf,
     },
-    /// Prints the built-in plan as JSON (a starting point for `run --plan`).
+    /// Prints a plan as JSON: the built-in one (a starting point for `run --plan`), or a plan
+    /// file checked and in canonical form.
     Plan {
         /// The quick plan.
         #[arg(long)]
         quick: bool,
-        /// Master seed.
-        #[arg(long, default_value_t = 2026)]
-        seed: u64,
+        /// Master seed (default: the plan's own).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Check and print this plan file instead of a built-in one.
+        #[arg(long, conflicts_with = "quick")]
+        plan: Option<PathBuf>,
     },
 }
 
 fn print_summary(summary: &Summary) {
     if let Some(h) = &summary.hypothesis {
-        println!("Hypothesis check (E1): ln ns / ln(nd/2) at matched precision\n");
+        println!("Hypothesis check: ln ns / ln(nd/d) at matched precision\n");
         print!("{}", report::hypothesis_table(h));
         println!();
     }
@@ -87,6 +91,23 @@ fn exit_for(summary: &Summary) -> ExitCode {
     }
 }
 
+/// A plan file, or the built-in quick or full plan; `seed` replaces the plan's own.
+fn choose_plan(
+    file: Option<&std::path::Path>,
+    quick: bool,
+    seed: Option<u64>,
+) -> anyhow::Result<Plan> {
+    let plan = match file {
+        Some(path) => Plan::load(path)?,
+        None if quick => Plan::builtin(Builtin::Quick)?,
+        None => Plan::builtin(Builtin::Full)?,
+    };
+    Ok(match seed {
+        Some(s) => plan.with_seed(s),
+        None => plan,
+    })
+}
+
 fn main() -> ExitCode {
     match real_main() {
         Ok(code) => code,
@@ -100,13 +121,9 @@ fn main() -> ExitCode {
 fn real_main() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Plan { quick, seed } => {
-            let plan = if quick {
-                Plan::quick(seed)
-            } else {
-                Plan::full(seed)
-            };
-            println!("{}", serde_json::to_string_pretty(&plan)?);
+        Command::Plan { quick, seed, plan } => {
+            let plan = choose_plan(plan.as_deref(), quick, seed)?;
+            println!("{}", plan.to_json());
             Ok(ExitCode::SUCCESS)
         }
         Command::Report { out } => {
@@ -124,16 +141,7 @@ fn real_main() -> anyhow::Result<ExitCode> {
             plan,
             plain,
         } => {
-            let mut plan = match plan {
-                Some(path) => {
-                    let text = std::fs::read_to_string(&path)
-                        .with_context(|| format!("reading plan {}", path.display()))?;
-                    serde_json::from_str::<Plan>(&text)
-                        .with_context(|| format!("parsing plan {}", path.display()))?
-                }
-                None if quick => Plan::quick(seed),
-                None => Plan::full(seed),
-            };
+            let mut plan = choose_plan(plan.as_deref(), quick, seed)?;
             if !only.is_empty() {
                 plan = plan.only(&only)?;
             }
@@ -166,7 +174,7 @@ fn real_main() -> anyhow::Result<ExitCode> {
                 progress,
                 report: true,
             };
-            let outcome = run_plan(&plan, &GridSpecs, &GmmSpecs, &options)?;
+            let outcome = run_plan(&plan, &options)?;
             let total: f64 = outcome.wall_time_s.values().sum();
             eprintln!(
                 "done in {total:.0} s; report: {}",

@@ -1,34 +1,20 @@
-//! Grid studies (E1, E2, T1): offline precision against samples, single learner against a
+//! Grid studies (E1, E2, T1–T4): offline precision against samples, single learner against a
 //! decomposition, both learned and scored through the decomposition core.
 
-use kinedec_core::{Blocks, LearnOptions, LearnerSpec, learn};
+use kinedec_core::{Blocks, Decomposed, LearnOptions, learn};
 use kinedec_dh::{DhRobot, ObservationNoise, SimulatedRobot};
+use kinedec_learners::{PsomModel, PsomSpec};
 use rayon::prelude::*;
 
 use crate::Error;
-use crate::config::{GridBasis, GridStudy, NoiseSpec};
+use crate::config::{GridBasis, GridStudy, Method, NoiseSpec};
 use crate::grid::{Grid, blocks_label};
 use crate::hypothesis::{self, CurvePoint, samples_at_precision};
+use crate::learners::{grid_spec, least_squares_spec};
 use crate::progress::Task;
 use crate::results::{BestMatch, GridPoint, GridStudyResult, LsSeries};
 use crate::seeds::{derive_seed, task_rng};
 use crate::testset::{TestSet, learning_error};
-
-/// Builds the learner spec of one block from its grid.
-pub trait SpecMaker: Sync {
-    /// The learner spec type.
-    type Spec: LearnerSpec;
-    /// The spec of a grid learner with `basis` and node counts `grid`.
-    fn grid(&self, id: &str, basis: GridBasis, grid: &Grid) -> Result<Self::Spec, Error>;
-    /// `spec` trained by least squares from `samples` uniformly random movements instead of
-    /// one movement per node (SPEC §8).
-    fn least_squares(
-        &self,
-        id: &str,
-        spec: Self::Spec,
-        samples: usize,
-    ) -> Result<Self::Spec, Error>;
-}
 
 /// How a model's grids are trained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -39,20 +25,42 @@ pub(crate) enum Fit {
     LeastSquares(usize),
 }
 
-/// Learns a model with one grid per block on a fresh simulated copy of `robot` and scores it.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn learn_point<S: SpecMaker>(
-    id: &str,
-    maker: &S,
-    basis: GridBasis,
-    robot: &DhRobot,
-    grids: &[Grid],
+/// Where a model is learned: the experiment (for seeds and messages), the robot, the master
+/// seed and the observation noise while learning.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Setting<'a> {
+    /// Experiment id.
+    pub id: &'a str,
+    /// The true robot, simulated afresh for every model.
+    pub robot: &'a DhRobot,
+    /// Master seed.
+    pub seed: u64,
+    /// Observation noise while learning (`None`: exact observations).
+    pub noise: Option<NoiseSpec>,
+}
+
+/// What is learned: one grid per block, the basis, and how the grids are trained.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GridModel<'a> {
+    /// The per-joint basis.
+    pub basis: GridBasis,
+    /// One grid per block (one grid: the single map).
+    pub grids: &'a [Grid],
+    /// Interpolation or least squares.
+    pub fit: Fit,
+}
+
+/// A learned grid model and the robot movements it took.
+pub(crate) type Learned = (Decomposed<PsomModel>, usize);
+
+/// Learns a model on a fresh simulated copy of the robot and scores it on `test`.
+pub(crate) fn learn_point(
+    at: &Setting<'_>,
+    what: &GridModel<'_>,
     test: &TestSet,
-    seed: u64,
-    noise: Option<NoiseSpec>,
-    fit: Fit,
 ) -> Result<GridPoint, Error> {
-    let (model, samples) = learn_grids(id, maker, basis, robot, grids, seed, noise, fit)?;
+    let (model, samples) = learn_grids(at, what)?;
+    let grids = what.grids;
     Ok(GridPoint {
         label: if grids.len() == 1 {
             grids[0].label()
@@ -61,55 +69,44 @@ pub(crate) fn learn_point<S: SpecMaker>(
         },
         grids: grids.to_vec(),
         samples,
-        stats: test.evaluate(id, &model)?,
+        stats: test.evaluate(at.id, &model)?,
     })
 }
 
-/// A learned model and the robot movements it took.
-pub(crate) type Learned<S> = (
-    kinedec_core::Decomposed<<<S as SpecMaker>::Spec as LearnerSpec>::Model>,
-    usize,
-);
-
 /// Learns (offline, Algorithms 1 and 2) a model with one grid per block, from exact or (with
-/// `noise`) noisy observations; the noise stream is seeded from the master seed, the grids and
+/// noise) noisy observations; the noise stream is seeded from the master seed, the grids and
 /// the fit, and so is the stream of random least-squares movements.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn learn_grids<S: SpecMaker>(
-    id: &str,
-    maker: &S,
-    basis: GridBasis,
-    robot: &DhRobot,
-    grids: &[Grid],
-    seed: u64,
-    noise: Option<NoiseSpec>,
-    fit: Fit,
-) -> Result<Learned<S>, Error> {
+pub(crate) fn learn_grids(at: &Setting<'_>, what: &GridModel<'_>) -> Result<Learned, Error> {
+    let id = at.id;
+    let grids = what.grids;
     let sizes: Vec<usize> = grids.iter().map(Grid::dof).collect();
     let blocks = Blocks::from_sizes(&sizes).map_err(|e| learning_error(id, e))?;
-    let specs = grids
+    let specs: Vec<PsomSpec> = grids
         .iter()
         .map(|g| {
-            let spec = maker.grid(id, basis, g)?;
-            match fit {
-                Fit::Interpolate => Ok(spec),
-                Fit::LeastSquares(k) => maker.least_squares(id, spec, k.saturating_mul(g.size())),
+            let spec = grid_spec(what.basis, g);
+            match what.fit {
+                Fit::Interpolate => spec,
+                Fit::LeastSquares(k) => least_squares_spec(spec, k.saturating_mul(g.size())),
             }
         })
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect();
     // Interpolating models keep the streams they always had (identical result files).
-    let suffix = match fit {
+    let suffix = match what.fit {
         Fit::Interpolate => String::new(),
         Fit::LeastSquares(k) => format!("/ls{k}"),
     };
-    let mut sim = match noise {
-        None => SimulatedRobot::new(robot.clone()),
+    let mut sim = match at.noise {
+        None => SimulatedRobot::new(at.robot.clone()),
         Some(n) => {
             let label: Vec<String> = grids.iter().map(Grid::to_string).collect();
-            let noise_seed =
-                derive_seed(seed, &format!("{id}/noise/{}{suffix}", label.join("+")), 0);
+            let noise_seed = derive_seed(
+                at.seed,
+                &format!("{id}/noise/{}{suffix}", label.join("+")),
+                0,
+            );
             SimulatedRobot::with_noise(
-                robot.clone(),
+                at.robot.clone(),
                 ObservationNoise {
                     position_sigma: n.position_mm * 1e-3,
                     orientation_sigma: n.orientation_deg.to_radians(),
@@ -119,7 +116,7 @@ pub(crate) fn learn_grids<S: SpecMaker>(
             .map_err(|e| learning_error(id, e))?
         }
     };
-    let mut rng = task_rng(seed, &format!("{id}/learn{suffix}"), 0);
+    let mut rng = task_rng(at.seed, &format!("{id}/learn{suffix}"), 0);
     let model = learn(&mut sim, &specs, &LearnOptions::new(blocks), &mut rng)
         .map_err(|e| learning_error(id, e))?;
     let samples = model.samples();
@@ -165,11 +162,10 @@ impl Series {
 
 /// Runs a grid study: every model is an independent task (largest first, in parallel); the
 /// result lists them in configuration order.
-pub fn run<S: SpecMaker>(
+pub fn run(
     id: &str,
     study: &GridStudy,
     robot: &DhRobot,
-    maker: &S,
     master: u64,
     task_for: impl FnOnce(u64) -> Task,
 ) -> Result<GridStudyResult, Error> {
@@ -218,17 +214,18 @@ pub fn run<S: SpecMaker>(
                 Series::Exact => GridBasis::Trigonometric,
                 _ => study.basis,
             };
-            let point = learn_point(
+            let at = Setting {
                 id,
-                maker,
-                basis,
                 robot,
+                seed: master,
+                noise: study.noise,
+            };
+            let what = GridModel {
+                basis,
                 grids,
-                &test,
-                master,
-                study.noise,
-                series.fit(),
-            )?;
+                fit: series.fit(),
+            };
+            let point = learn_point(&at, &what, &test)?;
             let fit = match series.fit() {
                 Fit::Interpolate => String::new(),
                 Fit::LeastSquares(k) => format!(", least squares ×{k}"),
@@ -239,7 +236,7 @@ pub fn run<S: SpecMaker>(
                     "{}{fit} ({} samples): {} mm",
                     point.label,
                     point.samples,
-                    crate::report::mm(point.stats.mean_mm)
+                    crate::report::mm(point.stats.position_mean_mm())
                 ),
             );
             Ok((i, point))
@@ -262,8 +259,8 @@ pub fn run<S: SpecMaker>(
                 exact.push(p);
                 continue;
             }
-            Series::LeastSquaresSingle(k) => ("single", k),
-            Series::LeastSquaresDecomposed(k) => ("decomposition", k),
+            Series::LeastSquaresSingle(k) => (Method::Single, k),
+            Series::LeastSquaresDecomposed(k) => (Method::Decomposition, k),
         };
         match least_squares
             .iter_mut()
@@ -271,7 +268,7 @@ pub fn run<S: SpecMaker>(
         {
             Some(s) => s.points.push(p),
             None => least_squares.push(LsSeries {
-                method: method.to_owned(),
+                method,
                 per_node: k,
                 points: vec![p],
             }),
@@ -281,13 +278,19 @@ pub fn run<S: SpecMaker>(
         .iter()
         .map(|p| CurvePoint {
             samples: p.samples as f64,
-            precision_mm: p.stats.mean_mm,
+            precision_mm: p.stats.position_mean_mm(),
         })
         .collect();
     let d = study.decomposed.first().map_or(2, Vec::len) as f64;
     let singles: Vec<(String, f64, f64)> = single
         .iter()
-        .map(|p| (p.label.clone(), p.samples as f64, p.stats.mean_mm))
+        .map(|p| {
+            (
+                p.label.clone(),
+                p.samples as f64,
+                p.stats.position_mean_mm(),
+            )
+        })
         .collect();
     let hypothesis = study
         .hypothesis
@@ -296,13 +299,17 @@ pub fn run<S: SpecMaker>(
     let matched = hypothesis::check(&singles, &curve, d, f64::INFINITY, [d, d], 1).rows;
     let best_match = single
         .iter()
-        .min_by(|a, b| a.stats.mean_mm.total_cmp(&b.stats.mean_mm))
+        .min_by(|a, b| {
+            a.stats
+                .position_mean_mm()
+                .total_cmp(&b.stats.position_mean_mm())
+        })
         .filter(|_| !curve.is_empty())
         .map(|b| BestMatch {
             grid: b.label.clone(),
             ns: b.samples,
-            precision_mm: b.stats.mean_mm,
-            nd: samples_at_precision(&curve, b.stats.mean_mm),
+            precision_mm: b.stats.position_mean_mm(),
+            nd: samples_at_precision(&curve, b.stats.position_mean_mm()),
         });
     task.finish();
     Ok(GridStudyResult {

@@ -7,52 +7,52 @@ use rayon::prelude::*;
 use crate::Error;
 use crate::config::{Deformation, GridBasis, OnlineStudy};
 use crate::grid::blocks_label;
-use crate::offline::{Fit, SpecMaker, learn_grids};
+use crate::offline::{Fit, GridModel, Setting, learn_grids};
 use crate::progress::Task;
-use crate::results::{Claim, GridPoint, OnlineCurve, OnlineResult};
+use crate::report::mm;
+use crate::results::{Claim, GridPoint, OnlineCurve, OnlineMethod, OnlineResult};
 use crate::seeds::task_rng;
-use crate::stats::mean_std;
 use crate::testset::{TestSet, learning_error};
+
+/// Mean and (population) standard deviation; NaN for no values.
+pub fn mean_std(xs: &[f64]) -> (f64, f64) {
+    if xs.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
+    (mean, var.sqrt())
+}
 
 /// One adaptation mode: which model, which blocks learn, at which rates.
 #[derive(Debug, Clone)]
 struct Mode {
-    method: &'static str,
-    single: bool,
-    only: Option<Vec<usize>>,
+    method: OnlineMethod,
     rates: Vec<f64>,
 }
 
 fn modes(study: &OnlineStudy) -> Vec<Mode> {
     let mut v = vec![Mode {
-        method: "decomposition",
-        single: false,
-        only: None,
+        method: OnlineMethod::Decomposition,
         rates: study.rates.clone(),
     }];
-    let d = study.decomposed.len();
-    for j in 0..d {
+    for j in 0..study.decomposed.len() {
         for &r in &study.only_rates {
             v.push(Mode {
-                method: ONLY_NAMES.get(j).copied().unwrap_or("one block only"),
-                single: false,
-                only: Some(vec![j]),
+                method: OnlineMethod::Only(j),
                 rates: vec![r],
             });
         }
     }
     for &r in &study.single_rates {
         v.push(Mode {
-            method: "single",
-            single: true,
-            only: None,
+            method: OnlineMethod::Single,
             rates: vec![r],
         });
     }
     v
 }
-
-const ONLY_NAMES: [&str; 4] = ["N1 only", "N2 only", "N3 only", "N4 only"];
 
 /// The deformed robot.
 pub(crate) fn deform(id: &str, robot: &DhRobot, d: Deformation) -> Result<DhRobot, Error> {
@@ -77,8 +77,8 @@ fn run_one<M: PoseModel + Clone>(
     let mut curve = vec![test.mean_mm(id, &model)?];
     let mut robot = SimulatedRobot::new(deformed.clone());
     let mut options = OnlineOptions::new().rates(mode.rates.clone());
-    if let Some(only) = &mode.only {
-        options = options.only(only.clone());
+    if let OnlineMethod::Only(j) = mode.method {
+        options = options.only(vec![j]);
     }
     let mut failure: Option<Error> = None;
     adapt_on(&mut model, &mut robot, configs, &options, |step| {
@@ -111,11 +111,14 @@ fn fmt_reach(n: Option<usize>, max: usize) -> String {
 }
 
 fn claims(study: &OnlineStudy, checkpoints: &[usize], curves: &[OnlineCurve]) -> Vec<Claim> {
-    let chosen = |m: &str| curves.iter().find(|c| c.chosen && c.method == m);
+    let chosen = |m: OnlineMethod| curves.iter().find(|c| c.chosen && c.method == m);
     let mut out = Vec::new();
     let last = checkpoints.len() - 1;
     let max = checkpoints[last];
-    if let (Some(dec), Some(single)) = (chosen("decomposition"), chosen("single")) {
+    if let (Some(dec), Some(single)) = (
+        chosen(OnlineMethod::Decomposition),
+        chosen(OnlineMethod::Single),
+    ) {
         // Samples each method needs to reach the single map's final error.
         let level = single.mean_mm[last];
         let nd = reach(checkpoints, &dec.mean_mm, level);
@@ -130,14 +133,14 @@ fn claims(study: &OnlineStudy, checkpoints: &[usize], curves: &[OnlineCurve]) ->
             evidence: format!(
                 "to reach the single PSOM's final {} mm the decomposition needs {} samples, \
                  the single PSOM (best rate {}) {}; after {max} samples {} ± {} mm against {} ± {} mm",
-                crate::report::mm(level),
+                mm(level),
                 fmt_reach(nd, max),
                 single.rates[0],
                 fmt_reach(ns, max),
-                crate::report::mm(dec.mean_mm[last]),
-                crate::report::mm(dec.std_mm[last]),
-                crate::report::mm(single.mean_mm[last]),
-                crate::report::mm(single.std_mm[last]),
+                mm(dec.mean_mm[last]),
+                mm(dec.std_mm[last]),
+                mm(single.mean_mm[last]),
+                mm(single.std_mm[last]),
             ),
         });
     }
@@ -146,7 +149,10 @@ fn claims(study: &OnlineStudy, checkpoints: &[usize], curves: &[OnlineCurve]) ->
             .iter()
             .position(|&n| n >= max / 3)
             .unwrap_or(last);
-        if let (Some(dec), Some(n2)) = (chosen("decomposition"), chosen("N2 only")) {
+        if let (Some(dec), Some(n2)) = (
+            chosen(OnlineMethod::Decomposition),
+            chosen(OnlineMethod::Only(1)),
+        ) {
             out.push(Claim {
                 claim: format!(
                     "N2 alone after {} samples beats both networks after {max}",
@@ -156,15 +162,16 @@ fn claims(study: &OnlineStudy, checkpoints: &[usize], curves: &[OnlineCurve]) ->
                 evidence: format!(
                     "N2 only (rate {}) {} ± {} mm after {}; both networks {} ± {} mm after {max}",
                     n2.rates[0],
-                    crate::report::mm(n2.mean_mm[third]),
-                    crate::report::mm(n2.std_mm[third]),
+                    mm(n2.mean_mm[third]),
+                    mm(n2.std_mm[third]),
                     checkpoints[third],
-                    crate::report::mm(dec.mean_mm[last]),
-                    crate::report::mm(dec.std_mm[last]),
+                    mm(dec.mean_mm[last]),
+                    mm(dec.std_mm[last]),
                 ),
             });
         }
-        if let (Some(n1), Some(n2)) = (chosen("N1 only"), chosen("N2 only")) {
+        if let (Some(n1), Some(n2)) = (chosen(OnlineMethod::Only(0)), chosen(OnlineMethod::Only(1)))
+        {
             out.push(Claim {
                 claim: "N1 alone cannot compensate the longer tool".into(),
                 holds: n1.mean_mm[last] > 5.0 * n2.mean_mm[last]
@@ -172,9 +179,9 @@ fn claims(study: &OnlineStudy, checkpoints: &[usize], curves: &[OnlineCurve]) ->
                 evidence: format!(
                     "after {max} samples N1 only (best rate {}) {} mm (from {} mm) against N2 only {} mm",
                     n1.rates[0],
-                    crate::report::mm(n1.mean_mm[last]),
-                    crate::report::mm(n1.mean_mm[0]),
-                    crate::report::mm(n2.mean_mm[last]),
+                    mm(n1.mean_mm[last]),
+                    mm(n1.mean_mm[0]),
+                    mm(n2.mean_mm[last]),
                 ),
             });
         }
@@ -183,40 +190,28 @@ fn claims(study: &OnlineStudy, checkpoints: &[usize], curves: &[OnlineCurve]) ->
 }
 
 /// Runs an online study.
-pub fn run<S: SpecMaker>(
+pub fn run(
     id: &str,
     study: &OnlineStudy,
     robot: &DhRobot,
-    maker: &S,
     master: u64,
     task_for: impl FnOnce(u64) -> Task,
-) -> Result<OnlineResult, Error>
-where
-    <S::Spec as kinedec_core::LearnerSpec>::Model: Clone,
-{
-    let basis = GridBasis::Equidistant;
+) -> Result<OnlineResult, Error> {
     let intact_test = TestSet::new(id, robot, study.test_points, master, &format!("{id}/test"))?;
     let single_grids = vec![study.single.clone()];
-    let (single, ns) = learn_grids(
+    let at = Setting {
         id,
-        maker,
-        basis,
         robot,
-        &single_grids,
-        master,
-        None,
-        Fit::Interpolate,
-    )?;
-    let (decomposed, nd) = learn_grids(
-        id,
-        maker,
-        basis,
-        robot,
-        &study.decomposed,
-        master,
-        None,
-        Fit::Interpolate,
-    )?;
+        seed: master,
+        noise: None,
+    };
+    let interpolating = |grids| GridModel {
+        basis: GridBasis::Equidistant,
+        grids,
+        fit: Fit::Interpolate,
+    };
+    let (single, ns) = learn_grids(&at, &interpolating(&single_grids))?;
+    let (decomposed, nd) = learn_grids(&at, &interpolating(&study.decomposed))?;
     let intact_single = GridPoint {
         label: study.single.label(),
         grids: single_grids,
@@ -249,7 +244,11 @@ where
         .with_max_len(1)
         .map(|&(m, s)| {
             let mode = &modes[m];
-            let model = if mode.single { &single } else { &decomposed };
+            let model = if mode.method == OnlineMethod::Single {
+                &single
+            } else {
+                &decomposed
+            };
             let curve = run_one(
                 id,
                 model,
@@ -283,7 +282,7 @@ where
                 })
                 .unzip();
             OnlineCurve {
-                method: mode.method.to_owned(),
+                method: mode.method,
                 rates: mode.rates.clone(),
                 chosen: false,
                 mean_mm,
@@ -292,12 +291,12 @@ where
         })
         .collect();
     // Per method, the rate with the lowest final mean error is the one shown.
-    let methods: Vec<String> = curves.iter().map(|c| c.method.clone()).collect();
+    let methods: Vec<OnlineMethod> = curves.iter().map(|c| c.method).collect();
     for method in &methods {
         let best = curves
             .iter()
             .enumerate()
-            .filter(|(_, c)| &c.method == method)
+            .filter(|(_, c)| c.method == *method)
             .min_by(|(_, a), (_, b)| {
                 let fa = a.mean_mm.last().copied().unwrap_or(f64::INFINITY);
                 let fb = b.mean_mm.last().copied().unwrap_or(f64::INFINITY);
@@ -326,7 +325,7 @@ mod tests {
 
     fn curve(method: &str, mean_mm: Vec<f64>) -> OnlineCurve {
         OnlineCurve {
-            method: method.into(),
+            method: OnlineMethod::try_from(method.to_owned()).expect("a method"),
             rates: vec![0.5],
             chosen: true,
             std_mm: vec![0.0; mean_mm.len()],
@@ -336,7 +335,7 @@ mod tests {
 
     #[test]
     fn claims_follow_the_curves() {
-        let plan = Plan::full(1);
+        let plan = Plan::full(1).expect("valid");
         let ExperimentKind::Online(study) = &plan.experiments[2].kind else {
             panic!("E3 is online")
         };
@@ -359,6 +358,14 @@ mod tests {
         ];
         let c = claims(study, &checkpoints, &bad);
         assert!(c.iter().all(|c| !c.holds), "{c:?}");
+    }
+
+    #[test]
+    fn mean_and_population_std() {
+        assert_eq!(mean_std(&[1.0, 3.0]), (2.0, 1.0));
+        assert_eq!(mean_std(&[5.0]), (5.0, 0.0));
+        let (m, s) = mean_std(&[]);
+        assert!(m.is_nan() && s.is_nan());
     }
 
     #[test]

@@ -7,11 +7,12 @@ use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use kinedec_core::ErrorStats;
+
 use crate::Error;
-use crate::config::Experiment;
+use crate::config::{Arrangement, Experiment, Method, is_experiment_id};
 use crate::grid::Grid;
 use crate::hypothesis::{HypothesisCheck, Matched};
-use crate::stats::ErrorStats;
 
 /// One experiment's results with the configuration that produced them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -49,7 +50,7 @@ pub struct GridPoint {
     pub grids: Vec<Grid>,
     /// Robot movements used, reference movements included.
     pub samples: usize,
-    /// Test error.
+    /// Test error (serialised in mm and degrees).
     pub stats: ErrorStats,
 }
 
@@ -91,8 +92,8 @@ pub struct GridStudyResult {
 /// Least-squares models fitted from `per_node` random movements per node.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LsSeries {
-    /// `single` or `decomposition`.
-    pub method: String,
+    /// Single map or decomposition.
+    pub method: Method,
     /// Random movements per node.
     pub per_node: usize,
     /// The models, in config order.
@@ -130,8 +131,8 @@ pub struct IkResult {
 /// One learning curve: mean ± std over the runs at each checkpoint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OnlineCurve {
-    /// `decomposition`, `N1 only`, `N2 only`, `single` …
-    pub method: String,
+    /// Which model adapts, and which of its blocks.
+    pub method: OnlineMethod,
     /// Per-block (or the single learner's) rates.
     pub rates: Vec<f64>,
     /// Whether this is the rate chosen (best final error) for its method.
@@ -140,6 +141,55 @@ pub struct OnlineCurve {
     pub mean_mm: Vec<f64>,
     /// Standard deviation over runs, mm, per checkpoint.
     pub std_mm: Vec<f64>,
+}
+
+/// Who adapts in an online run: every block of the decomposition, one block only, or the
+/// single map. Written as `decomposition`, `N1 only` (block 1, counted from the base) and
+/// `single`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub enum OnlineMethod {
+    /// Algorithm 3 with all blocks learning.
+    Decomposition,
+    /// Algorithm 3 with only this block (0-based) learning.
+    Only(usize),
+    /// The single map's NLMS.
+    Single,
+}
+
+impl std::fmt::Display for OnlineMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            OnlineMethod::Decomposition => f.write_str("decomposition"),
+            OnlineMethod::Only(j) => write!(f, "N{} only", j + 1),
+            OnlineMethod::Single => f.write_str("single"),
+        }
+    }
+}
+
+impl TryFrom<String> for OnlineMethod {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        match s.as_str() {
+            "decomposition" => Ok(Self::Decomposition),
+            "single" => Ok(Self::Single),
+            _ => s
+                .strip_prefix('N')
+                .and_then(|r| r.strip_suffix(" only"))
+                .and_then(|n| n.parse::<usize>().ok())
+                .filter(|n| *n >= 1)
+                .map(|n| Self::Only(n - 1))
+                .ok_or_else(|| {
+                    format!("'{s}' is not an online method (decomposition, N1 only, …, single)")
+                }),
+        }
+    }
+}
+
+impl From<OnlineMethod> for String {
+    fn from(m: OnlineMethod) -> String {
+        m.to_string()
+    }
 }
 
 /// A qualitative claim of the paper and whether our numbers support it.
@@ -171,10 +221,10 @@ pub struct OnlineResult {
 /// One GMM model and its test error.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GmmPoint {
-    /// `single` or `decomposition`.
-    pub method: String,
-    /// `grid` or `random`.
-    pub arrangement: String,
+    /// Single GMM or decomposition.
+    pub method: Method,
+    /// How the training inputs were arranged.
+    pub arrangement: Arrangement,
     /// Label: grid(s) or sample counts.
     pub label: String,
     /// Robot movements used.
@@ -201,7 +251,13 @@ fn stats_header() -> &'static str {
 fn stats_csv(s: &ErrorStats) -> String {
     format!(
         "{},{},{},{},{},{},{}",
-        s.mean_mm, s.std_mm, s.p95_mm, s.max_mm, s.mean_deg, s.p95_deg, s.max_deg
+        s.position_mean_mm(),
+        s.position_std_mm(),
+        s.position_q95_mm(),
+        s.position_max_mm(),
+        s.orientation_mean_deg(),
+        s.orientation_q95_deg(),
+        s.orientation_max_deg()
     )
 }
 
@@ -318,7 +374,7 @@ impl ResultFile {
                 p.extension().is_some_and(|x| x == "json")
                     && p.file_stem()
                         .and_then(|s| s.to_str())
-                        .is_some_and(is_result_stem)
+                        .is_some_and(is_experiment_id)
             })
             .collect();
         paths.sort();
@@ -336,12 +392,6 @@ impl ResultFile {
             })
             .collect()
     }
-}
-
-/// Result files are named after experiment ids: a capital letter followed by digits.
-fn is_result_stem(s: &str) -> bool {
-    let mut c = s.chars();
-    c.next().is_some_and(|f| f.is_ascii_uppercase()) && s.len() > 1 && c.all(|d| d.is_ascii_digit())
 }
 
 /// Writes `value` as pretty JSON (plus a final newline).
@@ -373,11 +423,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn result_stems() {
-        assert!(is_result_stem("E1"));
-        assert!(is_result_stem("T12"));
-        assert!(!is_result_stem("summary"));
-        assert!(!is_result_stem("manifest"));
-        assert!(!is_result_stem("E"));
+    fn online_methods_read_and_write_their_names() {
+        for (m, name) in [
+            (OnlineMethod::Decomposition, "\"decomposition\""),
+            (OnlineMethod::Only(0), "\"N1 only\""),
+            (OnlineMethod::Only(11), "\"N12 only\""),
+            (OnlineMethod::Single, "\"single\""),
+        ] {
+            assert_eq!(serde_json::to_string(&m).expect("serialise"), name);
+            assert_eq!(
+                serde_json::from_str::<OnlineMethod>(name).expect("parse"),
+                m
+            );
+        }
+        for bad in ["\"N0 only\"", "\"N1\"", "\"both\""] {
+            assert!(serde_json::from_str::<OnlineMethod>(bad).is_err(), "{bad}");
+        }
     }
 }

@@ -8,10 +8,10 @@ use kinedec_dh::{DhRobot, presets};
 
 use crate::Error;
 use crate::config::{Experiment, ExperimentKind, Plan, RobotSpec};
-use crate::gmm_study::{self, GmmMaker};
+use crate::gmm_study;
 use crate::ik_study;
 use crate::manifest::{self, Manifest};
-use crate::offline::{self, SpecMaker};
+use crate::offline;
 use crate::online;
 use crate::progress::{ProgressMode, Task};
 use crate::report::{self, Summary};
@@ -60,16 +60,11 @@ pub fn robot(id: &str, spec: RobotSpec) -> Result<DhRobot, Error> {
 }
 
 /// Runs one experiment.
-pub fn run_experiment<S: SpecMaker, G: GmmMaker>(
+pub fn run_experiment(
     e: &Experiment,
     seed: u64,
-    grids: &S,
-    gmms: &G,
     progress: ProgressMode,
-) -> Result<ExperimentResult, Error>
-where
-    <S::Spec as kinedec_core::LearnerSpec>::Model: Clone,
-{
+) -> Result<ExperimentResult, Error> {
     e.validate()?;
     let id = e.id.as_str();
     let task_for = |total| {
@@ -80,34 +75,26 @@ where
     Ok(match &e.kind {
         ExperimentKind::GridStudy(s) => {
             let robot = robot(id, s.robot)?;
-            ExperimentResult::GridStudy(offline::run(id, s, &robot, grids, seed, task_for)?)
+            ExperimentResult::GridStudy(offline::run(id, s, &robot, seed, task_for)?)
         }
         ExperimentKind::Online(s) => {
             let robot = robot(id, s.robot)?;
-            ExperimentResult::Online(online::run(id, s, &robot, grids, seed, task_for)?)
+            ExperimentResult::Online(online::run(id, s, &robot, seed, task_for)?)
         }
         ExperimentKind::Gmm(s) => {
             let robot = robot(id, s.robot)?;
-            ExperimentResult::Gmm(gmm_study::run(id, s, &robot, gmms, seed, task_for)?)
+            ExperimentResult::Gmm(gmm_study::run(id, s, &robot, seed, task_for)?)
         }
         ExperimentKind::Ik(s) => {
             let robot = robot(id, s.robot)?;
-            ExperimentResult::Ik(ik_study::run(id, s, &robot, grids, seed, task_for)?)
+            ExperimentResult::Ik(ik_study::run(id, s, &robot, seed, task_for)?)
         }
     })
 }
 
 /// Runs every experiment of `plan` in order, writing `<id>.json` and `<id>.csv` as each
 /// finishes, then `manifest.json`, the figures, `REPORT.md` and `summary.json`.
-pub fn run_plan<S: SpecMaker, G: GmmMaker>(
-    plan: &Plan,
-    grids: &S,
-    gmms: &G,
-    options: &RunOptions,
-) -> Result<Outcome, Error>
-where
-    <S::Spec as kinedec_core::LearnerSpec>::Model: Clone,
-{
+pub fn run_plan(plan: &Plan, options: &RunOptions) -> Result<Outcome, Error> {
     plan.validate()?;
     std::fs::create_dir_all(&options.out).map_err(|source| Error::Io {
         path: options.out.clone(),
@@ -121,7 +108,7 @@ where
     let mut wall_time_s = BTreeMap::new();
     for e in &plan.experiments {
         let t = Instant::now();
-        let result = run_experiment(e, plan.seed, grids, gmms, options.progress)?;
+        let result = run_experiment(e, plan.seed, options.progress)?;
         let file = ResultFile {
             plan: plan.name.clone(),
             seed: plan.seed,

@@ -1,12 +1,11 @@
 //! Seeded uniform test sets with their true poses, computed once and shared by every model.
 
-use kinedec_core::{Decomposed, ErrorStats as CoreStats, PoseModel};
+use kinedec_core::{Decomposed, ErrorStats, PoseModel};
 use kinedec_dh::DhRobot;
 use kinedec_lie::Se3;
 
 use crate::Error;
 use crate::seeds::task_rng;
-use crate::stats::ErrorStats;
 
 /// Test configurations and the true end-effector poses of one robot at them.
 #[derive(Debug, Clone)]
@@ -55,7 +54,7 @@ impl TestSet {
         })
     }
 
-    /// Error statistics of a model on this set (the core's statistics, converted to mm and °).
+    /// Error statistics of a model on this set.
     pub fn evaluate<M: PoseModel>(
         &self,
         id: &str,
@@ -66,13 +65,11 @@ impl TestSet {
         let predicted = model
             .predict_batch(&self.configs)
             .map_err(|e| learning_error(id, e))?;
-        let s =
-            CoreStats::from_poses(&predicted, &self.truth).map_err(|e| learning_error(id, e))?;
-        Ok(ErrorStats::from_core(&s))
+        ErrorStats::from_poses(&predicted, &self.truth).map_err(|e| learning_error(id, e))
     }
 
     /// Mean position error (mm) of a model on this set.
     pub fn mean_mm<M: PoseModel>(&self, id: &str, model: &Decomposed<M>) -> Result<f64, Error> {
-        Ok(self.evaluate(id, model)?.mean_mm)
+        Ok(self.evaluate(id, model)?.position_mean_mm())
     }
 }

@@ -19,7 +19,7 @@ fn temp_dir(name: &str) -> PathBuf {
 
 /// The quick plan cut down to a few cheap models per experiment.
 fn tiny_plan() -> Plan {
-    let mut plan = Plan::quick(99);
+    let mut plan = Plan::quick(99).expect("the quick plan is valid");
     for e in &mut plan.experiments {
         shrink(e);
     }
@@ -186,11 +186,123 @@ fn results_are_byte_identical_for_one_and_two_threads_and_report_regenerates() {
         assert!(rows[0].get(key).is_some(), "row lacks {key}");
     }
     assert!(summary["hypothesis"]["holds"].is_boolean());
+    verdict_follows_the_numbers(&a);
     let manifest: serde_json::Value =
         serde_json::from_slice(&std::fs::read(a.join("manifest.json")).expect("manifest"))
             .expect("manifest is JSON");
     assert_eq!(manifest["seed"], 99);
     assert_eq!(manifest["threads"], 1);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A result file with other numbers gives another verdict sentence: the report computes it.
+fn verdict_follows_the_numbers(dir: &Path) {
+    let sentence = |report: &str| {
+        report
+            .lines()
+            .find(|l| l.starts_with("The mean IK error on the true robot"))
+            .map(str::to_owned)
+            .expect("the IK section states the ratio")
+    };
+    let before = sentence(&std::fs::read_to_string(dir.join("REPORT.md")).expect("report"));
+    let path = dir.join("T5.json");
+    let mut t5: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).expect("T5.json")).expect("JSON");
+    let point = &mut t5["result"]["ik"]["points"][0];
+    let model = point["model"]["position_mean_mm"]
+        .as_f64()
+        .expect("a number");
+    point["true_robot"]["position_mean_mm"] = serde_json::json!(3.0 * model);
+    std::fs::write(&path, serde_json::to_string_pretty(&t5).expect("JSON")).expect("written");
+    let rr = bin()
+        .args(["report", "--out"])
+        .arg(dir)
+        .output()
+        .expect("report runs");
+    assert_eq!(rr.status.code(), Some(0));
+    let after = sentence(&std::fs::read_to_string(dir.join("REPORT.md")).expect("report"));
+    assert_ne!(before, after);
+    assert!(
+        after.contains("3.0–3.0 times") && after.contains("above it"),
+        "{after}"
+    );
+}
+
+#[test]
+fn a_users_plan_file_runs_and_is_checked_by_the_same_loader() {
+    // A user's own study: one small grid study on a 4 DOF arm, written by hand.
+    let text = r#"{
+  "name": "mine",
+  "seed": 5,
+  "experiments": [
+    {
+      "id": "U1",
+      "title": "my 4 DOF arm, 2+2",
+      "kind": {
+        "grid_study": {
+          "robot": { "paper_arm": { "dof": 4 } },
+          "basis": "equidistant",
+          "test_points": 50,
+          "single": ["3^4", "4^4"],
+          "decomposed": [["3^2", "3^2"], ["4^2", "4^2"], ["5^2", "5^2"]],
+          "hypothesis": null
+        }
+      }
+    }
+  ]
+}"#;
+    let dir = temp_dir("user");
+    let plan_file = dir.join("my_plan.json");
+    std::fs::write(&plan_file, text).expect("written");
+    let plan = Plan::load(&plan_file).expect("the loader accepts it");
+    assert_eq!((plan.name.as_str(), plan.seed), ("mine", 5));
+    let checked = bin()
+        .args(["plan", "--plan"])
+        .arg(&plan_file)
+        .output()
+        .expect("runs");
+    assert_eq!(checked.status.code(), Some(0));
+    let printed: Plan = serde_json::from_slice(&checked.stdout).expect("a plan");
+    assert_eq!(printed, plan);
+    let out = run(&plan_file, &dir.join("out"), 1);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = std::fs::read_to_string(dir.join("out").join("REPORT.md")).expect("report");
+    assert!(report.contains("## U1 — my 4 DOF arm, 2+2"), "{report}");
+    assert!(report.contains("ln ns / ln(nd/2)"), "{report}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_plan_file_gives_one_line_with_the_file_and_the_field() {
+    let dir = temp_dir("badfield");
+    let mut plan = tiny_plan().only(&["E3".into()]).expect("E3 exists");
+    if let ExperimentKind::Online(s) = &mut plan.experiments[0].kind {
+        s.rates = vec![0.5];
+    }
+    let plan_file = dir.join("plan.json");
+    std::fs::write(&plan_file, serde_json::to_string(&plan).expect("json")).expect("written");
+    for text in [
+        serde_json::to_string(&plan).expect("json"),
+        serde_json::to_string(&plan)
+            .expect("json")
+            .replace("\"rates\":[0.5]", "\"rates\":[0.5,\"fast\"]"),
+    ] {
+        std::fs::write(&plan_file, text).expect("written");
+        let out = run(&plan_file, &dir.join("out"), 1);
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        let lines: Vec<&str> = err.lines().collect();
+        assert_eq!(lines.len(), 1, "{err}");
+        assert!(
+            lines[0].contains("plan.json: experiments[0].kind.online.rates"),
+            "{err}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
