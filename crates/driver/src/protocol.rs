@@ -278,15 +278,28 @@ pub fn error_line(id: u64, why: &str) -> String {
     format!("{{\"id\":{id},\"error\":{}}}", Value::from(why))
 }
 
+/// Whether `line` looks like a JSON object with a bare `NaN`, `Infinity` (or `nan`, `inf`) where
+/// a number belongs — what Python's `json.dumps`, C's `printf` and others write for
+/// non-finite values.
+pub(crate) fn has_non_finite_literal(line: &str) -> bool {
+    if !line.trim_start().starts_with('{') {
+        return false;
+    }
+    ["NaN", "Infinity", "nan", "inf"].iter().any(|token| {
+        line.match_indices(token).any(|(at, _)| {
+            let before = line[..at].trim_end().chars().next_back();
+            let after = line[at + token.len()..].trim_start().chars().next();
+            matches!(before, Some('[' | ',' | ':' | '-' | '+'))
+                && matches!(after, Some(',' | ']' | '}'))
+        })
+    })
+}
+
 /// Parses `line` as a JSON object and then as `T` (which denies unknown and duplicate fields).
 fn parse_object<'a, T: Deserialize<'a>>(line: &'a str) -> Result<T, ProtocolError> {
     let value: Value = serde_json::from_str(line).map_err(|e| {
         let reason = e.to_string();
-        let non_finite = reason.contains("number out of range")
-            || ["NaN", "Infinity", "inf", "nan"]
-                .iter()
-                .any(|t| line.contains(t) && !line.contains(&format!("\"{t}")));
-        if non_finite {
+        if reason.contains("number out of range") || has_non_finite_literal(line) {
             ProtocolError::NonFiniteNumber {
                 line: excerpt(line),
             }
@@ -617,6 +630,10 @@ mod tests {
         assert_eq!(e.to_string(), "answer has id 8, expected 7");
         let e = answer(&ok.replace("0.5", "NaN")).unwrap_err();
         assert!(matches!(e, ProtocolError::NonFiniteNumber { .. }), "{e:?}");
+        let e = answer(&ok.replace("0.5", "-Infinity")).unwrap_err();
+        assert!(matches!(e, ProtocolError::NonFiniteNumber { .. }), "{e:?}");
+        let e = answer("info: nan check, inf loop]").unwrap_err();
+        assert!(matches!(e, ProtocolError::NotJson { .. }), "{e:?}");
         let e = answer(&ok.replace("0.5", "1e999")).unwrap_err();
         assert!(matches!(e, ProtocolError::NonFiniteNumber { .. }), "{e:?}");
         let e = answer(&ok.replace("0.5", "null")).unwrap_err();

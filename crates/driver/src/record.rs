@@ -55,8 +55,7 @@ struct RawRecord {
 pub fn parse_record_line(line: &str) -> Result<Observation, ProtocolError> {
     let value: Value = serde_json::from_str(line).map_err(|e| {
         if e.to_string().contains("number out of range")
-            || line.contains("NaN")
-            || line.contains("Infinity")
+            || crate::protocol::has_non_finite_literal(line)
         {
             ProtocolError::NonFiniteNumber {
                 line: excerpt(line),

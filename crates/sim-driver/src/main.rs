@@ -5,19 +5,29 @@ use std::io::{BufReader, Write};
 use std::net::TcpListener;
 use std::process::ExitCode;
 
-use kinedec_dh::{DhRobot, ObservationNoise, SimulatedRobot, presets};
+use kinedec_chain::{SerialChain, Simulated};
+use kinedec_dh::{DhRobot, ObservationNoise, presets};
+use kinedec_robot::Robot;
 
 const USAGE: &str = "\
-usage: kinedec-sim-driver (--robot FILE | --preset NAME) [--noise POS_M,ROT_RAD] [--seed S]
-                          [--listen HOST:PORT [--once]]
+usage: kinedec-sim-driver (--robot FILE | --preset NAME | --urdf FILE [--base LINK] [--tip LINK])
+                          [--noise POS_M,ROT_RAD] [--seed S] [--listen HOST:PORT [--once]]
 
-Serves a simulated DH robot over the kinedec driver protocol (docs/DRIVER.md): on stdin/stdout,
+Serves a simulated robot (a DH robot file, a preset, or the serial chain of a URDF file from
+--base to --tip, default: the root link and the only leaf) over the kinedec driver protocol (docs/DRIVER.md): on stdin/stdout,
 or with --listen on a TCP port (one connection at a time, each starting a fresh robot with the
 same seed; --once exits after the first). With --listen the bound address is printed to stderr
 as `listening on tcp://HOST:PORT` (port 0 picks a free one).";
 
+/// The simulated robot's kinematics.
+#[derive(Clone)]
+enum Model {
+    Dh(DhRobot),
+    Chain(SerialChain),
+}
+
 struct Args {
-    robot: DhRobot,
+    robot: Model,
     noise: ObservationNoise,
     seed: u64,
     listen: Option<String>,
@@ -28,18 +38,22 @@ fn parse_args() -> Result<Args, String> {
     let mut args = std::env::args().skip(1);
     let (mut robot, mut noise, mut seed, mut listen, mut once) =
         (None, ObservationNoise::NONE, 0u64, None, false);
+    let (mut urdf, mut base, mut tip): (Option<String>, Option<String>, Option<String>) =
+        (None, None, None);
     while let Some(flag) = args.next() {
         let mut value = || args.next().ok_or(format!("{flag} needs a value"));
         match flag.as_str() {
             "--robot" => {
                 let path = value()?;
-                robot = Some(
+                robot = Some(Model::Dh(
                     DhRobot::from_json_file(&path).map_err(|e| format!("--robot {path}: {e}"))?,
-                );
+                ));
             }
             "--preset" => {
                 let name = value()?;
-                robot = Some(presets::by_name(&name).map_err(|e| format!("--preset: {e}"))?);
+                robot = Some(Model::Dh(
+                    presets::by_name(&name).map_err(|e| format!("--preset: {e}"))?,
+                ));
             }
             "--noise" => {
                 let v = value()?;
@@ -62,13 +76,26 @@ fn parse_args() -> Result<Args, String> {
                     .parse()
                     .map_err(|_| format!("--seed {v}: not an unsigned integer"))?;
             }
+            "--urdf" => urdf = Some(value()?),
+            "--base" => base = Some(value()?),
+            "--tip" => tip = Some(value()?),
             "--listen" => listen = Some(value()?),
             "--once" => once = true,
             "--help" | "-h" => return Err(String::new()),
             other => return Err(format!("unknown argument {other:?}")),
         }
     }
-    let robot = robot.ok_or("give --robot FILE or --preset NAME")?;
+    if let Some(path) = &urdf {
+        if robot.is_some() {
+            return Err("give one of --robot, --preset and --urdf".into());
+        }
+        let chain = SerialChain::from_urdf_file(path, base.as_deref(), tip.as_deref())
+            .map_err(|e| format!("--urdf {path}: {e}"))?;
+        robot = Some(Model::Chain(chain));
+    } else if base.is_some() || tip.is_some() {
+        return Err("--base and --tip need --urdf".into());
+    }
+    let robot = robot.ok_or("give --robot FILE, --preset NAME or --urdf FILE")?;
     Ok(Args {
         robot,
         noise,
@@ -78,19 +105,35 @@ fn parse_args() -> Result<Args, String> {
     })
 }
 
-fn simulated(args: &Args) -> Result<SimulatedRobot, String> {
-    SimulatedRobot::with_noise(args.robot.clone(), args.noise, args.seed)
-        .map_err(|e| format!("--noise: {e}"))
+/// A fresh simulated robot (noise generator seeded anew).
+fn simulated(args: &Args) -> Result<Box<dyn Robot>, String> {
+    let noise = |e: kinedec_chain::ChainError| format!("--noise: {e}");
+    Ok(match &args.robot {
+        Model::Dh(r) => {
+            Box::new(Simulated::with_noise(r.clone(), args.noise, args.seed).map_err(noise)?)
+        }
+        Model::Chain(c) => {
+            Box::new(Simulated::with_noise(c.clone(), args.noise, args.seed).map_err(noise)?)
+        }
+    })
+}
+
+fn name(args: &Args) -> &str {
+    match &args.robot {
+        Model::Dh(r) => r.name(),
+        Model::Chain(c) => c.name(),
+    }
 }
 
 fn run(args: &Args) -> Result<(), String> {
-    let name = Some(args.robot.name());
+    let name = Some(name(args));
     match &args.listen {
         None => {
             let mut robot = simulated(args)?;
             let stdin = std::io::stdin().lock();
             let stdout = std::io::stdout().lock();
-            kinedec_driver::serve(&mut robot, name, stdin, stdout).map_err(|e| e.to_string())?;
+            kinedec_driver::serve(robot.as_mut(), name, stdin, stdout)
+                .map_err(|e| e.to_string())?;
         }
         Some(address) => {
             let listener =
@@ -103,7 +146,7 @@ fn run(args: &Args) -> Result<(), String> {
                 let _ = stream.set_nodelay(true);
                 let reader = BufReader::new(stream.try_clone().map_err(|e| e.to_string())?);
                 let mut robot = simulated(args)?;
-                if let Err(e) = kinedec_driver::serve(&mut robot, name, reader, &stream) {
+                if let Err(e) = kinedec_driver::serve(robot.as_mut(), name, reader, &stream) {
                     eprintln!("kinedec-sim-driver: connection ended: {e}");
                 }
                 if args.once {

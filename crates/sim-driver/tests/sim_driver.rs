@@ -112,3 +112,22 @@ fn out_of_limit_moves_are_refused_by_the_driver() {
         lines[2]
     );
 }
+
+#[test]
+fn a_urdf_arm_over_stdio_is_bit_equal_to_in_process() {
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/ur5e.urdf");
+    let learn_trig = |robot: &mut dyn Robot| {
+        let options =
+            LearnOptions::new(Blocks::from_sizes(&[3, 3]).unwrap()).ranges(vec![(-1.0, 1.0); 6]);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
+        let model = learn(robot, &[PsomSpec::trigonometric(3)], &options, &mut rng).unwrap();
+        model.map_models(AnyModel::from).unwrap().to_json().unwrap()
+    };
+    let chain =
+        kinedec_chain::SerialChain::from_urdf_file(urdf, Some("base_link"), Some("tool0")).unwrap();
+    let expected = learn_trig(&mut kinedec_chain::Simulated::new(chain));
+    let mut robot =
+        DriverRobot::spawn(&format!("{BIN} --urdf {urdf} --tip tool0"), &options()).unwrap();
+    assert_eq!(robot.dof(), 6);
+    assert!(learn_trig(&mut robot) == expected, "URDF model differs");
+}
