@@ -125,10 +125,7 @@ impl PoseModel for Online {
                 jacobian[r * self.k + c] = (va[r] - vb[r]) / (2.0 * h);
             }
         }
-        Ok(RawJacobian {
-            value: self.raw(q),
-            jacobian,
-        })
+        RawJacobian::from_row_major(self.raw(q), &jacobian)
     }
     fn update(&mut self, q: &[f64], target: &Vec12, rate: f64) -> Result<()> {
         let out = self.raw(q);

@@ -2,16 +2,15 @@
 //! (eq. 12) and file format.
 
 use kinedec_lie::{
-    Matrix3, Matrix4, Se3, Vec12, compose_raw, raw_affine, raw_derivative, raw_rotation,
-    raw_translation, so3, to_vec12,
+    Matrix3, Matrix4, Se3, Vec12, compose_raw, raw_rotation, raw_translation, so3, to_vec12,
 };
 use nalgebra::Matrix6xX;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::blocks::{check_inside, check_ranges};
-use crate::model::{PoseModel, RawJacobian};
-use crate::project::{OutputProjection, to_pose};
+use crate::model::{Matrix12xX, PoseModel, RawJacobian};
+use crate::project::{OutputProjection, block_matrices, to_pose};
 use crate::{Blocks, CoreError, Result};
 
 /// The format tag written into every model file.
@@ -395,7 +394,8 @@ impl<M: PoseModel> Decomposed<M> {
             .collect()
     }
 
-    /// The 12 × n Jacobian of [`Decomposed::predict_raw`] by eq. 12:
+    /// The 12 × n Jacobian of [`Decomposed::predict_raw`] (rows in the [`Vec12`] layout,
+    /// column `i` for joint `i`) by eq. 12:
     /// `∂N/∂θ_i = N1·…·∂Nj/∂θ_i·…·Nd` for joint `i` in block `j`, differentiating through the
     /// projection of each block output.
     pub fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
@@ -408,38 +408,8 @@ impl<M: PoseModel> Decomposed<M> {
         let mut derivs: Vec<Vec<Matrix4<f64>>> = Vec::with_capacity(d);
         for (j, (m, r)) in self.models.iter().zip(self.blocks.ranges()).enumerate() {
             let rj = m.jacobian_raw(&q[r.clone()]).map_err(|e| e.in_block(j))?;
-            let k = r.len();
-            if rj.jacobian.len() != 12 * k {
-                return Err(CoreError::InvalidModel(format!(
-                    "block {j}: Jacobian has {} entries, expected {}",
-                    rj.jacobian.len(),
-                    12 * k
-                )));
-            }
-            let mut dj = Vec::with_capacity(k);
-            match proj {
-                OutputProjection::None => {
-                    values.push(raw_affine(&rj.value));
-                    for c in 0..k {
-                        dj.push(raw_derivative(&rj.column(c)));
-                    }
-                }
-                _ => {
-                    let p = proj.pose_projection();
-                    let pose = to_pose(&rj.value, p).map_err(|e| e.in_block(j))?;
-                    values.push(pose.to_homogeneous());
-                    let m3 = raw_rotation(&rj.value);
-                    for c in 0..k {
-                        let col = rj.column(c);
-                        let dr = p.derivative(&m3, &raw_rotation(&col));
-                        let mut dm = Matrix4::zeros();
-                        dm.fixed_view_mut::<3, 3>(0, 0).copy_from(&dr);
-                        dm.fixed_view_mut::<3, 1>(0, 3)
-                            .copy_from(&raw_translation(&col));
-                        dj.push(dm);
-                    }
-                }
-            }
+            let (value, dj) = block_matrices(proj, &rj, r.len()).map_err(|e| e.in_block(j))?;
+            values.push(value);
             derivs.push(dj);
         }
         // Prefix and suffix products.
@@ -451,14 +421,12 @@ impl<M: PoseModel> Decomposed<M> {
         for j in (0..d).rev() {
             suffix[j] = values[j] * suffix[j + 1];
         }
-        let mut jac = vec![0.0; 12 * n];
+        let mut jac = Matrix12xX::zeros(n);
         let mut col = 0;
         for j in 0..d {
             for dm in &derivs[j] {
-                let full = prefix[j] * dm * suffix[j + 1];
-                for (r, v) in to_vec12(&full).iter().enumerate() {
-                    jac[r * n + col] = *v;
-                }
+                let full = to_vec12(&(prefix[j] * dm * suffix[j + 1]));
+                jac.column_mut(col).copy_from_slice(&full);
                 col += 1;
             }
         }

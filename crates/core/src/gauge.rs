@@ -20,14 +20,12 @@
 //! model is unchanged to rounding whatever the learner predicts, even when its raw output is
 //! far from a rotation (Gram–Schmidt commutes with a rotation on the left, not on the right).
 
-use kinedec_lie::{
-    Matrix4, Se3, Vec12, raw_affine, raw_derivative, raw_rotation, raw_translation, to_vec12,
-};
+use kinedec_lie::{Matrix4, Se3, Vec12, raw_affine, to_vec12};
 use serde::{Deserialize, Serialize};
 
 use crate::decomposed::{DecomposedParts, DecompositionKind};
-use crate::model::{PoseModel, RawJacobian};
-use crate::project::{OutputProjection, to_pose};
+use crate::model::{Matrix12xX, PoseModel, RawJacobian};
+use crate::project::{OutputProjection, block_matrices, to_pose};
 use crate::{CoreError, Decomposed, Result};
 
 /// A sub-model with constant rigid motions on both sides of its (projected) output:
@@ -47,7 +45,7 @@ use crate::{CoreError, Decomposed, Result};
 ///     fn dof(&self) -> usize { 1 }
 ///     fn predict_raw(&self, _: &[f64]) -> Result<Vec12> { Ok(self.0.to_vec12()) }
 ///     fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
-///         Ok(RawJacobian { value: self.predict_raw(q)?, jacobian: vec![0.0; 12] })
+///         RawJacobian::from_row_major(self.predict_raw(q)?, &[0.0; 12])
 ///     }
 /// }
 /// let n = Se3::from_rotation_z(0.3);
@@ -122,36 +120,17 @@ impl<M: PoseModel> PoseModel for Gauged<M> {
     fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
         let raw = self.inner.jacobian_raw(q)?;
         let k = self.inner.dof();
-        if raw.jacobian.len() != 12 * k {
-            return Err(CoreError::InvalidModel(format!(
-                "Jacobian has {} entries, expected {}",
-                raw.jacobian.len(),
-                12 * k
-            )));
-        }
-        let m3 = raw_rotation(&raw.value);
-        let mut jacobian = vec![0.0; 12 * k];
-        for c in 0..k {
-            let col = raw.column(c);
-            let dm = match self.projection {
-                OutputProjection::None => raw_derivative(&col),
-                p => {
-                    let dr = p.pose_projection().derivative(&m3, &raw_rotation(&col));
-                    let mut dm = Matrix4::zeros();
-                    dm.fixed_view_mut::<3, 3>(0, 0).copy_from(&dr);
-                    dm.fixed_view_mut::<3, 1>(0, 3)
-                        .copy_from(&raw_translation(&col));
-                    dm
-                }
-            };
+        let (value, derivs) = block_matrices(self.projection, &raw, k)?;
+        let (left, right) = (self.left.to_homogeneous(), self.right.to_homogeneous());
+        let mut jacobian = Matrix12xX::zeros(k);
+        for (c, dm) in derivs.iter().enumerate() {
             // The constants are affine: their derivative is left · dM · right.
-            let d = to_vec12(&(self.left.to_homogeneous() * dm * self.right.to_homogeneous()));
-            for (r, v) in d.iter().enumerate() {
-                jacobian[r * k + c] = *v;
-            }
+            jacobian
+                .column_mut(c)
+                .copy_from_slice(&to_vec12(&(left * dm * right)));
         }
         Ok(RawJacobian {
-            value: self.wrap(&self.inner_matrix(&raw.value)?),
+            value: self.wrap(&value),
             jacobian,
         })
     }
@@ -206,7 +185,7 @@ impl<M: PoseModel> Decomposed<M> {
     ///         let mut jacobian = vec![0.0; 12];
     ///         (jacobian[0], jacobian[1], jacobian[3], jacobian[4]) = (-s, -c, c, -s);
     ///         (jacobian[9], jacobian[10]) = (-s, c);
-    ///         Ok(RawJacobian { value: self.predict_raw(q)?, jacobian })
+    ///         RawJacobian::from_row_major(self.predict_raw(q)?, &jacobian)
     ///     }
     /// }
     /// let model = Decomposed::from_parts(DecomposedParts {

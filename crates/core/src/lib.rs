@@ -36,7 +36,9 @@
 //!   entry.
 //! - [`Decomposed::jacobian_raw`] and the learner seam ([`PoseModel::jacobian_raw`]) return a
 //!   [`RawJacobian`]: the derivative of the raw 12-vector ([`kinedec_lie::Vec12`] layout) as a
-//!   12 × k row-major buffer, what learners compute natively; eq. 12 composes these.
+//!   12 × k nalgebra matrix ([`Matrix12xX`], row `r` for entry `r`, column `c` for input `c`);
+//!   learners that compute a row-major buffer wrap it with [`RawJacobian::from_row_major`].
+//!   Eq. 12 composes these.
 //!
 //! ```
 //! use kinedec_core::{Blocks, Decomposed, DecomposedParts, OutputProjection, DecompositionKind,
@@ -54,7 +56,7 @@
 //!         let (s, c) = q[0].sin_cos();
 //!         let mut jacobian = vec![0.0; 12];
 //!         jacobian[0] = -s; jacobian[1] = -c; jacobian[3] = c; jacobian[4] = -s;
-//!         Ok(RawJacobian { value: self.predict_raw(q)?, jacobian })
+//!         RawJacobian::from_row_major(self.predict_raw(q)?, &jacobian)
 //!     }
 //! }
 //! let model = Decomposed::from_parts(DecomposedParts {
@@ -95,7 +97,7 @@ pub use eval::{ErrorStats, evaluate, evaluate_robot, uniform_configs};
 pub use gauge::Gauged;
 pub use ik::{IkMode, IkOptions, IkSolution, solve_ik};
 pub use learn::{LearnOptions, Observer, PrefixMode, learn, learn_with, uniform_in};
-pub use model::{LearnerSpec, PoseModel, RawJacobian, check_input};
+pub use model::{LearnerSpec, Matrix12xX, PoseModel, RawJacobian, check_input};
 pub use online::{OnlineOptions, OnlineReport, OnlineStep, Rates, adapt, adapt_on};
 pub use project::OutputProjection;
 

@@ -2,30 +2,65 @@
 //! [`LearnerSpec`] (the hyper-parameters that are fitted into one).
 
 use kinedec_lie::Vec12;
+use nalgebra::{Dyn, OMatrix, U12};
 use rand::Rng;
 
 use crate::{CoreError, Result};
 
+/// A 12 × k matrix: the derivative of a raw 12-vector ([`Vec12`] layout, one row per entry)
+/// with respect to `k` inputs (one column per input).
+pub type Matrix12xX = OMatrix<f64, U12, Dyn>;
+
 /// A raw 12-vector and its derivatives with respect to the `k` inputs of a model.
+///
+/// ```
+/// use kinedec_core::RawJacobian;
+/// // Two inputs: ∂v/∂q0 = e0, ∂v/∂q1 = e9 (row-major 12 × 2 buffer).
+/// let mut rows = [0.0; 24];
+/// rows[0] = 1.0;
+/// rows[9 * 2 + 1] = 1.0;
+/// let j = RawJacobian::from_row_major([0.0; 12], &rows)?;
+/// assert_eq!((j.dof(), j.get(0, 0), j.get(9, 1), j.jacobian[(9, 1)]), (2, 1.0, 1.0, 1.0));
+/// assert_eq!(j.column(1)[9], 1.0);
+/// # Ok::<(), kinedec_core::CoreError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct RawJacobian {
     /// The raw output (rotation row-major, then translation; not projected).
     pub value: Vec12,
-    /// `∂value/∂q`, 12 × k, row-major: entry `(r, c)` is `jacobian[r * k + c]`.
-    pub jacobian: Vec<f64>,
+    /// `∂value/∂q`, 12 × k: row `r` is entry `r` of the 12-vector, column `c` is input `c`.
+    pub jacobian: Matrix12xX,
 }
 
 impl RawJacobian {
-    /// Entry `(row, col)` (`row` in `0..12`, `col` in `0..k`).
+    /// From a 12 × k **row-major** buffer (entry `(r, c)` at `r * k + c`), the form learners
+    /// compute natively; its length must be a multiple of 12.
+    pub fn from_row_major(value: Vec12, jacobian: &[f64]) -> Result<Self> {
+        if !jacobian.len().is_multiple_of(12) {
+            return Err(CoreError::InvalidModel(format!(
+                "a 12-row Jacobian buffer has {} entries, not a multiple of 12",
+                jacobian.len()
+            )));
+        }
+        Ok(Self {
+            value,
+            jacobian: Matrix12xX::from_row_slice(jacobian),
+        })
+    }
+
+    /// Number of inputs `k` (columns).
+    pub fn dof(&self) -> usize {
+        self.jacobian.ncols()
+    }
+
+    /// Entry `(row, col)` (`row` in `0..12`, `col` in `0..k`; panics outside).
     pub fn get(&self, row: usize, col: usize) -> f64 {
-        let k = self.jacobian.len() / 12;
-        self.jacobian[row * k + col]
+        self.jacobian[(row, col)]
     }
 
     /// The column `∂value/∂q_col` as a 12-vector.
     pub fn column(&self, col: usize) -> Vec12 {
-        let k = self.jacobian.len() / 12;
-        std::array::from_fn(|r| self.jacobian[r * k + col])
+        std::array::from_fn(|r| self.jacobian[(r, col)])
     }
 }
 

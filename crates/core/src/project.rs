@@ -4,10 +4,13 @@
 //! `kinedec-lie` ([`kinedec_lie::Projection`], [`kinedec_lie::raw_affine`], …); this module
 //! only chooses among them.
 
-use kinedec_lie::{Projection, Se3, Vec12};
+use kinedec_lie::{
+    Matrix4, Projection, Se3, Vec12, raw_affine, raw_derivative, raw_rotation, raw_translation,
+};
 use serde::{Deserialize, Serialize};
 
-use crate::Result;
+use crate::model::RawJacobian;
+use crate::{CoreError, Result};
 
 /// How each block's raw 12-vector is turned into a pose before the product `N1·…·Nd`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -37,4 +40,43 @@ impl OutputProjection {
 /// Projects a raw 12-vector to a pose with `p` (errors on non-finite entries).
 pub(crate) fn to_pose(v: &Vec12, p: Projection) -> Result<Se3> {
     Ok(Se3::from_vec12(v, p)?)
+}
+
+/// A block output as a 4×4 matrix under `projection` (projected pose, or the raw affine map for
+/// `None`) and its derivative matrices, one per input, with the projection's derivative chained
+/// in: the pieces of eq. 12. Checks that the Jacobian has `k` columns.
+pub(crate) fn block_matrices(
+    projection: OutputProjection,
+    rj: &RawJacobian,
+    k: usize,
+) -> Result<(Matrix4<f64>, Vec<Matrix4<f64>>)> {
+    if rj.dof() != k {
+        return Err(CoreError::InvalidModel(format!(
+            "Jacobian has {} columns, expected {k}",
+            rj.dof()
+        )));
+    }
+    match projection {
+        OutputProjection::None => Ok((
+            raw_affine(&rj.value),
+            (0..k).map(|c| raw_derivative(&rj.column(c))).collect(),
+        )),
+        _ => {
+            let p = projection.pose_projection();
+            let value = to_pose(&rj.value, p)?.to_homogeneous();
+            let m3 = raw_rotation(&rj.value);
+            let derivs = (0..k)
+                .map(|c| {
+                    let col = rj.column(c);
+                    let mut dm = Matrix4::zeros();
+                    dm.fixed_view_mut::<3, 3>(0, 0)
+                        .copy_from(&p.derivative(&m3, &raw_rotation(&col)));
+                    dm.fixed_view_mut::<3, 1>(0, 3)
+                        .copy_from(&raw_translation(&col));
+                    dm
+                })
+                .collect();
+            Ok((value, derivs))
+        }
+    }
 }

@@ -304,10 +304,7 @@ impl PoseModel for GmmModel {
             .conditional()?
             .predict_with_jacobian(q)
             .map_err(gmm_err)?;
-        Ok(RawJacobian {
-            value: to12(&v)?,
-            jacobian,
-        })
+        RawJacobian::from_row_major(to12(&v)?, &jacobian)
     }
 
     fn predict_raw_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vec12>> {

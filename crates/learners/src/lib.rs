@@ -17,8 +17,8 @@
 //!   and load `Decomposed<AnyModel>` without generics.
 //!
 //! Both adapters return their Jacobians in the core's learner-seam form
-//! ([`kinedec_core::RawJacobian`]: `∂(12-vector)/∂θ_B`, 12 × k row-major), built from the
-//! learners' own row-major derivative buffers; the geometric 6 × n Jacobian of a composed model
+//! ([`kinedec_core::RawJacobian`]: `∂(12-vector)/∂θ_B`, a 12 × k nalgebra matrix), built from
+//! the learners' own row-major derivative buffers; the geometric 6 × n Jacobian of a composed model
 //! (nalgebra, rows `[ω; v]`) is [`kinedec_core::Decomposed::jacobian`].
 //!
 //! ```

@@ -376,7 +376,7 @@ impl PoseModel for PsomModel {
         let mut jacobian = vec![0.0; 12 * self.dof()];
         with_workspace(|ws| self.psom.jacobian_with(ws, q, &mut value, &mut jacobian))
             .map_err(psom_err)?;
-        Ok(RawJacobian { value, jacobian })
+        RawJacobian::from_row_major(value, &jacobian)
     }
 
     fn predict_raw_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vec12>> {

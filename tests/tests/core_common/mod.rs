@@ -246,10 +246,7 @@ impl PoseModel for FnModel {
                 jacobian[r * self.k + c] = (va[r] - vb[r]) / (2.0 * h);
             }
         }
-        Ok(RawJacobian {
-            value: self.raw(q),
-            jacobian,
-        })
+        RawJacobian::from_row_major(self.raw(q), &jacobian)
     }
 }
 
