@@ -315,3 +315,45 @@ fn simulated_chain_enforces_limits_counts_movements_and_adds_seeded_noise() {
     };
     assert!(Simulated::with_noise(chain, bad, 1).is_err());
 }
+
+#[test]
+fn nearly_parallel_axes_keep_full_accuracy() {
+    // Axes 1e-9 rad apart: their common normal is kilometres away, so the kernel must not
+    // use the DH form for that step. Also exactly parallel, antiparallel and intersecting.
+    for tilt in [
+        1e-9,
+        1e-7,
+        0.0,
+        std::f64::consts::PI,
+        std::f64::consts::FRAC_PI_2,
+    ] {
+        let joints = vec![
+            ChainJoint::new("j1", JointType::Revolute, Se3::identity(), Vector3::z()),
+            ChainJoint::new(
+                "j2",
+                JointType::Prismatic,
+                xyz_rpy([0.3, 0.2, 0.1], [tilt, 0.0, 0.4]),
+                Vector3::z(),
+            ),
+            ChainJoint::new(
+                "j3",
+                JointType::Revolute,
+                xyz_rpy([0.0, 0.5, 0.0], [0.0, -tilt, 0.0]),
+                Vector3::z(),
+            ),
+        ];
+        let chain = SerialChain::new("parallel", joints, xyz_rpy([0.1, 0.0, 0.2], [0.0; 3]))
+            .expect("valid");
+        for q in [[0.3, 0.1, -0.7], [-2.0, 0.5, 1.0]] {
+            let mut want = Se3::identity();
+            for (j, &qi) in chain.joints().iter().zip(&q) {
+                want = want * j.origin * j.motion(qi);
+            }
+            want = want * chain.tip();
+            let got = chain.fk(&q).expect("fk");
+            let (dp, dr) = (position_error(&got, &want), rotation_error(&got, &want));
+            assert!(dp < 1e-14 && dr < 1e-14, "tilt {tilt}: {dp:e} m, {dr:e}");
+            assert_eq!(chain.fk_many(&q).expect("batch")[0], got);
+        }
+    }
+}
