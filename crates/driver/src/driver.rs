@@ -387,8 +387,13 @@ impl DriverRobot {
     }
 
     /// Moves the robot to `q` and returns the observed pose: the typed form of
-    /// [`Robot::move_and_observe`] (which also checks `q` against the limits first).
+    /// [`Robot::move_and_observe`]. A `q` of the wrong length, non-finite or outside the
+    /// hello's limits is not sent ([`DriverError::NotSent`]).
     pub fn request(&mut self, q: &[f64]) -> Result<Se3, DriverError> {
+        check_joints(q, &self.limits).map_err(|error| DriverError::NotSent {
+            joints: show_joints(q),
+            error,
+        })?;
         if let Some(first) = &self.broken {
             return Err(DriverError::Broken {
                 driver: self.driver.clone(),
@@ -536,7 +541,6 @@ impl Robot for DriverRobot {
     }
 
     fn move_and_observe(&mut self, q: &[f64]) -> Result<Se3, RobotError> {
-        check_joints(q, &self.limits)?;
         self.request(q).map_err(DriverError::into_robot_error)
     }
 

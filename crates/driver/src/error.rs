@@ -85,6 +85,15 @@ pub enum DriverError {
         /// The driver's reason.
         reason: String,
     },
+    /// A requested joint vector was not sent: wrong length, non-finite or outside the
+    /// driver's limits.
+    #[error("movement {joints} not sent: {error}")]
+    NotSent {
+        /// The requested joints, formatted.
+        joints: String,
+        /// What is wrong with them.
+        error: RobotError,
+    },
     /// No answer within the per-move timeout.
     #[error(
         "movement {movement}: no answer within {seconds} s (the per-move timeout; raise it with --move-timeout)"
@@ -206,6 +215,7 @@ impl DriverError {
             DriverError::Refused { .. } => RobotError::Refused {
                 reason: self.to_string(),
             },
+            DriverError::NotSent { error, .. } => error,
             other => RobotError::Link {
                 message: other.to_string(),
             },

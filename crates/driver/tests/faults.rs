@@ -176,6 +176,11 @@ fn the_robot_trait_checks_limits_before_sending_and_carries_the_message() {
         robot.move_and_observe(&[1.5, 0.0]),
         Err(RobotError::OutOfLimits { joint: 0, .. })
     ));
+    let e = robot.request(&[0.5]).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "movement [0.5] not sent: joint vector has 1 entries, the robot has 2 joints"
+    );
     let pose = robot.move_and_observe(&[0.5, 0.0]).unwrap();
     assert_eq!(pose.translation().x, 0.5);
     let e = robot.move_and_observe(&[0.5, 0.5]).unwrap_err();
