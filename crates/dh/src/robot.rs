@@ -57,25 +57,45 @@ pub struct DhRobot {
 }
 
 fn check_param(field: String, value: f64) -> Result<(), DhError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(DhError::invalid(
+    if !value.is_finite() {
+        return Err(DhError::invalid(
             field,
             format!("{value} is not a finite number"),
-        ))
+        ));
     }
+    if value.abs() > DhRobot::MAX_MAGNITUDE {
+        return Err(DhError::invalid(
+            field,
+            format!(
+                "{value:e} is too large: parameters and limits must lie within ±{:e} (metres \
+                 or radians), so that poses and their errors stay finite",
+                DhRobot::MAX_MAGNITUDE
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn check_rigid(field: &str, t: &Se3) -> Result<(), DhError> {
     Se3::from_homogeneous(&t.to_homogeneous())
         .map(|_| ())
-        .map_err(|e| DhError::invalid(field, e.to_string()))
+        .map_err(|e| DhError::invalid(field, e.to_string()))?;
+    let p = t.translation();
+    for (i, x) in [p.x, p.y, p.z].into_iter().enumerate() {
+        check_param(format!("{field}[{i}][3]"), x)?;
+    }
+    Ok(())
 }
 
 impl DhRobot {
-    /// A robot from its parts, validated: at least one joint, every parameter finite, limits
-    /// finite with `lower ≤ upper`, base and tool rigid motions. Errors name the field
+    /// The largest magnitude of a DH parameter, joint limit or base/tool translation
+    /// (metres or radians). Far beyond any robot, and small enough that sums and squares in
+    /// FK and in error statistics cannot overflow.
+    pub const MAX_MAGNITUDE: f64 = 1e9;
+
+    /// A robot from its parts, validated: at least one joint, every parameter finite and
+    /// within ±[`DhRobot::MAX_MAGNITUDE`], limits with `lower ≤ upper`, base and tool rigid
+    /// motions. Errors name the field
     /// (`joints[2].limits: lower 1.0 > upper 0.5`).
     pub fn new(
         name: impl Into<String>,

@@ -161,6 +161,15 @@ fn invalid_values_name_the_field() {
             r#"[{"type": "revolute", "limits": null}]"#,
             "joints[0].limits: invalid type: null, expected an array of length 2",
         ),
+        // Finite but too large to compute with: FK and error statistics would overflow.
+        (
+            r#"[{"type": "revolute", "a": 1e200}]"#,
+            "joints[0].a: 1e200 is too large: parameters and limits must lie within ±1e9 (metres or radians), so that poses and their errors stay finite",
+        ),
+        (
+            r#"[{"type": "prismatic", "limits": [0, 1e10]}]"#,
+            "joints[0].limits[1]: 1e10 is too large: parameters and limits must lie within ±1e9 (metres or radians), so that poses and their errors stay finite",
+        ),
         // A duplicate key is an error, not "the last one wins".
         (
             r#"[{"type": "revolute", "a": 0.1, "a": 0.2}]"#,
