@@ -8,7 +8,7 @@ use crate::Error;
 
 /// Node counts per joint, base to tip, e.g. `5^5*4^3` = five joints with 5 nodes then three
 /// with 4 (200 000 nodes). Serialised as that string; extra nodes go to the joints nearest the
-/// base, where they help most (SPEC §9).
+/// base, where they help most (docs/THEORY.md §9).
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
 pub struct Grid(Vec<usize>);

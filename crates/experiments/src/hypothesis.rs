@@ -1,4 +1,5 @@
-//! The hypothesis check of SPEC §7: samples at matched precision, and the ratio ln ns / ln(nd/2).
+//! The hypothesis check of docs/THEORY.md §7: samples at matched precision, and the ratio
+//! `ln ns / ln(nd/2)`.
 //!
 //! The paper's claim is that a 2-way decomposition reaches the precision of a single learner
 //! trained on `ns` samples with about `nd = 2·√ns` samples, i.e. `ln ns / ln(nd/2) ≈ 2`. We test
