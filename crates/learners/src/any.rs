@@ -1,7 +1,7 @@
 //! [`AnySpec`] / [`AnyModel`]: one serialisable type over all learners, so the command line can
 //! save and load `Decomposed<AnyModel>` without generics.
 
-use kinedec_core::{LearnerSpec, PoseModel, RawJacobian, Result};
+use kinedec_core::{Gauged, LearnerSpec, PoseModel, RawJacobian, Result};
 use kinedec_lie::Vec12;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -19,7 +19,12 @@ pub enum AnySpec {
     Gmm(GmmSpec),
 }
 
-/// Any fitted learner, tagged by `kind` in JSON (`"psom"` or `"gmm"`).
+/// Any fitted learner, tagged by `kind` in JSON (`"psom"`, `"gmm"` or `"gauged"`).
+///
+/// `"gauged"` is a sub-model re-expressed by constant poses ([`Gauged`]), what
+/// [`kinedec_core::Decomposed::with_reference`] and [`kinedec_core::Decomposed::gauge`] return;
+/// converting it back with `map_models(AnyModel::from)` keeps such a model saveable as one
+/// `Decomposed<AnyModel>` file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 #[non_exhaustive]
@@ -28,6 +33,8 @@ pub enum AnyModel {
     Psom(PsomModel),
     /// A GMM (boxed: its conditional is large).
     Gmm(Box<GmmModel>),
+    /// A sub-model with gauge constants on both sides (a change of reference).
+    Gauged(Box<Gauged<AnyModel>>),
 }
 
 impl AnyModel {
@@ -36,6 +43,7 @@ impl AnyModel {
         match self {
             AnyModel::Psom(_) => "psom",
             AnyModel::Gmm(_) => "gmm",
+            AnyModel::Gauged(_) => "gauged",
         }
     }
 }
@@ -49,6 +57,12 @@ impl From<PsomModel> for AnyModel {
 impl From<GmmModel> for AnyModel {
     fn from(m: GmmModel) -> Self {
         AnyModel::Gmm(Box::new(m))
+    }
+}
+
+impl From<Gauged<AnyModel>> for AnyModel {
+    fn from(m: Gauged<AnyModel>) -> Self {
+        AnyModel::Gauged(Box::new(m))
     }
 }
 
@@ -69,30 +83,35 @@ impl PoseModel for AnyModel {
         match self {
             AnyModel::Psom(m) => m.dof(),
             AnyModel::Gmm(m) => m.dof(),
+            AnyModel::Gauged(m) => m.dof(),
         }
     }
     fn predict_raw(&self, q: &[f64]) -> Result<Vec12> {
         match self {
             AnyModel::Psom(m) => m.predict_raw(q),
             AnyModel::Gmm(m) => m.predict_raw(q),
+            AnyModel::Gauged(m) => m.predict_raw(q),
         }
     }
     fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
         match self {
             AnyModel::Psom(m) => m.jacobian_raw(q),
             AnyModel::Gmm(m) => m.jacobian_raw(q),
+            AnyModel::Gauged(m) => m.jacobian_raw(q),
         }
     }
     fn predict_raw_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vec12>> {
         match self {
             AnyModel::Psom(m) => m.predict_raw_batch(qs),
             AnyModel::Gmm(m) => m.predict_raw_batch(qs),
+            AnyModel::Gauged(m) => m.predict_raw_batch(qs),
         }
     }
     fn update(&mut self, q: &[f64], target: &Vec12, rate: f64) -> Result<()> {
         match self {
             AnyModel::Psom(m) => m.update(q, target, rate),
             AnyModel::Gmm(m) => m.update(q, target, rate),
+            AnyModel::Gauged(m) => m.update(q, target, rate),
         }
     }
 }
