@@ -77,6 +77,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod atomic;
 mod blocks;
 mod decomposed;
 mod error;
@@ -88,6 +89,7 @@ mod model;
 mod online;
 mod project;
 
+pub use atomic::write_atomic;
 pub use blocks::{Blocks, check_inside, check_ranges, middle};
 pub use decomposed::{
     Decomposed, DecomposedParts, DecompositionKind, MODEL_FORMAT, MODEL_VERSION, PoseJacobian,
