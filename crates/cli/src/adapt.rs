@@ -2,13 +2,16 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 use kinedec_core::{OnlineOptions, adapt, seeded_rng};
 use kinedec_dh::SimulatedRobot;
 use serde_json::json;
 
-use crate::common::{check_model_robot, error_against, load_model, print_json, test_configs};
+use crate::common::{
+    check_finite, check_model_robot, error_against, load_model, print_json, save_model,
+    test_configs,
+};
 use crate::io::RobotArgs;
 
 /// One-line help of `kinedec adapt`.
@@ -78,6 +81,13 @@ pub fn run(args: AdaptArgs) -> Result<()> {
     }
     if let Some(blocks) = &args.only {
         let d = model.blocks().len();
+        if let Some(b) = blocks
+            .iter()
+            .enumerate()
+            .find_map(|(k, b)| blocks[..k].contains(b).then_some(b))
+        {
+            bail!("--only: block {b} is given twice");
+        }
         let zero_based = blocks
             .iter()
             .map(|&b| {
@@ -113,10 +123,7 @@ pub fn run(args: AdaptArgs) -> Result<()> {
         },
     )?;
     let after = error_against(&model, &robot, &tests)?;
-    model
-        .save(&args.out)
-        .with_context(|| format!("cannot write the model to {}", args.out.display()))?;
-    print_json(&json!({
+    let result = json!({
         "samples": report.samples,
         "total_samples": model.samples(),
         "rates": kinedec_core::Rates::new(
@@ -129,5 +136,9 @@ pub fn run(args: AdaptArgs) -> Result<()> {
         "after": after,
         "curve": curve,
         "out": args.out.display().to_string(),
-    }))
+    });
+    // A model that computes non-finite errors must not replace a good file.
+    check_finite(&result)?;
+    save_model(&model, &args.out)?;
+    print_json(&result)
 }

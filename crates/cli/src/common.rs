@@ -1,6 +1,6 @@
-//! Helpers shared by the model subcommands (`learn`, `eval`, `ik`, `adapt`): loading a model
-//! and checking it against a robot, seeded test sets, the error against the true robot, and
-//! printing the JSON result.
+//! Helpers shared by the model subcommands (`learn`, `eval`, `ik`, `adapt`): loading and
+//! (atomically) saving a model, checking it against a robot, seeded test sets, the error
+//! against the true robot, and the JSON result, which must be finite to be printed.
 
 use std::path::Path;
 
@@ -9,10 +9,19 @@ use kinedec_core::{Decomposed, ErrorStats, evaluate, seeded_rng, uniform_configs
 use kinedec_dh::DhRobot;
 use kinedec_learners::AnyModel;
 use kinedec_robot::RobotError;
+use serde_json::Value;
 
 /// Loads and validates a model file written by `kinedec learn` or `kinedec adapt`.
 pub fn load_model(path: &Path) -> Result<Decomposed<AnyModel>> {
     Ok(Decomposed::<AnyModel>::load(path)?)
+}
+
+/// Saves a model to `path` atomically ([`kinedec_core::write_atomic`]): a failed or
+/// interrupted save leaves the previous file byte-identical.
+pub fn save_model(model: &Decomposed<AnyModel>, path: &Path) -> Result<()> {
+    let text = model.to_json()?;
+    kinedec_core::write_atomic(path, text.as_bytes())
+        .with_context(|| format!("cannot write the model to {}", path.display()))
 }
 
 /// Checks that a model and a robot have the same number of joints.
@@ -54,9 +63,46 @@ pub fn error_against(
     evaluate(model, |q| Ok(robot.fk(q).map_err(RobotError::from)?), tests)
 }
 
-/// Prints a JSON value on stdout (pretty, one trailing newline).
-pub fn print_json(v: &serde_json::Value) -> Result<()> {
+/// The path of the first `null` in a result (`error.position_mean_mm`, `[0].joints[2]`).
+/// Results have no optional fields, so a `null` is a number that was not finite: serde_json
+/// writes NaN and infinity as `null`.
+fn first_null(v: &Value, path: &str) -> Option<String> {
+    match v {
+        Value::Null => Some(path.to_owned()),
+        Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| first_null(x, &format!("{path}[{i}]"))),
+        Value::Object(fields) => fields.iter().find_map(|(k, x)| {
+            let sub = if path.is_empty() {
+                k.clone()
+            } else {
+                format!("{path}.{k}")
+            };
+            first_null(x, &sub)
+        }),
+        _ => None,
+    }
+}
+
+/// Errors when a result holds a non-finite number, naming where: an overflow is bad input
+/// (a robot, model or target too large to compute with), not a result.
+pub fn check_finite(v: &Value) -> Result<()> {
+    match first_null(v, "") {
+        Some(path) => bail!(
+            "the result {path} is not a finite number (it overflowed: the robot, model or \
+             target holds values too large to compute with)"
+        ),
+        None => Ok(()),
+    }
+}
+
+/// Prints a finite JSON result on stdout (pretty, one trailing newline); see
+/// [`check_finite`]. A closed stdout surfaces as a broken-pipe error, which
+/// [`crate::io::finish`] ends quietly.
+pub fn print_json(v: &Value) -> Result<()> {
     use std::io::Write;
+    check_finite(v)?;
     let text = serde_json::to_string_pretty(v).context("cannot serialise the result")?;
     let mut out = std::io::stdout().lock();
     writeln!(out, "{text}")

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use kinedec_core::{IkOptions, seeded_rng, solve_ik};
+use kinedec_dh::DhRobot;
 use kinedec_lie::Se3;
 use serde_json::{Value, json};
 
@@ -75,7 +76,21 @@ fn read_targets(path: &Path) -> Result<Vec<Se3>> {
     matrices
         .iter()
         .enumerate()
-        .map(|(i, m)| Se3::from_rows(m).with_context(|| format!("{source}: pose {i}")))
+        .map(|(i, m)| {
+            let pose = Se3::from_rows(m).with_context(|| format!("{source}: pose {i}"))?;
+            let t = pose.translation();
+            if let Some(x) = [t.x, t.y, t.z]
+                .into_iter()
+                .find(|x| x.abs() > DhRobot::MAX_MAGNITUDE)
+            {
+                bail!(
+                    "{source}: pose {i}: translation {x:e} m is out of any robot's reach (at \
+                     most {:e} m)",
+                    DhRobot::MAX_MAGNITUDE
+                );
+            }
+            Ok(pose)
+        })
         .collect()
 }
 
@@ -95,7 +110,10 @@ pub fn run(args: IkArgs) -> Result<()> {
         options = options.position_only();
     }
     options.orientation_weight = args.orientation_weight;
-    options.starts = args.starts.max(1);
+    if args.starts == 0 {
+        bail!("--starts must be at least 1");
+    }
+    options.starts = args.starts;
     let mut rng = seeded_rng(args.seed);
     let mut out = Vec::with_capacity(targets.len());
     for (i, target) in targets.iter().enumerate() {

@@ -197,7 +197,18 @@ pub fn joint_vectors_from_json(
 }
 
 /// Writes poses to stdout as a JSON array of row-major 4×4 nested arrays, one pose per line.
+/// A pose that is not finite (the robot's numbers overflowed at that joint vector) is an
+/// error naming the vector, and nothing is written.
 pub fn write_poses(poses: &[Se3]) -> Result<()> {
+    if let Some(k) = poses
+        .iter()
+        .position(|p| p.to_rows().iter().flatten().any(|x| !x.is_finite()))
+    {
+        bail!(
+            "joints[{k}]: the pose is not finite (it overflowed: the joint values or the robot's \
+             parameters are too large to compute with)"
+        );
+    }
     let stdout = std::io::stdout();
     let mut w = BufWriter::new(stdout.lock());
     write_poses_to(&mut w, poses)

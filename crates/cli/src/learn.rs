@@ -1,9 +1,10 @@
 //! `kinedec learn`: learn a decomposed model of a (simulated) robot from end-effector poses and
 //! save it as one JSON file.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use kinedec_core::{
     Blocks, DecompositionKind, LearnOptions, OutputProjection, PrefixMode, learn, seeded_rng,
@@ -12,7 +13,7 @@ use kinedec_dh::{DhRobot, ObservationNoise, SimulatedRobot};
 use kinedec_learners::{AnySpec, AxisKind, GmmInputs, GmmSpec, PsomSamples, PsomSpec};
 use serde_json::json;
 
-use crate::common::print_json;
+use crate::common::{check_finite, print_json, save_model};
 use crate::io::RobotArgs;
 
 /// One-line help of `kinedec learn`.
@@ -342,7 +343,7 @@ fn noise_from(values: &[f64]) -> Result<ObservationNoise> {
         (orientation_sigma, "orientation sigma (rad)"),
     ] {
         if !(value.is_finite() && value >= 0.0) {
-            bail!("--noise: {what} = {value} must be finite and >= 0");
+            bail!("--noise: {what} = {value:?} must be finite and >= 0");
         }
     }
     Ok(ObservationNoise {
@@ -424,28 +425,35 @@ pub fn run(args: LearnArgs) -> Result<()> {
         None => SimulatedRobot::new(robot.clone()),
     };
     let mut rng = seeded_rng(args.seed);
-    eprintln!(
-        "kinedec: learning {} ({} joints) with {} in blocks {:?}",
-        robot.name(),
-        n,
-        args.learner,
-        blocks.sizes()
-    );
+    if std::io::stderr().is_terminal() {
+        // Only for people watching: a script sees one line, the result or the error.
+        eprintln!(
+            "kinedec: learning {} ({} joints) with {} in blocks {:?}",
+            robot.name(),
+            n,
+            args.learner,
+            blocks.sizes()
+        );
+    }
     let model = learn(&mut sim, &specs, &options, &mut rng)?;
-    model
-        .save(&args.out)
-        .with_context(|| format!("cannot write the model to {}", args.out.display()))?;
-    print_json(&json!({
+    let mut result = json!({
         "samples": model.samples(),
         "blocks": blocks.sizes(),
         "learner": args.learner.to_string(),
         "reference": model.reference(),
         "fit": if args.samples.is_some() { "least-squares" } else { "one-per-node" },
-        "samples_per_block": args.samples,
-        "noise": noise.map(|n| json!({
+        "out": args.out.display().to_string(),
+    });
+    if let Some(n) = args.samples {
+        result["samples_per_block"] = json!(n);
+    }
+    if let Some(n) = noise {
+        result["noise"] = json!({
             "position_sigma_m": n.position_sigma,
             "orientation_sigma_rad": n.orientation_sigma,
-        })),
-        "out": args.out.display().to_string(),
-    }))
+        });
+    }
+    check_finite(&result)?;
+    save_model(&model, &args.out)?;
+    print_json(&result)
 }
