@@ -45,10 +45,10 @@ pub fn verdict(chk: &HypothesisCheck) -> &'static str {
     if chk.holds { "holds" } else { "fails" }
 }
 
-/// The one-line outcome for the summary.
-pub fn summary_line(chk: &HypothesisCheck) -> String {
+/// The one-line outcome for the summary, for a `d`-way decomposition.
+pub fn summary_line(chk: &HypothesisCheck, d: usize) -> String {
     format!(
-        "hypothesis {}: mean ln ns / ln(nd/2) = {} over {} rows with ns ≥ {}",
+        "hypothesis {}: mean ln ns / ln(nd/{d}) = {} over {} rows with ns ≥ {}",
         verdict(chk),
         opt(chk.mean_ratio, 3),
         chk.rows_counted,

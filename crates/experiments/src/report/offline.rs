@@ -160,7 +160,10 @@ pub fn section(f: &ResultFile, r: &GridStudyResult, page: &mut Page<'_>) -> Resu
     let mut line = None;
     if let Some(chk) = &r.hypothesis {
         page.summary.hypothesis = Some(chk.clone());
-        line = Some(hypothesis::summary_line(chk));
+        line = Some(hypothesis::summary_line(
+            chk,
+            r.decomposed.first().map_or(2, |p| p.grids.len()),
+        ));
         let _ = writeln!(md, "### The hypothesis check on all our single grids\n");
         let _ = writeln!(md, "```text\n{}```\n", hypothesis::hypothesis_table(chk));
         if let Some(s) = hypothesis::below_threshold(&r.single, chk.min_ns) {
@@ -359,11 +362,12 @@ fn ratio_sentence(r: &GridStudyResult, d: usize) -> Option<String> {
     let large = &rows[rows.len() / 2..];
     let mean = large.iter().map(|r| r.1).sum::<f64>() / large.len() as f64;
     let rel = (mean - d as f64).abs() / d as f64;
+    let over = match large.len() {
+        1 => format!("For the largest single grid (ns = {})", large[0].0),
+        n => format!("Over the {n} largest single grids (ns ≥ {})", large[0].0),
+    };
     Some(format!(
-        "Over the {} largest single grids (ns ≥ {}) the mean ratio is {mean:.2}, {} of the {d} \
-         that `nd = {d}·ns^(1/{d})` predicts.",
-        large.len(),
-        large[0].0,
+        "{over} the mean ratio is {mean:.2}, {} of the {d} that `nd = {d}·ns^(1/{d})` predicts.",
         if rel <= 0.1 {
             format!("within {:.0} %", (100.0 * rel).ceil())
         } else {

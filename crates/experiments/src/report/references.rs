@@ -141,6 +141,7 @@ pub fn section(md: &mut String, refs: &[Reference], ours: &[Ours<'_>], d: usize)
                 continue;
             }
             let line = match pairs.as_slice() {
+                [] if rows == 1 => format!("against {source}: no matched `nd` of ours"),
                 [] => {
                     format!("against {source}: none of its {rows} rows has a matched `nd` of ours")
                 }
@@ -246,4 +247,105 @@ fn capitalise(s: &str) -> String {
     c.next().map_or(String::new(), |f| {
         f.to_uppercase().collect::<String>() + c.as_str()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stats(mean_mm: f64) -> ErrorStats {
+        ErrorStats::from_errors(&[mean_mm * 1e-3], &[0.0]).expect("one sample")
+    }
+
+    /// The paper's "at about 10⁶ samples, 110" against our single map with `nd` samples.
+    fn sentence(nd: f64) -> Vec<String> {
+        let r = Reference {
+            source: "paper".into(),
+            method: Method::Single,
+            label: None,
+            arrangement: None,
+            samples: 1e6,
+            nearest: true,
+            precision_mm: None,
+            matched_samples: Some(110.0),
+        };
+        let s = stats(60.0);
+        let ours = [
+            Ours {
+                method: Method::Single,
+                arrangement: None,
+                label: "4²·3¹⁰",
+                samples: 944_784,
+                stats: &s,
+                nd: Some(nd),
+            },
+            Ours {
+                method: Method::Single,
+                arrangement: None,
+                label: "3¹²",
+                samples: 531_441,
+                stats: &s,
+                nd: Some(1.0),
+            },
+        ];
+        let mut md = String::new();
+        let lines = section(&mut md, &[r], &ours, 3);
+        assert!(md.contains("| paper | ≈ 1000000 |"), "{md}");
+        lines
+    }
+
+    #[test]
+    fn the_verdict_follows_the_measured_samples() {
+        let three = sentence(324.0);
+        assert_eq!(three.len(), 1);
+        assert!(three[0].contains("(4²·3¹⁰, 944784 samples)"), "{three:?}");
+        assert!(
+            three[0].contains("needs 324 samples, 2.9 times as many as the reference's 110"),
+            "{three:?}"
+        );
+        let same = sentence(115.0);
+        assert!(same[0].contains("about as many as (1.05×)"), "{same:?}");
+        let fewer = sentence(40.0);
+        assert!(fewer[0].contains("0.36 times as many as"), "{fewer:?}");
+    }
+
+    #[test]
+    fn matching_is_by_method_label_and_samples() {
+        let s = stats(5.0);
+        let ours = [Ours {
+            method: Method::Decomposition,
+            arrangement: None,
+            label: "4⁴+4⁴",
+            samples: 513,
+            stats: &s,
+            nd: None,
+        }];
+        let mut r = Reference {
+            source: "independent".into(),
+            method: Method::Decomposition,
+            label: Some("4⁴+4⁴".into()),
+            arrangement: None,
+            samples: 512.0,
+            nearest: false,
+            precision_mm: Some(5.78),
+            matched_samples: None,
+        };
+        assert!(find(&r, &ours).is_some(), "one movement more still matches");
+        let mut md = String::new();
+        section(&mut md, std::slice::from_ref(&r), &ours, 2);
+        assert!(
+            md.contains(
+                "within 5 % of the reference for 0 of 1 models; the largest difference is -13.5 %"
+            ),
+            "{md}"
+        );
+        r.samples = 600.0;
+        assert!(find(&r, &ours).is_none());
+        r.samples = 512.0;
+        r.method = Method::Single;
+        assert!(find(&r, &ours).is_none());
+        r.method = Method::Decomposition;
+        r.label = Some("5⁴+5⁴".into());
+        assert!(find(&r, &ours).is_none());
+    }
 }
