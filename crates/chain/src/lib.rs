@@ -11,7 +11,8 @@
 //!   (unlimited, the angle wraps) and prismatic — about or along arbitrary unit axes, with
 //!   base, tip and tool transforms. Forward kinematics single and batched
 //!   ([`SerialChain::fk_batch`]: a structure-of-arrays kernel with the vectorisable
-//!   `kinedec_lie::trig::sin_cos`, every joint recompiled to move about its own z axis), the
+//!   `kinedec_lie::trig::sin_cos`, every fixed transform between two joint axes compiled
+//!   into its DH form, so a chain step costs what a DH step costs), the
 //!   analytic geometric Jacobian ([`SerialChain::jacobian`], rows `[ω; v]`, the convention
 //!   of `kinedec-dh`), uniform sampling inside the limits, and a JSON form
 //!   ([`ChainDescription`]).
