@@ -24,6 +24,16 @@ pub fn save_model(model: &Decomposed<AnyModel>, path: &Path) -> Result<()> {
         .with_context(|| format!("cannot write the model to {}", path.display()))
 }
 
+/// A number for a message as a person would write it: `0.001`, `-1e300`, `NaN`, never 300
+/// digits.
+pub fn show(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x:?}")
+    }
+}
+
 /// Checks that a model and a robot have the same number of joints.
 pub fn check_model_robot(model: &Decomposed<AnyModel>, robot: &DhRobot) -> Result<()> {
     if model.dof() != robot.dof() {

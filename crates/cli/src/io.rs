@@ -284,7 +284,7 @@ pub fn clap_exit(e: clap::Error, help_hint: &str) -> ExitCode {
             let parts: Vec<&str> = rendered
                 .lines()
                 .map(str::trim)
-                .take_while(|l| !l.starts_with("Usage:"))
+                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
                 .filter(|l| !l.is_empty())
                 .collect();
             let message = parts.join(" ");

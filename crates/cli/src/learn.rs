@@ -13,7 +13,7 @@ use kinedec_dh::{DhRobot, ObservationNoise, SimulatedRobot};
 use kinedec_learners::{AnySpec, AxisKind, GmmInputs, GmmSpec, PsomSamples, PsomSpec};
 use serde_json::json;
 
-use crate::common::{check_finite, print_json, save_model};
+use crate::common::{check_finite, print_json, save_model, show};
 use crate::io::RobotArgs;
 
 /// One-line help of `kinedec learn`.
@@ -82,7 +82,8 @@ pub struct LearnArgs {
         long,
         value_name = "Q1,Q2,...",
         value_delimiter = ',',
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        value_parser = parse_joint_value
     )]
     reference: Option<Vec<f64>>,
 
@@ -91,7 +92,8 @@ pub struct LearnArgs {
         long,
         value_name = "Q1,Q2,...",
         value_delimiter = ',',
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        value_parser = parse_joint_value
     )]
     prefix: Option<Vec<f64>>,
 
@@ -229,11 +231,30 @@ fn parse_range(text: &str) -> Result<(f64, f64), String> {
         .split_once(':')
         .ok_or_else(|| format!("{text:?} is not LO:HI"))?;
     let number = |s: &str| {
-        s.trim()
+        let x = s
+            .trim()
             .parse::<f64>()
-            .map_err(|_| format!("{s:?} in {text:?} is not a number"))
+            .map_err(|_| format!("{s:?} in {text:?} is not a number"))?;
+        parse_joint_value(s).map_err(|e| format!("{text:?}: {e}"))?;
+        Ok::<f64, String>(x)
     };
     Ok((number(lo)?, number(hi)?))
+}
+
+/// Parses one joint value (radians or metres): finite and within ±[`DhRobot::MAX_MAGNITUDE`],
+/// like every number of a robot.
+fn parse_joint_value(text: &str) -> Result<f64, String> {
+    let x: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("{:?} is not a number", text.trim()))?;
+    if !(x.abs() <= DhRobot::MAX_MAGNITUDE) {
+        return Err(format!(
+            "{x:e} is not a joint value (finite, within ±{:e} rad or m)",
+            DhRobot::MAX_MAGNITUDE
+        ));
+    }
+    Ok(x)
 }
 
 /// Parses `--samples N` (a positive integer).
@@ -338,12 +359,30 @@ fn noise_from(values: &[f64]) -> Result<ObservationNoise> {
             values.len()
         );
     };
-    for (value, what) in [
-        (position_sigma, "position sigma (m)"),
-        (orientation_sigma, "orientation sigma (rad)"),
+    // Beyond these a pose is meaningless: positions farther than any robot reaches, rotation
+    // vectors that wrap around more than half a turn.
+    for (value, what, max, max_text) in [
+        (
+            position_sigma,
+            "position sigma (m)",
+            DhRobot::MAX_MAGNITUDE,
+            "1e9 m",
+        ),
+        (
+            orientation_sigma,
+            "orientation sigma (rad)",
+            std::f64::consts::PI,
+            "π rad",
+        ),
     ] {
         if !(value.is_finite() && value >= 0.0) {
-            bail!("--noise: {what} = {value:?} must be finite and >= 0");
+            bail!("--noise: {what} = {} must be finite and >= 0", show(value));
+        }
+        if value > max {
+            bail!(
+                "--noise: {what} = {} is larger than {max_text}",
+                show(value)
+            );
         }
     }
     Ok(ObservationNoise {

@@ -332,6 +332,31 @@ fn smaller_inconsistencies_are_errors_in_the_users_terms() {
         // Not 300 digits.
         "--noise: position sigma (m) = -1e300 must be finite and >= 0",
     );
+    // Values no robot could mean are refused by the option that carries them, in one line
+    // (clap's "For more information" tail is not repeated after our pointer to the help).
+    for (extra, needle) in [
+        (
+            ["--noise", "0,1e300"],
+            "orientation sigma (rad) = 1e300 is larger than π rad",
+        ),
+        (
+            ["--noise", "1e10,0"],
+            "position sigma (m) = 1e10 is larger than 1e9 m",
+        ),
+        (
+            ["--reference", "1e300,0,0,0,0"],
+            "invalid value '1e300' for '--reference <Q1,Q2,...>': 1e300 is not a joint value \
+             (finite, within ±1e9 rad or m) (see `kinedec learn --help`)",
+        ),
+        (
+            ["--ranges", "0:1e300"],
+            "\"0:1e300\": 1e300 is not a joint value",
+        ),
+    ] {
+        let mut args = vec!["learn", "--robot", "arm.json", "--out", "x.json"];
+        args.extend_from_slice(&extra);
+        run_bad(&args, d, needle);
+    }
     // A failing learn prints exactly one line on stderr (no progress line before it) when
     // stderr is not a terminal.
     let out = Command::new(KINEDEC)
