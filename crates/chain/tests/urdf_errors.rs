@@ -89,13 +89,7 @@ fn malformed_xml_names_its_line() {
         &["line"],
     );
     assert!(
-        matches!(
-            err,
-            ChainError::Xml {
-                line: 16..=19,
-                ..
-            }
-        ),
+        matches!(err, ChainError::Xml { line: 16..=19, .. }),
         "{err}"
     );
     let err = check(&GOOD.replace("</robot>", ""), &["never closed", "<robot>"]);
