@@ -14,8 +14,8 @@ pub enum Error {
         /// What is wrong with it.
         reason: String,
     },
-    /// An experiment configuration is inconsistent.
-    #[error("experiment {id}: {field}: {reason}")]
+    /// An experiment configuration is inconsistent (the reason names the experiment).
+    #[error("{field}: {reason}")]
     BadConfig {
         /// Experiment id, e.g. `E1`.
         id: String,
@@ -57,6 +57,15 @@ pub enum Error {
         path: PathBuf,
         /// The underlying error.
         source: serde_json::Error,
+    },
+    /// A result file does not hold what its configuration says (e.g. an online result under
+    /// a grid-study configuration).
+    #[error("experiment {id}: {reason}")]
+    BadResult {
+        /// Experiment id.
+        id: String,
+        /// What does not fit.
+        reason: String,
     },
     /// A figure could not be drawn.
     #[error("figure {path}: {reason}")]

@@ -248,3 +248,16 @@ fn experiment_ids_name_result_files() {
         assert!(!is_experiment_id(bad), "{bad}");
     }
 }
+
+#[test]
+fn an_experiment_built_in_code_names_itself_and_the_field_once() {
+    let mut e = quick().experiments.remove(2);
+    if let ExperimentKind::Online(s) = &mut e.kind {
+        s.rates = vec![0.5];
+    }
+    let msg = e.validate().expect_err("1 rate for 2 blocks").to_string();
+    assert_eq!(
+        msg,
+        "kind.online.rates: experiment E3: 1 rates for 2 blocks"
+    );
+}

@@ -117,9 +117,12 @@ fn named_series(study: &GridStudy, r: &GridStudyResult) -> Vec<(String, Vec<Grid
 /// Writes the section of a grid study.
 pub fn section(f: &ResultFile, r: &GridStudyResult, page: &mut Page<'_>) -> Result<(), Error> {
     let ExperimentKind::GridStudy(study) = &f.experiment.kind else {
-        return Err(Error::Learning {
+        return Err(Error::BadResult {
             id: f.experiment.id.clone(),
-            reason: "a grid-study result with another kind of configuration".into(),
+            reason: format!(
+                "a grid-study result under a {} configuration",
+                f.experiment.kind.name()
+            ),
         });
     };
     let id = f.experiment.id.as_str();
