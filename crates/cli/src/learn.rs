@@ -248,7 +248,7 @@ fn parse_joint_value(text: &str) -> Result<f64, String> {
         .trim()
         .parse()
         .map_err(|_| format!("{:?} is not a number", text.trim()))?;
-    if !(x.abs() <= DhRobot::MAX_MAGNITUDE) {
+    if !x.is_finite() || x.abs() > DhRobot::MAX_MAGNITUDE {
         return Err(format!(
             "{x:e} is not a joint value (finite, within ±{:e} rad or m)",
             DhRobot::MAX_MAGNITUDE
