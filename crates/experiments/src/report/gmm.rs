@@ -141,7 +141,11 @@ pub fn section(f: &ResultFile, r: &GmmResult, page: &mut Page<'_>) -> Result<(),
             nd: None,
         })
         .collect();
-    let mut extra = references::section(md, &f.experiment.references, &ours, 2);
+    let d = match &f.experiment.kind {
+        ExperimentKind::Gmm(s) => s.blocks.len(),
+        _ => 2,
+    };
+    let mut extra = references::section(md, &f.experiment.references, &ours, d);
     let by = |m: Method| best(r.points.iter().filter(|p| p.method == m));
     if let (Some(s), Some(d)) = (by(Method::Single), by(Method::Decomposition)) {
         let mut line = format!(
