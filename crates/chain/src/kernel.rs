@@ -298,3 +298,56 @@ impl Kernel {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::SerialChain;
+
+    fn general_steps(file: &str, base: &str, tip: &str) -> usize {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../..")
+            .join(file);
+        let chain = SerialChain::from_urdf_file(path, Some(base), Some(tip)).expect("loads");
+        let d = chain.description();
+        let kernel = Kernel::new(&d.base, &d.joints, &d.tip, &d.tool);
+        kernel.steps.iter().filter(|s| s.general.is_some()).count()
+    }
+
+    #[test]
+    fn published_arms_compile_into_dh_steps_only() {
+        assert_eq!(
+            general_steps("robots/panda.urdf", "panda_link0", "panda_link8"),
+            0
+        );
+        assert_eq!(
+            general_steps("robots/iiwa14.urdf", "iiwa_link_0", "iiwa_link_ee"),
+            0
+        );
+        assert_eq!(general_steps("robots/ur5e.urdf", "base_link", "tool0"), 0);
+        assert_eq!(
+            general_steps("robots/gen3.urdf", "base_link", "end_effector_link"),
+            0
+        );
+        assert_eq!(general_steps("robots/stanford.urdf", "base", "flange"), 0);
+    }
+
+    #[test]
+    fn dh_form_reproduces_transforms_and_refuses_nearly_parallel_axes() {
+        let p = crate::xyz_rpy([0.3, -0.2, 0.5], [0.7, -0.4, 1.1]);
+        let [beta, b, a, alpha, d, gamma] = dh_form(&p).expect("skew axes");
+        let back = Se3::from_rotation_z(beta)
+            * Se3::from_translation(Vector3::new(a, 0.0, b))
+            * Se3::from_rotation_x(alpha)
+            * Se3::from_translation(Vector3::new(0.0, 0.0, d))
+            * Se3::from_rotation_z(gamma);
+        assert!((back.to_homogeneous() - p.to_homogeneous()).amax() < 1e-15);
+        // Axes 1e-9 rad apart and 0.3 m from each other: the feet are ~3e8 m away.
+        let nearly = crate::xyz_rpy([0.3, 0.0, 0.0], [1e-9, 0.0, 0.0]);
+        assert!(dh_form(&nearly).is_none());
+        // Exactly parallel axes have a DH form with b = 0.
+        let parallel = crate::xyz_rpy([0.3, 0.4, 0.1], [0.0, 0.0, 0.5]);
+        let form = dh_form(&parallel).expect("parallel");
+        assert_eq!((form[1], form[3]), (0.0, 0.0));
+    }
+}
