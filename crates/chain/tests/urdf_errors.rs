@@ -338,3 +338,43 @@ fn non_kinematic_elements_cannot_break_the_chain() {
         SerialChain::from_urdf_file("/nonexistent/arm.urdf", None, None).expect_err("no file");
     assert!(matches!(err, ChainError::Io { .. }));
 }
+
+mod never_panics {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Characters that matter to XML and to the loader's number parsing.
+    const ALPHABET: &[char] = &[
+        '<', '>', '/', '"', '=', ' ', 'a', '0', '.', '-', 'e', '\n', '&', '!', '?',
+    ];
+
+    proptest! {
+        #![proptest_config(ProptestConfig {
+            cases: 512,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x7572_6466),
+            ..ProptestConfig::default()
+        })]
+
+        /// Any edit of a valid file loads or gives an error; loading never panics.
+        #[test]
+        fn edited_files_load_or_fail_cleanly(
+            edits in prop::collection::vec((0usize..GOOD.len(), 0usize..3, 0usize..ALPHABET.len()), 1..6)
+        ) {
+            let mut text: Vec<char> = GOOD.chars().collect();
+            for (pos, kind, c) in edits {
+                let pos = pos.min(text.len().saturating_sub(1));
+                match kind {
+                    0 => text.insert(pos, ALPHABET[c]),
+                    1 => { text.remove(pos); }
+                    _ => text[pos] = ALPHABET[c],
+                }
+            }
+            let text: String = text.into_iter().collect();
+            for (base, tip) in [(None, None), (Some("base"), Some("tool0"))] {
+                if let Err(e) = SerialChain::from_urdf_str(&text, base, tip) {
+                    prop_assert!(!e.to_string().is_empty());
+                }
+            }
+        }
+    }
+}
