@@ -155,17 +155,20 @@ pub fn section(md: &mut String, refs: &[Reference], ours: &[Ours<'_>], d: usize)
                     times_as_many(*ours_nd, *theirs)
                 ),
                 many => {
-                    let q: Vec<f64> = many.iter().map(|(_, _, a, b)| a / b).collect();
-                    let mean = q.iter().sum::<f64>() / q.len() as f64;
-                    let lo = q.iter().copied().fold(f64::INFINITY, f64::min);
-                    let hi = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    let mut q: Vec<f64> = many.iter().map(|(_, _, a, b)| a / b).collect();
+                    q.sort_by(f64::total_cmp);
+                    let n = q.len();
+                    let median = if n % 2 == 1 {
+                        q[n / 2]
+                    } else {
+                        0.5 * (q[n / 2 - 1] + q[n / 2])
+                    };
                     format!(
-                        "against {source}: our `nd` is on average {} times the reference's over \
-                         {} rows ({}–{})",
-                        significant(mean),
-                        q.len(),
-                        significant(lo),
-                        significant(hi)
+                        "against {source}: our `nd` is {} times the reference's in the median \
+                         over {n} rows (from {} to {})",
+                        significant(median),
+                        significant(q[0]),
+                        significant(q[n - 1])
                     )
                 }
             };
