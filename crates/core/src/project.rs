@@ -1,8 +1,9 @@
-//! [`OutputProjection`]: how raw block outputs become poses before they are multiplied.
+//! [`OutputProjection`]: how raw block outputs become poses before they are multiplied, and
+//! a block's value and derivative matrices under it (the pieces of eq. 12).
 //!
 //! The projections themselves, their derivatives and the 12-vector layout belong to
 //! `kinedec-lie` ([`kinedec_lie::Projection`], [`kinedec_lie::raw_affine`], …); this module
-//! only chooses among them.
+//! only chooses among them and assembles them.
 
 use kinedec_lie::{
     Matrix4, Projection, Se3, Vec12, raw_affine, raw_derivative, raw_rotation, raw_translation,
