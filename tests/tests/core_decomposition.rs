@@ -1,4 +1,4 @@
-//! Decomposition identities with exact sub-models on random robots (SPEC §2, §9): the learned
+//! Decomposition identities with exact sub-models on random robots (docs/THEORY.md §2, §9): the learned
 //! targets equal the true sub-chains computed from link frames, `N1·…·Nd = K` to 1e-9, for
 //! both decompositions and the per-sample-prefix variant; the composed Jacobian against finite
 //! differences; the core only ever moves the robot within limits and observes the end effector.

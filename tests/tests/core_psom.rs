@@ -1,5 +1,5 @@
 //! The core with real learners (PSOM via kinedec-learners) on DH robots: the product-grid
-//! identity (SPEC §9), the exact trigonometric learner, the paper arm's numbers, composed
+//! identity (docs/THEORY.md §9), the exact trigonometric learner, the paper arm's numbers, composed
 //! Jacobian against finite differences, IK on a learned 8-DOF model, and saving/loading.
 
 mod core_common;
@@ -47,7 +47,7 @@ fn paper_arm_error_mm(blocks: &[usize], q: usize) -> (f64, usize) {
 
 #[test]
 fn paper_arm_errors_agree_with_the_independent_implementation() {
-    // SPEC §9 (numpy, 1000 random test configurations): 4⁴+4⁴ → 5.78 mm, 5⁴+5⁴ → 0.330 mm,
+    // docs/THEORY.md §9 (numpy, 1000 random test configurations): 4⁴+4⁴ → 5.78 mm, 5⁴+5⁴ → 0.330 mm,
     // single 4⁸ → 5.49 mm.
     for (blocks, q, expected, samples) in [
         (&[4usize, 4][..], 4, 5.78, 2 * 256 + 1),

@@ -1,4 +1,4 @@
-//! SPEC §8, noisy observations: on the paper's 8-DOF arm observed with Gaussian noise (σ = 1 mm
+//! docs/THEORY.md §8, noisy observations: on the paper's 8-DOF arm observed with Gaussian noise (σ = 1 mm
 //! per position coordinate, 0.001 rad per rotation-vector component), PSOM decompositions fitted
 //! by least squares from more movements than nodes are more precise — measured against the
 //! *true* robot on 300 seeded configurations — than the paper's one-sample-per-node

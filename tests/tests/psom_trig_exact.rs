@@ -1,4 +1,4 @@
-//! SPEC §8: with the trigonometric basis, 3 nodes per revolute joint represent FK exactly.
+//! docs/THEORY.md §8: with the trigonometric basis, 3 nodes per revolute joint represent FK exactly.
 
 use kinedec_psom::{Axis, Grid, Psom};
 use rand::{RngExt, SeedableRng};

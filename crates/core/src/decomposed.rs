@@ -23,7 +23,7 @@ pub const MODEL_VERSION: u32 = 1;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum DecompositionKind {
-    /// `K = K1(ζ; µ̃)·K2(µ; µ̃)` (SPEC §2, Algorithms 1 and 2): the first block is learned with
+    /// `K = K1(ζ; µ̃)·K2(µ; µ̃)` (docs/THEORY.md §2, Algorithms 1 and 2): the first block is learned with
     /// the later joints at the reference.
     #[default]
     Forward,
@@ -55,7 +55,7 @@ pub struct DecomposedParts<M> {
 }
 
 /// A learned forward kinematics made of one sub-model per block:
-/// `N(θ) = N1(θ_B1)·N2(θ_B2)·…·Nd(θ_Bd)` (SPEC §2–§3).
+/// `N(θ) = N1(θ_B1)·N2(θ_B2)·…·Nd(θ_Bd)` (docs/THEORY.md §2–§3).
 ///
 /// Each block's raw 12-vector is projected onto SE(3) ([`OutputProjection`], Gram–Schmidt by
 /// default) before the product. Saved as one JSON file holding the format tag and version, the

@@ -1,4 +1,4 @@
-//! Inverse kinematics on a composed model (SPEC §3): damped least squares / Levenberg–Marquardt
+//! Inverse kinematics on a composed model (docs/THEORY.md §3): damped least squares / Levenberg–Marquardt
 //! within the joint ranges, multi-start from a seeded RNG.
 
 use kinedec_lie::Se3;
@@ -196,7 +196,7 @@ fn solve_from<M: PoseModel>(
     Ok((q, res, iterations))
 }
 
-/// Solves `N(θ) = target` on the composed model (SPEC §3, eq. 10) by Levenberg–Marquardt with
+/// Solves `N(θ) = target` on the composed model (docs/THEORY.md §3, eq. 10) by Levenberg–Marquardt with
 /// joints clamped to the model's ranges, from up to `options.starts` starting points (the first
 /// at `options.initial` or the middle of the ranges, the others random from `rng`), stopping at
 /// the first converged start. Returns the best solution found with its *model* residuals.

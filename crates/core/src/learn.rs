@@ -1,4 +1,4 @@
-//! Offline learning: Algorithms 1 and 2 generalised to `d` blocks (SPEC §2, §4), the
+//! Offline learning: Algorithms 1 and 2 generalised to `d` blocks (docs/THEORY.md §2, §4), the
 //! per-sample-prefix variant for constrained workspaces, and the alternative decomposition.
 
 use std::collections::HashMap;
@@ -203,7 +203,7 @@ fn compose_models<M: PoseModel>(
     Ok(acc)
 }
 
-/// Learns a decomposed model of `robot` (Algorithms 1 and 2 for `d` blocks, SPEC §2).
+/// Learns a decomposed model of `robot` (Algorithms 1 and 2 for `d` blocks, docs/THEORY.md §2).
 ///
 /// `specs` holds one learner per block, or a single one used for every block. Per block the
 /// learner chooses its training inputs; the robot is moved to
@@ -212,7 +212,7 @@ fn compose_models<M: PoseModel>(
 ///   target `K(θ̂_<j, θ̃_≥j)⁻¹·K(θ̂_<j, θ_Bj, θ̃_>j)` (Algorithm 2), or with
 ///   [`PrefixMode::PerSample`] a random prefix per sample and the learned earlier blocks.
 ///
-/// With [`DecompositionKind::Alternative`] the roles are mirrored (`K = L2(ζ)·L1(µ)`, SPEC §2):
+/// With [`DecompositionKind::Alternative`] the roles are mirrored (`K = L2(ζ)·L1(µ)`, docs/THEORY.md §2):
 /// the last block is learned at `(θ̃_<d, θ_Bd)`; block `j < d` at `(θ̃_<j, θ_Bj, θ̂_>j)` times the
 /// inverse of the reference movement `(θ̃_≤j, θ̂_>j)`.
 ///

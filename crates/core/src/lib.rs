@@ -5,7 +5,7 @@
 //! into `d` blocks of adjacent joints and learning one sub-model per block needs about
 //! `d·q^(n/d)`: the trick of the paper is that the sub-models can be learned *without markers
 //! on intermediate links*, by freezing the other joints at a reference and pre-multiplying by
-//! the inverse of one reference observation (SPEC §2). This crate holds that algorithm and
+//! the inverse of one reference observation (docs/THEORY.md §2). This crate holds that algorithm and
 //! everything built on the composed model, generic over the learner:
 //!
 //! - the learner seam: [`PoseModel`] (a fitted map joints → raw pose 12-vector, with

@@ -24,7 +24,7 @@ pub enum OutputProjection {
     Polar,
     /// No projection: raw affine composition of the block outputs (see
     /// [`kinedec_lie::compose_raw`]); the final product is projected with Gram–Schmidt only
-    /// where a pose is required. This is what the product-grid identity of SPEC §9 needs.
+    /// where a pose is required. This is what the product-grid identity of docs/THEORY.md §9 needs.
     None,
 }
 

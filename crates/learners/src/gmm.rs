@@ -39,7 +39,7 @@ pub enum GmmInputs {
     Random(usize),
 }
 
-/// Hyper-parameters of a GMM block learner (SPEC §6): the mixture is fitted on the joint data
+/// Hyper-parameters of a GMM block learner (docs/THEORY.md §6): the mixture is fitted on the joint data
 /// `(θ_B, 12 pose entries)` and regression is conditioning on the joints.
 ///
 /// Build with [`GmmSpec::random`] or [`GmmSpec::grid`] and the `with_…` setters (the struct is

@@ -7,7 +7,7 @@
 //!
 //! - [`PsomSpec`] / [`PsomModel`]: a PSOM grid per block — equidistant (the paper's PSOM),
 //!   Chebyshev (C-PSOM) or the exact trigonometric basis ([`PsomSpec::exact`]: 3 nodes per
-//!   revolute joint, 2 per prismatic, SPEC §8); Jacobians and online NLMS updates included.
+//!   revolute joint, 2 per prismatic, docs/THEORY.md §8); Jacobians and online NLMS updates included.
 //!   Trained by one sample per node (the paper's) or, with [`PsomFit::LeastSquares`], by least
 //!   squares from more (random) samples than nodes, which averages observation noise out.
 //! - [`GmmSpec`] / [`GmmModel`]: a Gaussian mixture over `(joints, pose entries)` regressed by

@@ -130,7 +130,7 @@ impl PsomSpec {
         }
     }
 
-    /// The exact learner of SPEC §8 for a block whose joints are revolute (`true`) or prismatic
+    /// The exact learner of docs/THEORY.md §8 for a block whose joints are revolute (`true`) or prismatic
     /// (`false`): 3 trigonometric nodes per revolute joint, 2 equidistant (linear) nodes per
     /// prismatic joint. Every forward-kinematics entry is then represented exactly.
     pub fn exact(revolute: &[bool]) -> Self {

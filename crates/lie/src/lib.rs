@@ -5,7 +5,7 @@
 //! entries of a homogeneous matrix as a plain vector, which is in general *not* a rigid motion.
 //! This crate is the bridge: it holds the [`Se3`] pose type, the fixed 12-vector layout that
 //! learners predict ([`Vec12`]), and the projections back onto the group ([`Projection`]) that
-//! must happen before any product or inverse of learned poses (SPEC §1).
+//! must happen before any product or inverse of learned poses (docs/THEORY.md §1).
 //!
 //! Beyond that it holds the Lie-group tools that inverse kinematics and pose statistics need:
 //! the exponential and logarithm of SO(3) ([`so3`]) and SE(3) ([`Se3::exp`], [`Se3::log`]),

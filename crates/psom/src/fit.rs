@@ -1,4 +1,4 @@
-//! Least-squares fitting of the node weights from scattered samples (SPEC §8: noisy
+//! Least-squares fitting of the node weights from scattered samples (docs/THEORY.md §8: noisy
 //! observations, more samples than nodes): [`Psom::fit_least_squares`].
 //!
 //! The map is linear in its weights, `w(s) = Σₐ Hₐ(s)·wₐ`, so with `n` samples `(sᵢ, xᵢ)` the

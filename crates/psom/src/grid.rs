@@ -16,7 +16,7 @@ pub enum AxisKind {
     /// scaled to `[lo, hi]` and sorted ascending (the ends are *not* nodes); Lagrange basis.
     /// Much better than equidistant nodes for functions like Runge's `1/(1 + 25x²)`.
     Chebyshev,
-    /// Exact trigonometric basis (SPEC §8): `q = 2p + 1` equidistant nodes over `[lo, hi]`
+    /// Exact trigonometric basis (docs/THEORY.md §8): `q = 2p + 1` equidistant nodes over `[lo, hi]`
     /// (endpoints included) with the cardinal basis of trigonometric polynomials of degree `p`
     /// (`1, cos s, sin s, …, cos ps, sin ps`). Reproduces such functions exactly, so a revolute
     /// joint needs only 3 nodes. Requires odd `q` and `hi − lo < 2π`.

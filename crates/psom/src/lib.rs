@@ -18,10 +18,10 @@
 //!   (C-PSOM), or an exact trigonometric basis (3 nodes represent any `1, cos, sin` function).
 //! * [`Psom`]: construction from node values ([`Psom::from_values`], [`Psom::from_fn`]),
 //!   evaluation, Jacobians and Hessians exact on grid lines, batched evaluation.
-//! * Online learning: [`Psom::update_nlms`] (SPEC §5, normalised Widrow–Hoff) and
+//! * Online learning: [`Psom::update_nlms`] (docs/THEORY.md §5, normalised Widrow–Hoff) and
 //!   [`Psom::update_walter`].
 //! * Least squares from scattered (noisy) samples, more samples than nodes:
-//!   [`Psom::fit_least_squares`] with [`LeastSquaresOptions`] (SPEC §8); the design-matrix rows
+//!   [`Psom::fit_least_squares`] with [`LeastSquaresOptions`] (docs/THEORY.md §8); the design-matrix rows
 //!   are [`Grid::basis_row`].
 //! * Associative completion: [`Psom::best_match`] (Levenberg–Marquardt from the best node).
 //! * Local PSOM: [`Psom::eval_local`] / [`LocalPsom`] on an `m`-per-axis window, cost

@@ -11,7 +11,7 @@ use crate::contract::{self, Order, Tables};
 use crate::{AxisKind, Psom, PsomError, Workspace, basis};
 
 impl Psom {
-    /// L-PSOM value at `s` using an `m`-per-axis window (SPEC §5); `m ≥ 1`, use an even `m` for
+    /// L-PSOM value at `s` using an `m`-per-axis window (docs/THEORY.md §5); `m ≥ 1`, use an even `m` for
     /// a continuous map. With `m ≥ max q` this equals [`Psom::eval`].
     ///
     /// ```

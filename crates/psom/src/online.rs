@@ -1,11 +1,11 @@
-//! Online learning rules: normalised Widrow–Hoff (NLMS, SPEC §5) and Walter's un-normalised rule.
+//! Online learning rules: normalised Widrow–Hoff (NLMS, docs/THEORY.md §5) and Walter's un-normalised rule.
 
 use crate::contract::Order;
 use crate::grid::{check_finite, check_len};
 use crate::{Psom, PsomError, Workspace};
 
 impl Psom {
-    /// One NLMS step towards `target` at `s` (SPEC §5, eq. 17):
+    /// One NLMS step towards `target` at `s` (docs/THEORY.md §5, eq. 17):
     /// `e = x − w(s)`, `wₐ ← wₐ + ε·Hₐ(s)·e / Σ_b H_b(s)²`.
     ///
     /// Afterwards the output at `s` is `w(s) + ε·e`: `ε = 1` reproduces `target` exactly,

@@ -133,7 +133,7 @@ fn with_block(base: &[f64], blocks: &Blocks, j: usize, x: &[f64]) -> Vec<f64> {
     q
 }
 
-/// The true sub-models of the forward decomposition (SPEC §2) from the link frames:
+/// The true sub-models of the forward decomposition (docs/THEORY.md §2) from the link frames:
 /// `N1(x) = base·Q1(x)·S_>1(θ̃)`, `Nj(x) = S_≥j(θ̃)⁻¹·Qj(x)·S_>j(θ̃)` with
 /// `S_>j = Q_{j+1}⋯Q_d·tool`. The prefix θ̂ does not appear (it cancels).
 pub fn true_forward_blocks(robot: &DhRobot, blocks: &Blocks, reference: &[f64]) -> Vec<PoseFn> {
