@@ -376,7 +376,7 @@ impl DhRobot {
         serde_json::to_value(self).expect("a DhRobot always serialises to JSON")
     }
 
-    /// The robot as JSON in the docs/THEORY.md §10 format, laid out for people (fields in the spec's
+    /// The robot as JSON in the docs/THEORY.md §10 format, laid out for people (fields in the format's
     /// order, one joint and one matrix row per line); reads back to an equal robot.
     pub fn to_json_string(&self) -> String {
         let num = |x: f64| Value::from(x).to_string();
