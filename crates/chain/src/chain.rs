@@ -28,8 +28,9 @@ const MIN_AXIS_NORM: f64 = 1e-9;
 /// (identity unless a deformation adds one). `base` maps the chain's base link into the world
 /// (identity for a chain loaded from URDF: poses are *tip in base link*).
 ///
-/// A `SerialChain` is immutable and always valid: at least one joint, finite transforms that
-/// are rigid, unit axes, ordered limits, no limits on continuous joints. Forward kinematics
+/// A `SerialChain` is immutable and always valid: at least one joint, rigid transforms with
+/// translations, offsets and finite limits within ±[`SerialChain::MAX_MAGNITUDE`], unit axes,
+/// ordered limits, no limits on continuous joints. Forward kinematics
 /// accepts joint values outside the limits (limits are enforced by [`crate::Simulated`]).
 ///
 /// ```
@@ -83,14 +84,31 @@ fn check_rigid(field: String, t: &Se3) -> Result<(), ChainError> {
 }
 
 fn check_finite(field: String, value: f64) -> Result<(), ChainError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(ChainError::invalid(
+    if !value.is_finite() {
+        return Err(ChainError::invalid(
             field,
             format!("{value} is not a finite number"),
-        ))
+        ));
     }
+    if value.abs() > SerialChain::MAX_MAGNITUDE {
+        return Err(ChainError::invalid(
+            field,
+            format!(
+                "{value:e} is too large: lengths, offsets and limits must lie within ±{:e} \
+                 (metres or radians), so that poses and their errors stay finite",
+                SerialChain::MAX_MAGNITUDE
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A rigid transform whose translation lies within ±[`SerialChain::MAX_MAGNITUDE`].
+fn check_transform(field: String, t: &Se3) -> Result<(), ChainError> {
+    for (k, &v) in t.translation().iter().enumerate() {
+        check_finite(format!("{field}.translation[{k}]"), v)?;
+    }
+    check_rigid(field, t)
 }
 
 impl TryFrom<ChainDescription> for SerialChain {
@@ -104,12 +122,20 @@ impl TryFrom<ChainDescription> for SerialChain {
                 "the chain is empty; a chain needs at least one moving joint",
             ));
         }
-        check_rigid("base".into(), &desc.base)?;
-        check_rigid("tip".into(), &desc.tip)?;
-        check_rigid("tool".into(), &desc.tool)?;
+        check_transform("base".into(), &desc.base)?;
+        check_transform("tip".into(), &desc.tip)?;
+        check_transform("tool".into(), &desc.tool)?;
         for (i, j) in desc.joints.iter_mut().enumerate() {
-            check_rigid(format!("joints[{i}].origin"), &j.origin)?;
-            check_finite(format!("joints[{i}].offset"), j.offset)?;
+            let field = |what: &str| format!("joints[{i}] (`{}`).{what}", j.name);
+            check_transform(field("origin"), &j.origin)?;
+            check_finite(field("offset"), j.offset)?;
+            if let Some((lower, upper)) = j.limits {
+                for (what, v) in [("limits[0]", lower), ("limits[1]", upper)] {
+                    if !v.is_infinite() && !v.is_nan() {
+                        check_finite(field(what), v)?;
+                    }
+                }
+            }
             let norm = j.axis.norm();
             if !(norm.is_finite() && norm > MIN_AXIS_NORM) {
                 return Err(ChainError::invalid(
@@ -151,6 +177,11 @@ impl From<SerialChain> for ChainDescription {
 }
 
 impl SerialChain {
+    /// The largest magnitude of a translation coordinate, offset or finite limit (metres or
+    /// radians), as `kinedec_dh::DhRobot::MAX_MAGNITUDE`: far beyond any robot, and small
+    /// enough that sums and squares in FK and in error statistics cannot overflow.
+    pub const MAX_MAGNITUDE: f64 = 1e9;
+
     /// A chain from its joints and tip transform, with identity base and tool, frames named
     /// `base` and `tip`; validated as described on [`SerialChain`].
     pub fn new(

@@ -266,6 +266,19 @@ fn non_numbers_in_attributes_are_named() {
 }
 
 #[test]
+fn numbers_beyond_a_billion_are_refused_naming_the_joint() {
+    let err = check(
+        &broken("xyz=\"0.4 0 0\"", "xyz=\"1e200 0 0\""),
+        &["`elbow`", "origin", "too large"],
+    );
+    assert!(matches!(err, ChainError::InvalidChain { .. }), "{err}");
+    check(
+        &broken("upper=\"2\"", "upper=\"2e9\""),
+        &["`elbow`", "limits[1]", "too large"],
+    );
+}
+
+#[test]
 fn a_zero_axis_on_a_moving_joint_is_an_error() {
     let text = broken(
         "<axis xyz=\"0 0 1\"/>\n    <limit lower=\"-2\"",
