@@ -6,6 +6,10 @@
 //!   fails, 2 on bad input such as a plan file that does not fit the schema).
 //! - `cargo xtask reproduce report [--out DIR]` regenerates the figures, `REPORT.md` and
 //!   `summary.json` from the result files without re-running anything.
+//! - `cargo xtask fuzz [--seconds N] [TARGET...]` runs the cargo-fuzz targets of `fuzz/` for N
+//!   seconds each (see `fuzz.rs`); exit status 1 when one finds a crash.
+
+mod fuzz;
 
 use std::process::{Command, ExitCode};
 
@@ -23,8 +27,9 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("reproduce") => reproduce(&args[1..]),
+        Some("fuzz") => fuzz::fuzz(&args[1..]),
         Some("-h" | "--help") | None => {
-            println!("{USAGE}");
+            println!("{USAGE}\n\n{}", fuzz::USAGE);
             ExitCode::SUCCESS
         }
         Some(other) => {
