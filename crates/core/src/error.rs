@@ -95,6 +95,21 @@ pub enum CoreError {
     /// A model file is inconsistent or has an unknown version.
     #[error("invalid model: {0}")]
     InvalidModel(String),
+    /// A request needs more memory than it is allowed ([`crate::MemoryBudget`]); nothing was
+    /// allocated.
+    #[error(
+        "{what} needs {}, more than the memory limit of {}; ask for less or raise the limit (--max-memory)",
+        crate::memory::describe_bytes(*needed),
+        crate::memory::describe_bytes(u128::from(*limit))
+    )]
+    TooLarge {
+        /// What was requested ("PSOM of block 0 (100^4 nodes)", "a test set of 10^11 joint vectors", ...).
+        what: String,
+        /// Bytes it needs (`u128::MAX`: more than can be counted).
+        needed: u128,
+        /// The limit in bytes.
+        limit: u64,
+    },
     /// A model file could not be read or written.
     #[error("{path}: {message}")]
     Io {

@@ -8,16 +8,44 @@ use serde::{Deserialize, Serialize};
 
 use crate::blocks::check_ranges;
 use crate::learn::uniform_in;
+use crate::memory::{describe_count, vecs_bytes};
 use crate::model::PoseModel;
-use crate::{CoreError, Decomposed, Result};
+use crate::{CoreError, Decomposed, MemoryBudget, Result};
 
-/// `count` joint vectors drawn uniformly inside `ranges` (finite) from `rng`.
+/// `count` joint vectors drawn uniformly inside `ranges` (finite) from `rng`, refused with
+/// [`CoreError::TooLarge`] before allocating when they would not fit in the memory the machine
+/// has available ([`MemoryBudget::available`]; see [`uniform_configs_within`]).
 pub fn uniform_configs(
     ranges: &[(f64, f64)],
     count: usize,
     rng: &mut dyn Rng,
 ) -> Result<Vec<Vec<f64>>> {
+    uniform_configs_within(ranges, count, &MemoryBudget::available(), rng)
+}
+
+/// [`uniform_configs`] with an explicit memory budget.
+///
+/// ```
+/// use kinedec_core::{MemoryBudget, seeded_rng, uniform_configs_within};
+/// let ranges = [(-1.0, 1.0); 6];
+/// let e = uniform_configs_within(&ranges, 100_000_000_000, &MemoryBudget::new(1 << 30),
+///     &mut seeded_rng(1)).unwrap_err();
+/// assert!(e.to_string().contains("a test set of 1.0e11 joint vectors needs 7.2e12 bytes"), "{e}");
+/// ```
+pub fn uniform_configs_within(
+    ranges: &[(f64, f64)],
+    count: usize,
+    budget: &MemoryBudget,
+    rng: &mut dyn Rng,
+) -> Result<Vec<Vec<f64>>> {
     check_ranges(ranges)?;
+    budget.check(
+        &format!(
+            "a test set of {} joint vectors",
+            describe_count(count as u128)
+        ),
+        vecs_bytes(count as u128, ranges.len() as u128),
+    )?;
     Ok((0..count).map(|_| uniform_in(ranges, rng)).collect())
 }
 

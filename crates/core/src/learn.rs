@@ -9,9 +9,10 @@ use rand::{Rng, RngExt};
 
 use crate::blocks::{check_inside, check_ranges, middle};
 use crate::decomposed::{DecomposedParts, DecompositionKind};
+use crate::memory::vecs_bytes;
 use crate::model::{LearnerSpec, PoseModel};
 use crate::project::{OutputProjection, to_pose};
-use crate::{Blocks, CoreError, Decomposed, Result};
+use crate::{Blocks, CoreError, Decomposed, MemoryBudget, Result};
 
 /// Moves a robot and remembers what it saw during one learning run.
 ///
@@ -97,6 +98,9 @@ pub struct LearnOptions {
     pub decomposition: DecompositionKind,
     /// Fixed or per-sample prefix.
     pub prefix_mode: PrefixMode,
+    /// The memory a run may allocate (default: what the machine has available); checked
+    /// against every block's [`LearnerSpec::training_size`] before the robot moves.
+    pub memory: MemoryBudget,
 }
 
 impl LearnOptions {
@@ -111,7 +115,13 @@ impl LearnOptions {
             projection: OutputProjection::GramSchmidt,
             decomposition: DecompositionKind::Forward,
             prefix_mode: PrefixMode::Fixed,
+            memory: MemoryBudget::available(),
         }
+    }
+    /// Sets the memory budget (e.g. `MemoryBudget::new(bytes)` from `--max-memory`).
+    pub fn max_memory(mut self, memory: MemoryBudget) -> Self {
+        self.memory = memory;
+        self
     }
     /// Sets explicit joint ranges.
     pub fn ranges(mut self, ranges: Vec<(f64, f64)>) -> Self {
@@ -203,6 +213,57 @@ fn compose_models<M: PoseModel>(
     Ok(acc)
 }
 
+/// Refuses a run whose blocks together need more than `budget` (before anything is allocated
+/// or moved): per training sample its input and target and the observer's cached observation,
+/// plus what each learner reports for its fit and model. Learners that do not know their size
+/// ([`LearnerSpec::training_size`] = `None`) count nothing.
+fn check_memory<S: LearnerSpec>(
+    specs: &[S],
+    ranges: &[(f64, f64)],
+    blocks: &Blocks,
+    budget: &MemoryBudget,
+) -> Result<()> {
+    let n = ranges.len() as u128;
+    let mut total: u128 = 0;
+    let mut largest: Option<(u128, usize, String)> = None;
+    for (j, r) in blocks.ranges().into_iter().enumerate() {
+        let spec = if specs.len() == 1 {
+            &specs[0]
+        } else {
+            &specs[j]
+        };
+        let Some(size) = spec
+            .training_size(&ranges[r.clone()])
+            .map_err(|e| e.in_block(j))?
+        else {
+            continue;
+        };
+        let per_sample = vecs_bytes(1, r.len() as u128) // the input
+            + 96 // the target
+            + vecs_bytes(1, n) // the observer's key
+            + std::mem::size_of::<Se3>() as u128
+            + 16; // hash table slot
+        let block = size
+            .samples
+            .saturating_mul(per_sample)
+            .saturating_add(size.learner_bytes);
+        total = total.saturating_add(block);
+        if largest.as_ref().is_none_or(|(b, _, _)| block > *b) {
+            largest = Some((block, j, size.what));
+        }
+    }
+    match largest {
+        Some((_, j, what)) => budget.check(
+            &format!(
+                "learning {} blocks (the largest, block {j}: {what})",
+                blocks.len()
+            ),
+            total,
+        ),
+        None => Ok(()),
+    }
+}
+
 /// Learns a decomposed model of `robot` (Algorithms 1 and 2 for `d` blocks, docs/THEORY.md §2).
 ///
 /// `specs` holds one learner per block, or a single one used for every block. Per block the
@@ -250,6 +311,7 @@ pub fn learn_with<S: LearnerSpec, R: Robot + ?Sized>(
         DecompositionKind::Forward => (0..d).collect(),
         DecompositionKind::Alternative => (0..d).rev().collect(),
     };
+    check_memory(specs, &s.ranges, blocks, &options.memory)?;
     let mut models: Vec<Option<S::Model>> = (0..d).map(|_| None).collect();
     for (step, &j) in order.iter().enumerate() {
         let spec = if specs.len() == 1 {

@@ -85,6 +85,7 @@ mod eval;
 mod gauge;
 mod ik;
 mod learn;
+mod memory;
 mod model;
 mod online;
 mod project;
@@ -95,11 +96,12 @@ pub use decomposed::{
     Decomposed, DecomposedParts, DecompositionKind, MODEL_FORMAT, MODEL_VERSION, PoseJacobian,
 };
 pub use error::{CoreError, Result};
-pub use eval::{ErrorStats, evaluate, evaluate_robot, uniform_configs};
+pub use eval::{ErrorStats, evaluate, evaluate_robot, uniform_configs, uniform_configs_within};
 pub use gauge::Gauged;
 pub use ik::{IkMode, IkOptions, IkSolution, solve_ik};
 pub use learn::{LearnOptions, Observer, PrefixMode, learn, learn_with, uniform_in};
-pub use model::{LearnerSpec, Matrix12xX, PoseModel, RawJacobian, check_input};
+pub use memory::{FALLBACK_BYTES, MemoryBudget};
+pub use model::{LearnerSpec, Matrix12xX, PoseModel, RawJacobian, TrainingSize, check_input};
 pub use online::{OnlineOptions, OnlineReport, OnlineStep, Rates, adapt, adapt_on};
 pub use project::OutputProjection;
 

@@ -96,6 +96,19 @@ pub trait PoseModel: Send + Sync {
     }
 }
 
+/// What a learner will ask for and hold while learning one block ([`LearnerSpec::training_size`]),
+/// computed without allocating, with saturating arithmetic (`u128::MAX`: too many to count).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TrainingSize {
+    /// What the learner builds, for messages ("PSOM of 100^4 nodes", "GMM of 20 components").
+    pub what: String,
+    /// Training inputs the learner will return from [`LearnerSpec::training_inputs`].
+    pub samples: u128,
+    /// Bytes the fit and the fitted model hold besides the inputs and targets themselves
+    /// (weights, normal equations, data matrices, responsibilities, ...).
+    pub learner_bytes: u128,
+}
+
 /// Hyper-parameters of a learner: what is fitted into a [`PoseModel`] (linfa style).
 ///
 /// The learner decides where the robot must go ([`LearnerSpec::training_inputs`]: grid nodes
@@ -108,6 +121,16 @@ pub trait LearnerSpec: Send + Sync {
 
     /// The inputs (each of length `ranges.len()`, inside `ranges`) the learner wants samples at.
     fn training_inputs(&self, ranges: &[(f64, f64)], rng: &mut dyn Rng) -> Result<Vec<Vec<f64>>>;
+
+    /// How many inputs this learner will ask for on `ranges` and how many bytes its fit needs,
+    /// without allocating them. The core checks the total against its [`crate::MemoryBudget`]
+    /// before calling [`LearnerSpec::training_inputs`] or [`LearnerSpec::fit`], so an absurd
+    /// request fails at once with its size instead of aborting on allocation. The default,
+    /// `Ok(None)`, means "unknown" and skips the check.
+    fn training_size(&self, ranges: &[(f64, f64)]) -> Result<Option<TrainingSize>> {
+        let _ = ranges;
+        Ok(None)
+    }
 
     /// Fits a model from `targets[i]` observed at `inputs[i]` (the inputs returned by
     /// [`LearnerSpec::training_inputs`] for the same `ranges`).

@@ -1,7 +1,7 @@
 //! [`AnySpec`] / [`AnyModel`]: one serialisable type over all learners, so the command line can
 //! save and load `Decomposed<AnyModel>` without generics.
 
-use kinedec_core::{Gauged, LearnerSpec, PoseModel, RawJacobian, Result};
+use kinedec_core::{Gauged, LearnerSpec, PoseModel, RawJacobian, Result, TrainingSize};
 use kinedec_lie::Vec12;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -118,6 +118,13 @@ impl PoseModel for AnyModel {
 
 impl LearnerSpec for AnySpec {
     type Model = AnyModel;
+
+    fn training_size(&self, ranges: &[(f64, f64)]) -> Result<Option<TrainingSize>> {
+        match self {
+            AnySpec::Psom(s) => s.training_size(ranges),
+            AnySpec::Gmm(s) => s.training_size(ranges),
+        }
+    }
 
     fn training_inputs(&self, ranges: &[(f64, f64)], rng: &mut dyn Rng) -> Result<Vec<Vec<f64>>> {
         match self {

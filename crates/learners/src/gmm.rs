@@ -1,7 +1,9 @@
 //! The GMM adapter: [`GmmSpec`] (mixture hyper-parameters and where to sample) and
 //! [`GmmModel`] (a joint density over joints and pose entries, regressed by GMR).
 
-use kinedec_core::{LearnerSpec, PoseModel, RawJacobian, Result, check_input, uniform_in};
+use kinedec_core::{
+    LearnerSpec, PoseModel, RawJacobian, Result, TrainingSize, check_input, uniform_in,
+};
 use kinedec_gmm::{
     Conditional, CovarianceType, Gmm, GmmParams, SelectionCriterion, select_components,
 };
@@ -12,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::LearnerError;
 use crate::error::{gmm_err, psom_err};
+use crate::size::{describe_grid, grid_len, mul3, per_joint};
 
 /// How many mixture components.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -128,6 +131,40 @@ impl GmmSpec {
 
 impl LearnerSpec for GmmSpec {
     type Model = GmmModel;
+
+    /// The samples, the data matrix `samples · (k + 12)` (twice: the train/validation split of
+    /// a selection copies it), two `samples × components` arrays (responsibilities and
+    /// log-densities) and four `d × d` matrices per component, for the largest candidate count.
+    fn training_size(&self, ranges: &[(f64, f64)]) -> Result<Option<TrainingSize>> {
+        let k = ranges.len();
+        let (samples, source) = match &self.inputs {
+            GmmInputs::Random(count) => (*count as u128, format!("{count} random samples")),
+            GmmInputs::Grid(nodes) => {
+                let Some(shape) = per_joint(nodes, k) else {
+                    return Ok(None);
+                };
+                (
+                    grid_len(&shape),
+                    format!("a grid of {}", describe_grid(&shape)),
+                )
+            }
+        };
+        let components = match &self.components {
+            GmmComponents::Fixed(c) => *c,
+            GmmComponents::Select { candidates, .. } => {
+                candidates.iter().copied().max().unwrap_or(0)
+            }
+        } as u128;
+        let d = k as u128 + 12;
+        let learner_bytes = mul3(samples, d, 16)
+            .saturating_add(mul3(samples, components, 16))
+            .saturating_add(mul3(components, d.saturating_mul(d), 32));
+        Ok(Some(TrainingSize {
+            what: format!("GMM of {components} components on {source}"),
+            samples,
+            learner_bytes,
+        }))
+    }
 
     fn training_inputs(&self, ranges: &[(f64, f64)], rng: &mut dyn Rng) -> Result<Vec<Vec<f64>>> {
         match &self.inputs {

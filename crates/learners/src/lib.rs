@@ -63,6 +63,7 @@ mod any;
 mod error;
 mod gmm;
 mod psom;
+mod size;
 
 pub use any::{AnyModel, AnySpec};
 pub use error::LearnerError;

@@ -1,7 +1,7 @@
 //! The PSOM adapter: [`PsomSpec`] (grid per block, how it is trained: [`PsomFit`]) and
 //! [`PsomModel`] (a fitted map).
 
-use kinedec_core::{LearnerSpec, PoseModel, RawJacobian, Result, check_input};
+use kinedec_core::{LearnerSpec, PoseModel, RawJacobian, Result, TrainingSize, check_input};
 use kinedec_lie::Vec12;
 use std::cell::RefCell;
 
@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::LearnerError;
 use crate::error::psom_err;
+use crate::size::{describe_grid, grid_len, mul3, per_joint};
 
 /// Hyper-parameters of a PSOM block learner: node counts and axis kinds, per joint of the block
 /// (a single entry applies to every joint).
@@ -204,6 +205,40 @@ impl PsomSpec {
 
 impl LearnerSpec for PsomSpec {
     type Model = PsomModel;
+
+    /// Interpolation: one sample per node, the weights (`nodes · 12 · 8` bytes) and the
+    /// targets' copy. Least squares: the samples, the normal equations (`nodes² · 8` bytes),
+    /// the weights and the flattened inputs and targets.
+    fn training_size(&self, ranges: &[(f64, f64)]) -> Result<Option<TrainingSize>> {
+        let k = ranges.len();
+        let Some(shape) = per_joint(&self.nodes, k) else {
+            return Ok(None);
+        };
+        let nodes = grid_len(&shape);
+        let weights = mul3(nodes, 12, 8);
+        let what = format!("PSOM of {}", describe_grid(&shape));
+        Ok(Some(match self.fit {
+            PsomFit::Interpolate => TrainingSize {
+                what,
+                samples: nodes,
+                learner_bytes: weights.saturating_mul(2),
+            },
+            PsomFit::LeastSquares { samples, .. } => {
+                let samples = match samples {
+                    PsomSamples::Random(n) => n as u128,
+                    PsomSamples::Repeats(r) => nodes.saturating_mul(r as u128),
+                };
+                let flat = mul3(samples, k as u128 + 12, 8);
+                TrainingSize {
+                    what,
+                    samples,
+                    learner_bytes: mul3(nodes, nodes, 8)
+                        .saturating_add(weights.saturating_mul(2))
+                        .saturating_add(flat),
+                }
+            }
+        }))
+    }
 
     fn training_inputs(&self, ranges: &[(f64, f64)], rng: &mut dyn Rng) -> Result<Vec<Vec<f64>>> {
         let grid = self.grid(ranges)?;
