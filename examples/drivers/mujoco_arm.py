@@ -30,7 +30,7 @@ The model (all choices stated, SI units):
   configuration (critical per joint). Armature 0.01 kg m^2 per joint. No joint range is
   enforced by the physics; requests outside the URDF limits are answered with an error.
 - Gravity --gravity M_S2 (default 9.81) along -z of the root link; --gravity 0 reproduces the
-  URDF's nominal forward kinematics (to about 1e-12 m), a check of the conversion.
+  URDF's nominal forward kinematics (to 1e-15 m on the arms of robots/), a check of the conversion.
 - Timestep 1 ms, implicitfast integrator, no contacts.
 
 Logs go to stderr only; stdout carries nothing but protocol lines. Needs the mujoco and numpy
@@ -48,7 +48,9 @@ try:
     import mujoco
     import numpy as np
 except ImportError as e:  # say what is missing on stderr, exit non-zero: kinedec reports it
-    print("mujoco_arm.py: %s (pip install -r examples/drivers/requirements.txt)" % e, file=sys.stderr)
+    print(
+        "mujoco_arm.py: %s (pip install -r examples/drivers/requirements.txt)" % e, file=sys.stderr
+    )
     sys.exit(3)
 
 CYLINDER_RADIUS = 0.05  # m, the stand-in link's radius
@@ -79,7 +81,14 @@ def numbers(text, count, what):
 
 def rpy_matrix(r, p, y):
     """URDF's fixed-axis roll-pitch-yaw: Rz(y) Ry(p) Rx(r)."""
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
     return np.array(
         [
             [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
@@ -112,14 +121,22 @@ class Joint:
     def __init__(self, element):
         self.name = element.get("name")
         self.kind = element.get("type")
-        self.parent = element.find("parent").get("link") if element.find("parent") is not None else None
-        self.child = element.find("child").get("link") if element.find("child") is not None else None
+        self.parent = (
+            element.find("parent").get("link") if element.find("parent") is not None else None
+        )
+        self.child = (
+            element.find("child").get("link") if element.find("child") is not None else None
+        )
         if not self.name or not self.parent or not self.child:
             raise UrdfError("a <joint> needs a name, a <parent link> and a <child link>")
         what = "joint %s" % self.name
         self.pos, self.rot = origin_of(element, what)
         axis = element.find("axis")
-        self.axis = np.array(numbers(axis.get("xyz"), 3, what + " axis")) if axis is not None else np.array([1.0, 0, 0])
+        self.axis = (
+            np.array(numbers(axis.get("xyz"), 3, what + " axis"))
+            if axis is not None
+            else np.array([1.0, 0, 0])
+        )
         self.limit = None
         self.effort = None
         limit = element.find("limit")
@@ -180,7 +197,10 @@ class Arm:
         if tip is None:
             leaves = sorted(self._leaves(base, children))
             if len(leaves) != 1:
-                raise UrdfError("%r has %d leaves below it (%s): choose one with --tip" % (base, len(leaves), ", ".join(leaves)))
+                raise UrdfError(
+                    "%r has %d leaves below it (%s): choose one with --tip"
+                    % (base, len(leaves), ", ".join(leaves))
+                )
             tip = leaves[0]
         if tip not in links:
             raise UrdfError("--tip %r is not a link of %s" % (tip, path))
@@ -202,7 +222,9 @@ class Arm:
         self.arm_joints = [j for j in path_joints[start:] if j.moving]
         for j in path_joints[:start]:
             if j.moving:
-                print("mujoco_arm.py: joint %s above the base is held at 0" % j.name, file=sys.stderr)
+                print(
+                    "mujoco_arm.py: joint %s above the base is held at 0" % j.name, file=sys.stderr
+                )
         if not self.arm_joints:
             raise UrdfError("no moving joint between %r and %r" % (base, tip))
 
@@ -290,7 +312,12 @@ def build_mjcf(arm, compliance, gravity, payload):
     indent = "    "
     depth = 2
     for k, j in enumerate(joints):
-        body = '%s<body name="%s" pos="%s" quat="%s">' % (indent * depth, j.child, fmt(j.pos), fmt(quat_of(j.rot)))
+        body = '%s<body name="%s" pos="%s" quat="%s">' % (
+            indent * depth,
+            j.child,
+            fmt(j.pos),
+            fmt(quat_of(j.rot)),
+        )
         lines.append(body)
         depth += 1
         pad = indent * depth
@@ -303,10 +330,16 @@ def build_mjcf(arm, compliance, gravity, payload):
             inertial = pay if inertial is None else combine(inertial, pay)
         if inertial is not None:
             mass, centre, full = inertial
-            lines.append('%s<inertial mass="%r" pos="%s" fullinertia="%s"/>' % (pad, mass, fmt(centre), fmt(full)))
+            lines.append(
+                '%s<inertial mass="%r" pos="%s" fullinertia="%s"/>'
+                % (pad, mass, fmt(centre), fmt(full))
+            )
         if j.moving and j.name in arm_names:
             kind = "slide" if j.kind == "prismatic" else "hinge"
-            lines.append('%s<joint name="%s" type="%s" axis="%s" armature="%r"/>' % (pad, j.name, kind, fmt(j.axis), ARMATURE))
+            lines.append(
+                '%s<joint name="%s" type="%s" axis="%s" armature="%r"/>'
+                % (pad, j.name, kind, fmt(j.axis), ARMATURE)
+            )
             kp = (j.effort / compliance) if j.effort else DEFAULT_KP
             kps.append(kp)
             actuators.append('    <position name="%s" joint="%s" kp="%r"/>' % (j.name, j.name, kp))
@@ -317,7 +350,8 @@ def build_mjcf(arm, compliance, gravity, payload):
         [
             '<mujoco model="%s">' % arm.name,
             '  <compiler angle="radian" autolimits="true"/>',
-            '  <option timestep="%r" gravity="0 0 %r" integrator="implicitfast">' % (TIMESTEP, -gravity),
+            '  <option timestep="%r" gravity="0 0 %r" integrator="implicitfast">'
+            % (TIMESTEP, -gravity),
             '    <flag contact="disable"/>',
             "  </option>",
             "  <worldbody>",
@@ -392,7 +426,9 @@ class MujocoArm:
         world_r_base = d.xmat[self.base].reshape(3, 3)
         rot = world_r_base.T @ world_r_tip
         pos = world_r_base.T @ (d.xpos[self.tip] - d.xpos[self.base])
-        pose = [[float(rot[i, 0]), float(rot[i, 1]), float(rot[i, 2]), float(pos[i])] for i in range(3)]
+        pose = [
+            [float(rot[i, 0]), float(rot[i, 1]), float(rot[i, 2]), float(pos[i])] for i in range(3)
+        ]
         return pose + [[0.0, 0.0, 0.0, 1.0]]
 
 
@@ -401,7 +437,11 @@ def answer(robot, limits, request):
     rid = request.get("id") if isinstance(request, dict) else None
     q = request.get("move") if isinstance(request, dict) else None
     n = len(robot.arm.arm_joints)
-    if not isinstance(q, list) or len(q) != n or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in q):
+    if (
+        not isinstance(q, list)
+        or len(q) != n
+        or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in q)
+    ):
         return {"id": rid, "error": "expected %d finite joint values" % n}
     if limits is not None:
         for j, (v, (lo, hi)) in enumerate(zip(q, limits)):
@@ -421,7 +461,11 @@ def send(writer, message):
 def serve(robot, reader, writer):
     """Speaks the protocol until the connection ends; returns the number of movements."""
     limits = robot.arm.limits()
-    hello = {"kinedec_driver": 1, "name": "mujoco-" + robot.arm.name, "dof": len(robot.arm.arm_joints)}
+    hello = {
+        "kinedec_driver": 1,
+        "name": "mujoco-" + robot.arm.name,
+        "dof": len(robot.arm.arm_joints),
+    }
     if limits is not None:
         hello["limits"] = limits
     send(writer, hello)
@@ -443,19 +487,39 @@ def serve(robot, reader, writer):
 
 def main(argv):
     parser = argparse.ArgumentParser(
-        prog="mujoco_arm.py", description="kinedec driver: a URDF arm sagging under gravity in MuJoCo"
+        prog="mujoco_arm.py",
+        description="kinedec driver: a URDF arm sagging under gravity in MuJoCo",
     )
     parser.add_argument("--urdf", required=True, help="the arm's URDF file")
     parser.add_argument("--base", help="base link (default: the root link)")
     parser.add_argument("--tip", help="end-effector link (default: the only leaf below the base)")
-    parser.add_argument("--compliance", type=float, default=0.02, help="servo deflection at rated effort, rad (default 0.02)")
-    parser.add_argument("--gravity", type=float, default=9.81, help="m/s^2 along -z of the root link (default 9.81)")
-    parser.add_argument("--payload", type=float, default=1.0, help="point mass at the tip, kg (default 1)")
-    parser.add_argument("--settle-speed", type=float, default=1e-7, help="settled below this joint speed, rad/s")
-    parser.add_argument("--max-time", type=float, default=20.0, help="simulated seconds a move may take to settle")
-    parser.add_argument("--listen", metavar="HOST:PORT", help="serve TCP connections instead of stdin/stdout")
-    parser.add_argument("--once", action="store_true", help="with --listen: exit after the first connection")
-    parser.add_argument("--print-mjcf", action="store_true", help="print the generated MJCF to stdout and exit")
+    parser.add_argument(
+        "--compliance",
+        type=float,
+        default=0.02,
+        help="servo deflection at rated effort, rad (default 0.02)",
+    )
+    parser.add_argument(
+        "--gravity", type=float, default=9.81, help="m/s^2 along -z of the root link (default 9.81)"
+    )
+    parser.add_argument(
+        "--payload", type=float, default=1.0, help="point mass at the tip, kg (default 1)"
+    )
+    parser.add_argument(
+        "--settle-speed", type=float, default=1e-7, help="settled below this joint speed, rad/s"
+    )
+    parser.add_argument(
+        "--max-time", type=float, default=20.0, help="simulated seconds a move may take to settle"
+    )
+    parser.add_argument(
+        "--listen", metavar="HOST:PORT", help="serve TCP connections instead of stdin/stdout"
+    )
+    parser.add_argument(
+        "--once", action="store_true", help="with --listen: exit after the first connection"
+    )
+    parser.add_argument(
+        "--print-mjcf", action="store_true", help="print the generated MJCF to stdout and exit"
+    )
     args = parser.parse_args(argv[1:])
     for name in ("compliance", "settle_speed", "max_time"):
         value = getattr(args, name)
@@ -465,7 +529,9 @@ def main(argv):
         parser.error("--gravity must be finite and --payload finite and >= 0")
     try:
         arm = Arm(args.urdf, args.base, args.tip)
-        robot = MujocoArm(arm, args.compliance, args.gravity, args.payload, args.settle_speed, args.max_time)
+        robot = MujocoArm(
+            arm, args.compliance, args.gravity, args.payload, args.settle_speed, args.max_time
+        )
     except (UrdfError, ValueError) as e:
         print("mujoco_arm.py: %s" % e, file=sys.stderr)
         return 2
@@ -474,7 +540,14 @@ def main(argv):
         return 0
     print(
         "mujoco_arm.py: %s, %d joints %s, tip %s in %s, mujoco %s"
-        % (arm.name, len(arm.arm_joints), [j.name for j in arm.arm_joints], arm.tip, arm.base, mujoco.__version__),
+        % (
+            arm.name,
+            len(arm.arm_joints),
+            [j.name for j in arm.arm_joints],
+            arm.tip,
+            arm.base,
+            mujoco.__version__,
+        ),
         file=sys.stderr,
         flush=True,
     )
@@ -499,7 +572,10 @@ def main(argv):
                 writer = connection.makefile("w", encoding="utf-8", newline="\n")
                 try:
                     moves = serve(robot, reader, writer)
-                    print("mujoco_arm.py: %s closed after %d movements" % (peer[0], moves), file=sys.stderr)
+                    print(
+                        "mujoco_arm.py: %s closed after %d movements" % (peer[0], moves),
+                        file=sys.stderr,
+                    )
                 except OSError as e:
                     print("mujoco_arm.py: connection from %s: %s" % (peer[0], e), file=sys.stderr)
             if args.once:
