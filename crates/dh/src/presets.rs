@@ -29,7 +29,20 @@ pub const NAMES: &[&str] = &[
     "irb140",
 ];
 
+/// The most joints [`paper_arm`] and [`paper_gmm_arm`] build (and `by_name` accepts in
+/// `paper-arm-N`): far beyond any arm the method is meant for, small enough to allocate.
+pub const MAX_UNIFORM_JOINTS: usize = 1000;
+
 fn uniform_arm(name: String, n: usize, a: f64, limit: f64) -> Result<DhRobot, DhError> {
+    if n > MAX_UNIFORM_JOINTS {
+        // Checked before allocating: `paper-arm-44444488` is an 18-byte name (found by the
+        // robot_json fuzz target, fuzz/regressions/robot_json/).
+        return Err(DhError::InvalidParameter {
+            name: "joints",
+            value: n as f64,
+            reason: "a paper-arm-N or paper-gmm-arm-N preset has at most 1000 joints",
+        });
+    }
     let joint = Joint::revolute(a, FRAC_PI_2, 0.0).with_limits(-limit, limit);
     DhRobot::new(
         name,
