@@ -7,9 +7,9 @@
 //! this crate treats the experiments as *data*:
 //!
 //! * [`config`] is the plan schema, one module per kind of study (offline grid studies, online
-//!   adaptation, Gaussian mixtures, inverse kinematics) with that study's validation; the
-//!   paper's parameters are the data files `plans/full.json` and `plans/quick.json`, and a
-//!   user's own plan file goes through the same loader;
+//!   adaptation, Gaussian mixtures, inverse kinematics, the published arms) with that study's
+//!   validation; the paper's parameters are the data files `plans/full.json` and
+//!   `plans/quick.json`, and a user's own plan file goes through the same loader;
 //! * [`runner`] runs any plan through the decomposition core (`kinedec-core`) — the harness
 //!   never re-implements the decomposition — in parallel, with per-task seeds derived from the
 //!   master seed ([`seeds`]) so the result files are byte-identical whatever the thread count;
@@ -22,6 +22,7 @@
 //! `cargo xtask reproduce` drives the `kinedec-experiments` binary built from this crate.
 #![deny(missing_docs)]
 
+pub mod arms_study;
 pub mod config;
 mod error;
 pub mod gmm_study;

@@ -1,9 +1,13 @@
 //! SVG figures with plotters: log–log precision against samples, and online learning curves.
+//!
+//! Each figure is rendered into a string and written with [`write_text`] (atomically), so an
+//! interrupted run never leaves half an SVG.
 
 use plotters::prelude::*;
 use std::path::Path;
 
 use crate::Error;
+use crate::results::write_text;
 
 /// One series of a precision-vs-samples figure: `(samples, value, bar low, bar high)`.
 #[derive(Debug, Clone, PartialEq)]
@@ -85,7 +89,8 @@ pub fn precision_figure(
             .iter()
             .flat_map(|s| s.points.iter().flat_map(|p| [p.1, p.2, p.3])),
     );
-    let root = SVGBackend::new(path, (900, 620)).into_drawing_area();
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (900, 620)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
@@ -136,7 +141,10 @@ pub fn precision_figure(
         .border_style(BLACK)
         .draw()
         .map_err(|e| plot_err(path, e))?;
-    root.present().map_err(|e| plot_err(path, e))
+    root.present().map_err(|e| plot_err(path, e))?;
+    drop(chart);
+    drop(root);
+    write_text(path, &svg)
 }
 
 /// The corner of a log–log figure that hides the fewest points under the legend (upper right
@@ -184,7 +192,8 @@ pub fn learning_figure(path: &Path, title: &str, bands: &[Band]) -> Result<(), E
             .iter()
             .flat_map(|b| b.points.iter().flat_map(|p| [p.1, p.1 + p.2])),
     );
-    let root = SVGBackend::new(path, (900, 620)).into_drawing_area();
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (900, 620)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
@@ -239,7 +248,10 @@ pub fn learning_figure(path: &Path, title: &str, bands: &[Band]) -> Result<(), E
         .border_style(BLACK)
         .draw()
         .map_err(|e| plot_err(path, e))?;
-    root.present().map_err(|e| plot_err(path, e))
+    root.present().map_err(|e| plot_err(path, e))?;
+    drop(chart);
+    drop(root);
+    write_text(path, &svg)
 }
 
 #[cfg(test)]

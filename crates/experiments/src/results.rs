@@ -39,6 +39,8 @@ pub enum ExperimentResult {
     Gmm(GmmResult),
     /// Inverse kinematics scored on the true robot (T5).
     Ik(IkResult),
+    /// The published arms: samples against precision per arm, basis and block count (T6).
+    Arms(ArmsResult),
 }
 
 /// One learned model and its test error.
@@ -126,6 +128,78 @@ pub struct IkPoint {
 pub struct IkResult {
     /// One entry per decomposition, in config order.
     pub points: Vec<IkPoint>,
+}
+
+/// One joint of a published arm as the arms study moves it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArmJoint {
+    /// The URDF joint name.
+    pub name: String,
+    /// `revolute`, `continuous` or `prismatic` (as the URDF states it).
+    pub kind: String,
+    /// The range the study uses, `[lo, hi]` (radians or metres).
+    pub range: [f64; 2],
+}
+
+/// One learned model of an arm and its test error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArmPoint {
+    /// Nodes per joint of the sweep (rotary joints; see the basis for prismatic ones).
+    pub nodes: usize,
+    /// Label of the block grids, e.g. `5⁴+5³`.
+    pub label: String,
+    /// Robot movements used, reference movements included.
+    pub samples: usize,
+    /// Test error (serialised in mm and degrees).
+    pub stats: ErrorStats,
+}
+
+/// One curve of the arms study: one basis, one block split, node counts increasing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArmSeries {
+    /// The per-joint basis.
+    pub basis: crate::config::GridBasis,
+    /// Joints per block (one entry: the single map).
+    pub blocks: Vec<usize>,
+    /// The models, nodes increasing.
+    pub points: Vec<ArmPoint>,
+    /// Nodes of the next grid of the sweep when it was not learned because it exceeds the
+    /// size budget (`None`: the curve ended at the finest target or at the end of the sweep).
+    pub over_budget: Option<usize>,
+}
+
+impl ArmSeries {
+    /// The first model of the curve whose mean position error is at most `target_mm`.
+    pub fn first_reaching(&self, target_mm: f64) -> Option<&ArmPoint> {
+        self.points
+            .iter()
+            .find(|p| p.stats.position_mean_mm() <= target_mm)
+    }
+
+    /// Whether the curve is the single map.
+    pub fn is_single(&self) -> bool {
+        self.blocks.len() == 1
+    }
+}
+
+/// One published arm: its joints as used, and every curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArmResult {
+    /// The arm's name from the plan.
+    pub name: String,
+    /// The URDF file as the plan names it.
+    pub urdf: String,
+    /// The chain's joints, base first, with the study's ranges.
+    pub joints: Vec<ArmJoint>,
+    /// The curves, in plan order (bases outer, block counts inner).
+    pub series: Vec<ArmSeries>,
+}
+
+/// Results of the published-arms study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArmsResult {
+    /// One entry per arm, in plan order.
+    pub arms: Vec<ArmResult>,
 }
 
 /// One learning curve: mean ± std over the runs at each checkpoint.
@@ -330,6 +404,31 @@ impl ResultFile {
                     }
                 }
             }
+            ExperimentResult::Arms(r) => {
+                let _ = writeln!(
+                    out,
+                    "arm,basis,blocks,nodes,grids,samples,{}",
+                    stats_header()
+                );
+                for a in &r.arms {
+                    for s in &a.series {
+                        let blocks: Vec<String> = s.blocks.iter().map(usize::to_string).collect();
+                        for p in &s.points {
+                            let _ = writeln!(
+                                out,
+                                "{},{},{},{},{},{},{}",
+                                a.name,
+                                s.basis.label(),
+                                blocks.join("+"),
+                                p.nodes,
+                                p.label,
+                                p.samples,
+                                stats_csv(&p.stats)
+                            );
+                        }
+                    }
+                }
+            }
             ExperimentResult::Gmm(r) => {
                 let _ = writeln!(
                     out,
@@ -404,7 +503,9 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), Error> {
     write_text(path, &text)
 }
 
-/// Writes a text file, creating its directory.
+/// Writes a text file atomically (`kinedec_core::write_atomic`: a temporary file beside it,
+/// synced, renamed over it), creating its directory; an interrupted or failed write leaves the
+/// old file as it was. Every file the harness writes goes through here.
 pub fn write_text(path: &Path, text: &str) -> Result<(), Error> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|source| Error::Io {
@@ -412,7 +513,7 @@ pub fn write_text(path: &Path, text: &str) -> Result<(), Error> {
             source,
         })?;
     }
-    std::fs::write(path, text).map_err(|source| Error::Io {
+    kinedec_core::write_atomic(path, text.as_bytes()).map_err(|source| Error::Io {
         path: path.to_owned(),
         source,
     })

@@ -7,6 +7,7 @@ use std::time::{Instant, SystemTime, UNIX_EPOCH};
 use kinedec_dh::{DhRobot, presets};
 
 use crate::Error;
+use crate::arms_study;
 use crate::config::{Experiment, ExperimentKind, Plan, RobotSpec};
 use crate::gmm_study;
 use crate::ik_study;
@@ -89,6 +90,7 @@ pub fn run_experiment(
             let robot = robot(id, s.robot)?;
             ExperimentResult::Ik(ik_study::run(id, s, &robot, seed, task_for)?)
         }
+        ExperimentKind::Arms(s) => ExperimentResult::Arms(arms_study::run(id, s, seed, task_for)?),
     })
 }
 

@@ -56,6 +56,14 @@ fn shrink(e: &mut Experiment) {
             s.only_rates = vec![0.5];
             s.single_rates = vec![0.5, 1.0];
         }
+        ExperimentKind::Arms(s) => {
+            s.arms.truncate(1);
+            s.test_points = 40;
+            for b in &mut s.bases {
+                b.nodes.truncate(2);
+            }
+            s.max_samples = 1000;
+        }
         ExperimentKind::Gmm(s) => {
             s.test_points = 50;
             s.validation_points = 30;
@@ -100,7 +108,7 @@ fn result_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
 }
 
 #[test]
-fn results_are_byte_identical_for_one_and_two_threads_and_report_regenerates() {
+fn results_are_byte_identical_run_to_run_and_for_one_and_two_threads_and_report_regenerates() {
     let dir = temp_dir("det");
     let plan_file = dir.join("plan.json");
     std::fs::write(
@@ -123,6 +131,16 @@ fn results_are_byte_identical_for_one_and_two_threads_and_report_regenerates() {
         "{}",
         String::from_utf8_lossy(&rb.stderr)
     );
+    // A second run with 2 threads: run to run, the same bytes too.
+    let c = dir.join("again");
+    let rc = run(&plan_file, &c, 2);
+    assert_eq!(
+        rc.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&rc.stderr)
+    );
+    assert_eq!(result_files(&b), result_files(&c), "two runs differ");
     let (fa, fb) = (result_files(&a), result_files(&b));
     let names: Vec<&str> = fa.iter().map(|(n, _)| n.as_str()).collect();
     for want in [
@@ -135,6 +153,8 @@ fn results_are_byte_identical_for_one_and_two_threads_and_report_regenerates() {
         "T4.json",
         "T5.json",
         "T5.csv",
+        "T6.json",
+        "T6.csv",
         "summary.json",
     ] {
         assert!(names.contains(&want), "{want} missing from {names:?}");
@@ -150,7 +170,13 @@ fn results_are_byte_identical_for_one_and_two_threads_and_report_regenerates() {
 
     // The report is regenerated from the result files alone.
     let report = std::fs::read_to_string(a.join("REPORT.md")).expect("report");
-    for f in ["REPORT.md", "summary.json", "E1_mean.svg", "E3_curves.svg"] {
+    for f in [
+        "REPORT.md",
+        "summary.json",
+        "E1_mean.svg",
+        "E3_curves.svg",
+        "T6_ur5e.svg",
+    ] {
         std::fs::remove_file(a.join(f)).expect("generated file exists");
     }
     let rr = bin()
@@ -168,12 +194,24 @@ fn results_are_byte_identical_for_one_and_two_threads_and_report_regenerates() {
         std::fs::read_to_string(a.join("REPORT.md")).expect("regenerated"),
         report
     );
-    assert!(a.join("E1_mean.svg").exists() && a.join("E3_curves.svg").exists());
+    for f in ["E1_mean.svg", "E3_curves.svg", "T6_ur5e.svg"] {
+        assert!(a.join(f).exists(), "{f} not regenerated");
+    }
+    // Every file was written atomically: no temporary file is left beside them.
+    let leftovers: Vec<String> = std::fs::read_dir(&a)
+        .expect("out dir")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
     for section in [
         "Least squares from more movements than nodes",
         "No single map",
         "Exact trigonometric basis",
         "IK mean mm",
+        "samples for 1 mm",
+        "(T6_ur5e.svg)",
     ] {
         assert!(report.contains(section), "REPORT.md lacks '{section}'");
     }

@@ -9,6 +9,7 @@
 //! a user's own plan file (`cargo xtask reproduce --plan my_plan.json`) fails with one line
 //! naming the file and the field.
 
+mod arms;
 mod common;
 mod gmm;
 mod ik;
@@ -18,6 +19,7 @@ mod online;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+pub use arms::{ArmSpec, ArmsStudy, BasisSweep, MAX_ARM_SAMPLES};
 pub use common::{ConfigError, GridBasis, Method, NoiseSpec, Reference, RobotSpec};
 pub use gmm::{Arrangement, EmSettings, GmmStudy};
 pub use ik::IkStudy;
@@ -72,16 +74,19 @@ pub enum ExperimentKind {
     Gmm(GmmStudy),
     /// Inverse kinematics on learned models, scored on the true robot (docs/THEORY.md §3).
     Ik(IkStudy),
+    /// The published arms (URDF), single map against decompositions (docs/THEORY.md §8).
+    Arms(ArmsStudy),
 }
 
 impl ExperimentKind {
-    /// The variant's name in plan files (`grid_study`, `online`, `gmm`, `ik`).
+    /// The variant's name in plan files (`grid_study`, `online`, `gmm`, `ik`, `arms`).
     pub fn name(&self) -> &'static str {
         match self {
             ExperimentKind::GridStudy(_) => "grid_study",
             ExperimentKind::Online(_) => "online",
             ExperimentKind::Gmm(_) => "gmm",
             ExperimentKind::Ik(_) => "ik",
+            ExperimentKind::Arms(_) => "arms",
         }
     }
 
@@ -92,6 +97,7 @@ impl ExperimentKind {
             ExperimentKind::Online(s) => s.validate(),
             ExperimentKind::Gmm(s) => s.validate(),
             ExperimentKind::Ik(s) => s.validate(),
+            ExperimentKind::Arms(s) => s.validate(),
         }
     }
 }

@@ -261,3 +261,83 @@ fn an_experiment_built_in_code_names_itself_and_the_field_once() {
         "kind.online.rates: experiment E3: 1 rates for 2 blocks"
     );
 }
+
+#[test]
+fn the_arms_study_names_the_bad_field() {
+    // (edit, field path inside the study, a word of the reason)
+    type Edit = Box<dyn FnOnce(&mut ArmsStudy)>;
+    let cases: Vec<(Edit, &str, &str)> = vec![
+        (Box::new(|s| s.arms.clear()), "arms", "at least one arm"),
+        (
+            Box::new(|s| s.arms[1].name = s.arms[0].name.clone()),
+            "arms[1].name",
+            "also the name of arms[0]",
+        ),
+        (
+            Box::new(|s| s.arms[0].name = "UR5e, new".into()),
+            "arms[0].name",
+            "comma",
+        ),
+        (
+            Box::new(|s| s.arms[0].urdf = " ".into()),
+            "arms[0].urdf",
+            "URDF",
+        ),
+        (Box::new(|s| s.range_deg = 180.0), "range_deg", "180"),
+        (
+            Box::new(|s| s.prismatic_fraction = 0.0),
+            "prismatic_fraction",
+            "(0, 1]",
+        ),
+        (Box::new(|s| s.test_points = 0), "test_points", "positive"),
+        (Box::new(|s| s.blocks = vec![1, 0]), "blocks", "≥ 1"),
+        (Box::new(|s| s.blocks = vec![1, 2, 2]), "blocks[2]", "twice"),
+        (
+            Box::new(|s| s.bases[0].nodes = vec![3, 2]),
+            "bases[0].nodes",
+            "increase",
+        ),
+        (
+            Box::new(|s| s.bases[1].nodes = vec![3, 4]),
+            "bases[1].nodes",
+            "odd node counts, not 4",
+        ),
+        (
+            Box::new(|s| s.bases[1].basis = s.bases[0].basis),
+            "bases[1].basis",
+            "also bases[0]",
+        ),
+        (
+            Box::new(|s| s.targets_mm = vec![1.0, -0.1]),
+            "targets_mm",
+            "positive",
+        ),
+        (
+            Box::new(|s| s.max_samples = MAX_ARM_SAMPLES + 1),
+            "max_samples",
+            "4000001",
+        ),
+    ];
+    for (edit, field, word) in cases {
+        let err = rejected("T6", |k| {
+            if let ExperimentKind::Arms(s) = k {
+                edit(s);
+            }
+        });
+        assert_eq!(err.field, format!("kind.arms.{field}"), "{err}");
+        assert!(err.reason.contains("T6"), "{err}");
+        assert!(err.reason.contains(word), "{field}: {err}");
+    }
+    let full = full();
+    let Some(ExperimentKind::Arms(s)) = full
+        .experiments
+        .iter()
+        .find(|e| e.id == "T6")
+        .map(|e| &e.kind)
+    else {
+        panic!("the full plan has the published arms as T6");
+    };
+    assert_eq!(s.arms.len(), 5);
+    assert_eq!((s.range_deg, s.blocks.as_slice()), (60.0, &[1, 2, 3][..]));
+    assert_eq!(s.targets_mm, [1.0, 0.1]);
+}

@@ -1,12 +1,13 @@
 //! Figures, `REPORT.md` and `summary.json`, generated from the result files only.
 //!
 //! One module per kind of study writes that study's section ([`offline`], [`online`], [`gmm`],
-//! [`ik`]); [`hypothesis`] prints the hypothesis table, [`references`] sets measured numbers
+//! [`ik`], [`arms`]); [`hypothesis`] prints the hypothesis table, [`references`] sets measured numbers
 //! beside those of the paper or an independent implementation (the references travel in the
 //! plan, with the experiment), and [`Table`] is the one Markdown table helper. Every sentence
 //! that states a number or a verdict is computed from the result files; the fixed prose here
 //! explains only the method.
 
+pub mod arms;
 pub mod gmm;
 pub mod hypothesis;
 pub mod ik;
@@ -144,6 +145,7 @@ pub fn generate(out: &Path) -> Result<Summary, Error> {
             ExperimentResult::Online(r) => online::section(f, r, &mut page)?,
             ExperimentResult::Gmm(r) => gmm::section(f, r, &mut page)?,
             ExperimentResult::Ik(r) => ik::section(f, r, &mut page),
+            ExperimentResult::Arms(r) => arms::section(f, r, &mut page)?,
         }
     }
     let mut md = String::new();
