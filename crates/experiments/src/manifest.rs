@@ -59,6 +59,7 @@ pub fn crate_versions() -> BTreeMap<String, String> {
     [
         "kinedec-lie",
         "kinedec-robot",
+        "kinedec-chain",
         "kinedec-dh",
         "kinedec-psom",
         "kinedec-gmm",

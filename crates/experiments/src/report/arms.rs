@@ -101,26 +101,23 @@ fn figure(page: &Page<'_>, id: &str, a: &ArmResult) -> Result<String, Error> {
     Ok(file)
 }
 
-/// `12` or `12–40 (median 20)` of a list of ratios.
-fn spread(ratios: &mut [f64]) -> String {
+/// `12` (one value, or all equal) or `12–40` and the median of a list of ratios.
+fn spread(ratios: &mut [f64]) -> (String, Option<String>) {
     ratios.sort_by(f64::total_cmp);
-    let (lo, hi) = (ratios[0], ratios[ratios.len() - 1]);
     let n = ratios.len();
+    let (lo, hi) = (ratios[0], ratios[n - 1]);
+    if significant(lo) == significant(hi) {
+        return (significant(lo), None);
+    }
     let median = if n % 2 == 1 {
         ratios[n / 2]
     } else {
         0.5 * (ratios[n / 2 - 1] + ratios[n / 2])
     };
-    if n == 1 {
-        significant(lo)
-    } else {
-        format!(
-            "{}–{} (median {})",
-            significant(lo),
-            significant(hi),
-            significant(median)
-        )
-    }
+    (
+        format!("{}–{}", significant(lo), significant(hi)),
+        Some(significant(median)),
+    )
 }
 
 /// The verdict sentences, one per basis and target: how many arms each split reaches the
@@ -181,10 +178,11 @@ pub fn verdicts(r: &ArmsResult, s: &ArmsStudy) -> Vec<String> {
                     let mut notes = Vec::new();
                     if !ratios.is_empty() {
                         let n = ratios.len();
+                        let (range, median) = spread(&mut ratios);
                         notes.push(format!(
-                            "{} times fewer samples than the single map on the {} where both \
-                             reach it",
-                            spread(&mut ratios),
+                            "{range} times fewer samples than the single map{} on the {} where \
+                             both reach it",
+                            median.map_or(String::new(), |m| format!(" (median {m})")),
                             if n == 1 {
                                 "one arm".to_owned()
                             } else {
@@ -290,7 +288,7 @@ pub fn section(f: &ResultFile, r: &ArmsResult, page: &mut Page<'_>) -> Result<()
     }
     let v = verdicts(r, s);
     let _ = writeln!(page.md, "**What it shows.** {}.\n", v.join(". "));
-    page.line(id, v.join("; "));
+    page.line(id, v.join(". "));
     Ok(())
 }
 
@@ -307,7 +305,94 @@ mod tests {
 
     #[test]
     fn spreads_give_range_and_median() {
-        assert_eq!(spread(&mut [4.0]), "4.0");
-        assert_eq!(spread(&mut [30.0, 2.0, 5.0]), "2.0–30 (median 5.0)");
+        assert_eq!(spread(&mut [4.0]), ("4.0".to_owned(), None));
+        assert_eq!(spread(&mut [63.0, 63.01]), ("63".to_owned(), None));
+        assert_eq!(
+            spread(&mut [30.0, 2.0, 5.0]),
+            ("2.0–30".to_owned(), Some("5.0".to_owned()))
+        );
+    }
+
+    fn point(samples: usize, mean_mm: f64) -> crate::results::ArmPoint {
+        let e = mean_mm * 1e-3;
+        crate::results::ArmPoint {
+            nodes: 0,
+            label: format!("{samples}"),
+            samples,
+            stats: kinedec_core::ErrorStats::from_errors(&[e, e], &[0.0, 0.0]).expect("stats"),
+        }
+    }
+
+    fn curve(blocks: Vec<usize>, points: Vec<(usize, f64)>, over: bool) -> ArmSeries {
+        ArmSeries {
+            basis: GridBasis::Equidistant,
+            blocks,
+            points: points.into_iter().map(|(n, m)| point(n, m)).collect(),
+            over_budget: over.then_some(9),
+        }
+    }
+
+    #[test]
+    fn verdicts_follow_the_measured_samples() {
+        let arm = |name: &str, single: ArmSeries, split: ArmSeries| ArmResult {
+            name: name.into(),
+            urdf: "x.urdf".into(),
+            joints: Vec::new(),
+            series: vec![single, split],
+        };
+        let mut study: ArmsStudy = match crate::config::Plan::quick(1)
+            .expect("quick plan")
+            .experiments
+            .into_iter()
+            .find_map(|e| match e.kind {
+                ExperimentKind::Arms(s) => Some(s),
+                _ => None,
+            }) {
+            Some(s) => s,
+            None => panic!("the quick plan has an arms study"),
+        };
+        study.blocks = vec![1, 2];
+        study.targets_mm = vec![1.0];
+        // Arm A: single 1000 samples, 2 blocks 100 → 10×; arm B: single 4000, blocks 100 → 40×.
+        let r = ArmsResult {
+            arms: vec![
+                arm(
+                    "A",
+                    curve(vec![6], vec![(100, 9.0), (1000, 0.5)], false),
+                    curve(vec![3, 3], vec![(20, 5.0), (100, 0.9)], false),
+                ),
+                arm(
+                    "B",
+                    curve(vec![6], vec![(4000, 0.2)], false),
+                    curve(vec![3, 3], vec![(100, 0.3)], false),
+                ),
+            ],
+        };
+        let v = verdicts(&r, &study);
+        assert_eq!(v.len(), 1, "{v:?}");
+        assert!(v[0].starts_with("With the PSOM, 1 mm is reached by the single map on 2 of 2"));
+        assert!(
+            v[0].contains(
+                "10–40 times fewer samples than the single map (median 25) on the 2 arms"
+            ),
+            "{}",
+            v[0]
+        );
+        // The single map of arm B stops at the budget without reaching 1 mm.
+        let mut r = r;
+        r.arms[1].series[0] = curve(vec![6], vec![(4000, 2.0)], true);
+        let v = verdicts(&r, &study);
+        assert!(v[0].contains("the single map on 1 of 2"), "{}", v[0]);
+        assert!(v[0].contains("10 times fewer samples than the single map on the one arm"));
+        assert!(
+            v[0].contains(&format!(
+                "on 1 of them the single map does not reach it within {} samples",
+                study.max_samples
+            )),
+            "{}",
+            v[0]
+        );
+        let row = cell(&r.arms[1].series[0], 1.0, 20000);
+        assert_eq!(row, "not reached within 20000 samples");
     }
 }
