@@ -101,6 +101,11 @@ pub struct OnlineOptions {
     pub rates: Option<Vec<f64>>,
     /// Blocks to update (0-based); default all.
     pub active: Option<Vec<usize>>,
+    /// `(metres, radians)`: an observation whose position or orientation differs from the
+    /// model's prediction by more than this (or is not finite) is skipped and counted in
+    /// [`OnlineReport::skipped`] instead of failing the run. Default: none (such an
+    /// observation is an error naming the sample, and the model stays as it was before it).
+    pub outlier_threshold: Option<(f64, f64)>,
 }
 
 impl OnlineOptions {
@@ -116,6 +121,13 @@ impl OnlineOptions {
     /// Updates only the given blocks (0-based).
     pub fn only(mut self, blocks: Vec<usize>) -> Self {
         self.active = Some(blocks);
+        self
+    }
+    /// Skips (and counts) observations farther than `metres` / `radians` from the model's
+    /// prediction, or not finite, instead of failing (see [`OnlineOptions::outlier_threshold`]).
+    /// Both must be finite and > 0; [`adapt_on`] checks them.
+    pub fn with_outlier_threshold(mut self, metres: f64, radians: f64) -> Self {
+        self.outlier_threshold = Some((metres, radians));
         self
     }
 }
@@ -139,12 +151,24 @@ pub struct OnlineStep<'a, M> {
 /// The record of an online run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct OnlineReport {
-    /// Robot movements made.
+    /// Robot movements made (skipped observations included).
     pub samples: usize,
-    /// Per sample: position error before its update (metres) — the online learning curve.
+    /// Per used sample: position error before its update (metres) — the online learning curve.
     pub position_errors: Vec<f64>,
-    /// Per sample: orientation error before its update (radians).
+    /// Per used sample: orientation error before its update (radians).
     pub orientation_errors: Vec<f64>,
+    /// Indices (from 0) of the samples skipped as outliers ([`OnlineOptions::outlier_threshold`]);
+    /// not written when empty, so records of runs without outliers are unchanged.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub skipped: Vec<usize>,
+}
+
+/// The block targets of one Algorithm 3 step, checked before any block is changed.
+struct StepTargets {
+    /// Position (m) and orientation (rad) error of the prediction before the update.
+    errors: (f64, f64),
+    /// Per block, `(N_<j)⁻¹·T·(N_>j)⁻¹` as a raw 12-vector (all entries finite).
+    targets: Vec<kinedec_lie::Vec12>,
 }
 
 impl<M: PoseModel> Decomposed<M> {
@@ -152,12 +176,21 @@ impl<M: PoseModel> Decomposed<M> {
     /// target `(N_<j)⁻¹·T·(N_>j)⁻¹` from the current, orthonormalised outputs of the others
     /// *before* any update, then moves each active block towards its target with its rate.
     /// Returns the (position m, orientation rad) error before the update.
+    ///
+    /// A non-finite observation (or one whose targets overflow) is an error and leaves the
+    /// model unchanged: everything is checked before the first block is updated.
     pub fn update_towards(
         &mut self,
         q: &[f64],
         observed: &Se3,
         rates: &Rates,
     ) -> Result<(f64, f64)> {
+        let step = self.step_targets(q, observed, rates)?;
+        self.apply_step(q, &step, rates)?;
+        Ok(step.errors)
+    }
+
+    fn step_targets(&self, q: &[f64], observed: &Se3, rates: &Rates) -> Result<StepTargets> {
         let d = self.blocks().len();
         if rates.per_block().len() != d {
             return Err(CoreError::InvalidRates(format!(
@@ -165,6 +198,7 @@ impl<M: PoseModel> Decomposed<M> {
                 rates.per_block().len()
             )));
         }
+        check_finite_pose("observed pose", observed)?;
         let poses = self.block_poses(q)?;
         let mut prefix = vec![Se3::identity(); d + 1];
         for j in 0..d {
@@ -179,24 +213,60 @@ impl<M: PoseModel> Decomposed<M> {
             predicted.translation_distance(observed),
             predicted.rotation_angle(observed),
         );
-        let targets: Vec<Se3> = (0..d)
-            .map(|j| prefix[j].inverse() * observed * suffix[j + 1].inverse())
-            .collect();
+        let mut targets = Vec::with_capacity(d);
+        for j in 0..d {
+            let t = prefix[j].inverse() * observed * suffix[j + 1].inverse();
+            check_finite_pose("target", &t).map_err(|e| e.in_block(j))?;
+            targets.push(t.to_vec12());
+        }
+        Ok(StepTargets { errors, targets })
+    }
+
+    fn apply_step(&mut self, q: &[f64], step: &StepTargets, rates: &Rates) -> Result<()> {
         let ranges = self.blocks().ranges();
         for (j, ((m, r), t)) in self
             .models_mut()
             .iter_mut()
             .zip(ranges)
-            .zip(&targets)
+            .zip(&step.targets)
             .enumerate()
         {
             let rate = rates.per_block()[j];
             if rate > 0.0 {
-                m.update(&q[r], &t.to_vec12(), rate)
-                    .map_err(|e| e.in_block(j))?;
+                m.update(&q[r], t, rate).map_err(|e| e.in_block(j))?;
             }
         }
-        Ok(errors)
+        Ok(())
+    }
+}
+
+/// Every entry of `pose` finite, else [`CoreError::NonFinite`] naming the entry.
+fn check_finite_pose(what: &str, pose: &Se3) -> Result<()> {
+    for (r, &value) in pose.to_vec12().iter().enumerate() {
+        if !value.is_finite() {
+            let (name, index) = if r < 9 {
+                ("rotation", format!("({}, {})", r / 3, r % 3))
+            } else {
+                ("translation", format!("{}", r - 9))
+            };
+            return Err(CoreError::NonFinite {
+                what: format!("{what}: {name} entry {index}"),
+                value,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Validates an outlier threshold of [`OnlineOptions`].
+fn check_threshold(threshold: Option<(f64, f64)>) -> Result<()> {
+    match threshold {
+        Some((m, rad)) if !(m.is_finite() && m > 0.0 && rad.is_finite() && rad > 0.0) => {
+            Err(CoreError::InvalidParameter(format!(
+                "outlier threshold ({m} m, {rad} rad) must be finite and > 0"
+            )))
+        }
+        _ => Ok(()),
     }
 }
 
@@ -220,8 +290,14 @@ where
 }
 
 /// Algorithm 3 on the given joint vectors: for each, move the robot, observe `T`, and
-/// [`Decomposed::update_towards`]. `on_step` is called after every sample (use it to evaluate
-/// the model every k samples); the model's sample count grows by the movements made.
+/// [`Decomposed::update_towards`]. `on_step` is called after every used sample (use it to
+/// evaluate the model every k samples); the model's sample count grows by the movements made.
+///
+/// Faults mid-stream: a robot error, or an observation that is not finite, is an error naming
+/// the sample, and the model is left as it was after the previous sample. With
+/// [`OnlineOptions::with_outlier_threshold`] a non-finite observation, or one farther from the
+/// model's prediction than the threshold, is instead skipped — the model is not touched, as if
+/// the sample had not been in the stream — and its index recorded in [`OnlineReport::skipped`].
 pub fn adapt_on<M: PoseModel, R: Robot + ?Sized, F>(
     model: &mut Decomposed<M>,
     robot: &mut R,
@@ -244,19 +320,40 @@ where
             expected: model.dof(),
         });
     }
+    check_threshold(options.outlier_threshold)?;
     let start = robot.movements();
     let mut report = OnlineReport {
         samples: 0,
         position_errors: Vec::with_capacity(configs.len()),
         orientation_errors: Vec::with_capacity(configs.len()),
+        skipped: Vec::new(),
     };
     for (i, q) in configs.iter().enumerate() {
         let t = robot
             .move_and_observe(q)
             .map_err(|e| CoreError::from(e).at_sample(i))?;
-        let (pe, oe) = model
-            .update_towards(q, &t, &rates)
+        let step = match (model.step_targets(q, &t, &rates), options.outlier_threshold) {
+            (Ok(step), Some((m, rad))) if !(step.errors.0 <= m && step.errors.1 <= rad) => {
+                report.skipped.push(i);
+                continue;
+            }
+            (Ok(step), _) => step,
+            (Err(CoreError::NonFinite { .. }), Some(_)) if !t.is_finite() => {
+                report.skipped.push(i);
+                continue;
+            }
+            (Err(CoreError::InBlock { error, .. }), Some(_)) if matches!(&*error, CoreError::NonFinite { what, .. } if what.starts_with("target")) =>
+            {
+                // A finite observation whose block targets overflow: as far off as can be.
+                report.skipped.push(i);
+                continue;
+            }
+            (Err(e), _) => return Err(e.at_sample(i)),
+        };
+        model
+            .apply_step(q, &step, &rates)
             .map_err(|e| e.at_sample(i))?;
+        let (pe, oe) = step.errors;
         report.position_errors.push(pe);
         report.orientation_errors.push(oe);
         let movements = robot.movements().saturating_sub(start);
@@ -278,6 +375,20 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reports_without_skips_serialise_as_before() {
+        let mut r = OnlineReport {
+            samples: 1,
+            position_errors: vec![0.5],
+            orientation_errors: vec![0.25],
+            skipped: vec![],
+        };
+        let before = r#"{"samples":1,"position_errors":[0.5],"orientation_errors":[0.25]}"#;
+        assert_eq!(serde_json::to_string(&r).unwrap(), before);
+        r.skipped.push(3);
+        assert!(serde_json::to_string(&r).unwrap().ends_with(r#","skipped":[3]}"#));
+    }
 
     #[test]
     fn rates_are_validated() {
