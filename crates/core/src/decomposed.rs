@@ -6,7 +6,7 @@ use kinedec_lie::{
 };
 use nalgebra::Matrix6xX;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Serialize, Serializer};
 
 use crate::blocks::{check_inside, check_ranges};
 use crate::model::{Matrix12xX, PoseModel, RawJacobian};
@@ -15,8 +15,12 @@ use crate::{Blocks, CoreError, Result};
 
 /// The format tag written into every model file.
 pub const MODEL_FORMAT: &str = "kinedec-decomposed";
-/// The current model file version.
-pub const MODEL_VERSION: u32 = 1;
+/// The model file version this build writes: 2, with a checksum of every block's weights
+/// (`checksums`). Version 1 files (no checksums, written by earlier builds) still load; newer
+/// versions are refused.
+pub const MODEL_VERSION: u32 = 2;
+/// The oldest model file version this build reads (1: no checksums).
+pub const MODEL_VERSION_OLDEST: u32 = 1;
 
 /// Which of the paper's two decompositions a model was learned with (information only: both
 /// compose as `N1·…·Nd`).
@@ -59,19 +63,22 @@ pub struct DecomposedParts<M> {
 ///
 /// Each block's raw 12-vector is projected onto SE(3) ([`OutputProjection`], Gram–Schmidt by
 /// default) before the product. Saved as one JSON file holding the format tag and version, the
-/// blocks, ranges, references, projection, the sample count and the sub-models (with their
-/// learner kinds when `M` is a tagged enum); loading validates all of it.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+/// blocks, ranges, references, projection, the sample count, one checksum per block and the
+/// sub-models (with their learner kinds when `M` is a tagged enum); loading validates all of it.
+///
+/// **Checksums** (version 2): `checksums[j]` is `"fnv1a64:"` and the 16 hex digits of the
+/// FNV-1a 64-bit hash of sub-model `j` serialised as compact JSON (its canonical bytes: every
+/// weight written in the shortest form that reads back to the same `f64`). A file whose block
+/// does not hash to its checksum was edited by hand or damaged in transit and is refused, naming
+/// the block. Version 1 files carry no checksums and load unchecked; a version newer than
+/// [`MODEL_VERSION`] is refused with both versions in the message; unknown top-level fields are
+/// refused.
+#[derive(Debug, Clone, Deserialize)]
 #[serde(
     try_from = "DecomposedRepr<M>",
-    bound(
-        serialize = "M: Serialize",
-        deserialize = "M: Deserialize<'de> + PoseModel"
-    )
+    bound(deserialize = "M: Deserialize<'de> + Serialize + PoseModel")
 )]
 pub struct Decomposed<M> {
-    format: String,
-    version: u32,
     blocks: Blocks,
     ranges: Vec<(f64, f64)>,
     reference: Vec<f64>,
@@ -82,8 +89,60 @@ pub struct Decomposed<M> {
     models: Vec<M>,
 }
 
+/// The file form of [`Decomposed`] as written: the fields in file order, checksums computed.
+#[derive(Serialize)]
+struct DecomposedOut<'a, M> {
+    format: &'a str,
+    version: u32,
+    blocks: &'a Blocks,
+    ranges: &'a [(f64, f64)],
+    reference: &'a [f64],
+    prefix: &'a [f64],
+    projection: OutputProjection,
+    decomposition: DecompositionKind,
+    samples: usize,
+    checksums: Vec<String>,
+    models: &'a [M],
+}
+
+impl<M: Serialize> Serialize for Decomposed<M> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        let checksums = self
+            .models
+            .iter()
+            .map(block_checksum)
+            .collect::<Result<Vec<_>>>()
+            .map_err(serde::ser::Error::custom)?;
+        DecomposedOut {
+            format: MODEL_FORMAT,
+            version: MODEL_VERSION,
+            blocks: &self.blocks,
+            ranges: &self.ranges,
+            reference: &self.reference,
+            prefix: &self.prefix,
+            projection: self.projection,
+            decomposition: self.decomposition,
+            samples: self.samples,
+            checksums,
+            models: &self.models,
+        }
+        .serialize(serializer)
+    }
+}
+
+/// The checksum of one sub-model: FNV-1a 64 of its compact JSON, as `fnv1a64:<16 hex digits>`.
+fn block_checksum<M: Serialize>(model: &M) -> Result<String> {
+    use std::hash::Hasher;
+    let bytes = serde_json::to_vec(model)
+        .map_err(|e| CoreError::InvalidModel(format!("cannot serialise a sub-model: {e}")))?;
+    let mut hasher = fnv::FnvHasher::default();
+    hasher.write(&bytes);
+    Ok(format!("fnv1a64:{:016x}", hasher.finish()))
+}
+
 /// The unvalidated file form of [`Decomposed`].
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct DecomposedRepr<M> {
     format: String,
     version: u32,
@@ -95,23 +154,72 @@ struct DecomposedRepr<M> {
     #[serde(default)]
     decomposition: DecompositionKind,
     samples: usize,
+    #[serde(default)]
+    checksums: Option<Vec<String>>,
     models: Vec<M>,
 }
 
-impl<M: PoseModel> TryFrom<DecomposedRepr<M>> for Decomposed<M> {
+/// The format tag and version of a model file, read before the rest so that a newer file is
+/// refused for its version (not for a field this build does not know).
+#[derive(Deserialize)]
+struct FormatProbe {
+    format: Option<String>,
+    version: Option<u32>,
+}
+
+fn check_format(format: &str, version: u32) -> Result<()> {
+    if format != MODEL_FORMAT {
+        return Err(CoreError::InvalidModel(format!(
+            "format is {format:?}, expected {MODEL_FORMAT:?}"
+        )));
+    }
+    if version > MODEL_VERSION {
+        return Err(CoreError::InvalidModel(format!(
+            "written by a newer kinedec: format version {version}, this build reads ≤ {MODEL_VERSION}"
+        )));
+    }
+    if version < MODEL_VERSION_OLDEST {
+        return Err(CoreError::InvalidModel(format!(
+            "format version {version} is not supported (this build reads {MODEL_VERSION_OLDEST} to {MODEL_VERSION})"
+        )));
+    }
+    Ok(())
+}
+
+impl<M: PoseModel + Serialize> TryFrom<DecomposedRepr<M>> for Decomposed<M> {
     type Error = CoreError;
     fn try_from(r: DecomposedRepr<M>) -> Result<Self> {
-        if r.format != MODEL_FORMAT {
-            return Err(CoreError::InvalidModel(format!(
-                "format is {:?}, expected {MODEL_FORMAT:?}",
-                r.format
-            )));
-        }
-        if r.version != MODEL_VERSION {
-            return Err(CoreError::InvalidModel(format!(
-                "version {} is not supported (this build reads version {MODEL_VERSION})",
-                r.version
-            )));
+        check_format(&r.format, r.version)?;
+        match (r.version, &r.checksums) {
+            (1, None) => {}
+            (1, Some(_)) => {
+                return Err(CoreError::InvalidModel(
+                    "a version 1 file has no checksums; this one has (edited by hand?)".into(),
+                ));
+            }
+            (_, None) => {
+                return Err(CoreError::InvalidModel(format!(
+                    "version {} needs a checksum per block and the file has none: it was edited by hand or damaged in transit",
+                    r.version
+                )));
+            }
+            (_, Some(sums)) => {
+                if sums.len() != r.models.len() {
+                    return Err(CoreError::InvalidModel(format!(
+                        "{} checksums for {} sub-models: the file was edited by hand or damaged in transit",
+                        sums.len(),
+                        r.models.len()
+                    )));
+                }
+                for (j, (m, stored)) in r.models.iter().zip(sums).enumerate() {
+                    let computed = block_checksum(m)?;
+                    if &computed != stored {
+                        return Err(CoreError::InvalidModel(format!(
+                            "block {j}: its weights hash to {computed}, the file says {stored}: the file was edited by hand or damaged in transit"
+                        )));
+                    }
+                }
+            }
         }
         Decomposed::from_parts(DecomposedParts {
             blocks: r.blocks,
@@ -184,8 +292,6 @@ impl<M: PoseModel> Decomposed<M> {
             }
         }
         Ok(Self {
-            format: MODEL_FORMAT.into(),
-            version: MODEL_VERSION,
             blocks: p.blocks,
             ranges: p.ranges,
             reference: p.reference,
@@ -466,9 +572,25 @@ impl<M: PoseModel + Serialize + serde::de::DeserializeOwned> Decomposed<M> {
             .map_err(|e| CoreError::InvalidModel(format!("cannot serialise: {e}")))
     }
 
-    /// Reads and validates a model from JSON.
+    /// Reads and validates a model from JSON (see [`Decomposed`] for versions and checksums).
     pub fn from_json(s: &str) -> Result<Self> {
-        serde_json::from_str(s).map_err(|e| CoreError::InvalidModel(e.to_string()))
+        let invalid = |e: serde_json::Error| {
+            let text = e.to_string();
+            // Errors of our own validation arrive through serde already prefixed.
+            CoreError::InvalidModel(
+                text.strip_prefix("invalid model: ")
+                    .unwrap_or(&text)
+                    .to_string(),
+            )
+        };
+        if let Ok(FormatProbe {
+            format: Some(format),
+            version: Some(version),
+        }) = serde_json::from_str::<FormatProbe>(s)
+        {
+            check_format(&format, version)?;
+        }
+        serde_json::from_str(s).map_err(invalid)
     }
 
     /// Writes the model to `path` as JSON.
@@ -491,5 +613,23 @@ impl<M: PoseModel + Serialize + serde::de::DeserializeOwned> Decomposed<M> {
             path: path.display().to_string(),
             message: e.to_string(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checksums_are_fnv1a_64_of_the_compact_json() {
+        // Published FNV-1a 64 test vectors: "" and "a" (the JSON string "a" is `"a"`).
+        assert_eq!(block_checksum(&()).unwrap(), "fnv1a64:5b9bc4ba528108e4"); // `null`, computed independently
+        let mut h = fnv::FnvHasher::default();
+        std::hash::Hasher::write(&mut h, b"a");
+        assert_eq!(std::hash::Hasher::finish(&h), 0xaf63dc4c8601ec8c);
+        assert_eq!(
+            std::hash::Hasher::finish(&fnv::FnvHasher::default()),
+            0xcbf29ce484222325
+        );
     }
 }

@@ -93,7 +93,8 @@ mod project;
 pub use atomic::write_atomic;
 pub use blocks::{Blocks, check_inside, check_ranges, middle};
 pub use decomposed::{
-    Decomposed, DecomposedParts, DecompositionKind, MODEL_FORMAT, MODEL_VERSION, PoseJacobian,
+    Decomposed, DecomposedParts, DecompositionKind, MODEL_FORMAT, MODEL_VERSION,
+    MODEL_VERSION_OLDEST, PoseJacobian,
 };
 pub use error::{CoreError, Result};
 pub use eval::{ErrorStats, evaluate, evaluate_robot, uniform_configs, uniform_configs_within};
