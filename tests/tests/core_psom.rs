@@ -295,7 +295,7 @@ fn models_save_and_load_as_one_validated_file() {
     assert_eq!(json.matches("\"kind\": \"psom\"").count(), 2);
     // Tampered files are rejected with a reason.
     for (from, to, why) in [
-        ("\"version\": 1", "\"version\": 9", "version 9"),
+        ("\"version\": 2", "\"version\": 9", "format version 9"),
         (
             "\"blocks\": [\n    3,\n    2\n  ]",
             "\"blocks\": [3, 3]",
