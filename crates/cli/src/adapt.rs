@@ -4,15 +4,17 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use kinedec_core::{OnlineOptions, adapt, seeded_rng};
-use kinedec_dh::SimulatedRobot;
+use kinedec_core::{ErrorStats, OnlineOptions, adapt_on, seeded_rng, uniform_configs};
+use kinedec_driver::{ObservationRobot, Observations};
+use kinedec_lie::Se3;
+use kinedec_robot::Robot;
 use serde_json::json;
 
 use crate::common::{
     check_finite, check_model_robot, error_against, load_model, print_json, save_model,
     test_configs,
 };
-use crate::io::RobotArgs;
+use crate::source::SourceArgs;
 
 /// One-line help of `kinedec adapt`.
 pub const ABOUT: &str = "Adapt a learned model online to a changed robot (Algorithm 3)";
@@ -34,7 +36,7 @@ kinedec adapt --robot longer-tool.json --model model.json --samples 500 --only 2
 #[derive(Debug, Args)]
 pub struct AdaptArgs {
     #[command(flatten)]
-    robot: RobotArgs,
+    source: SourceArgs,
 
     /// The model to adapt (PSOM sub-models).
     #[arg(long, value_name = "FILE")]
@@ -71,10 +73,65 @@ pub struct AdaptArgs {
 
 /// Runs `kinedec adapt`.
 pub fn run(args: AdaptArgs) -> Result<()> {
-    let robot = args.robot.load()?;
     let mut model = load_model(&args.model)?;
-    check_model_robot(&model, &robot)?;
-    let tests = test_configs(&model, args.test, args.seed.wrapping_add(1))?;
+    // The robot, the movements to adapt on, the test set and, without a true model, the
+    // observed test poses the errors are measured against.
+    let (mut robot, truth, configs, tests, observed) = match &args.source.observations {
+        Some(path) => {
+            // Recorded observations: adapt on the rows in file order (at most --samples),
+            // errors measured on every row's observed pose.
+            let observations = Observations::load(path)?;
+            check_dof(&model, observations.dof(), &path.display().to_string())?;
+            let rows: Vec<Vec<f64>> = observations
+                .rows()
+                .iter()
+                .map(|o| o.joints.clone())
+                .collect();
+            let poses: Vec<Se3> = observations.rows().iter().map(|o| o.pose).collect();
+            let configs: Vec<Vec<f64>> = rows.iter().take(args.samples).cloned().collect();
+            let robot = Source::Recorded(ObservationRobot::new(observations, None)?);
+            (robot, None, configs, rows, poses)
+        }
+        None => {
+            let opened = args.source.open(None, 0)?;
+            let mut live = opened.live;
+            let tests = test_configs(&model, args.test, args.seed.wrapping_add(1))?;
+            let configs = if args.samples == 0 {
+                Vec::new()
+            } else {
+                uniform_configs(model.ranges(), args.samples, &mut seeded_rng(args.seed))?
+            };
+            let observed = match &opened.model {
+                Some(truth) => {
+                    check_model_robot(&model, truth)?;
+                    Vec::new()
+                }
+                None => {
+                    check_dof(&model, live.dof(), &opened.name)?;
+                    // The test poses are observed once, before adapting.
+                    tests
+                        .iter()
+                        .enumerate()
+                        .map(|(i, q)| {
+                            live.move_and_observe(q)
+                                .map_err(|e| anyhow::anyhow!("test movement {i}: {e}"))
+                        })
+                        .collect::<Result<Vec<Se3>>>()?
+                }
+            };
+            (
+                Source::Live(Box::new(live)),
+                opened.model,
+                configs,
+                tests,
+                observed,
+            )
+        }
+    };
+    let score = |m: &kinedec_core::Decomposed<kinedec_learners::AnyModel>| match &truth {
+        Some(robot) => error_against(m, robot, &tests),
+        None => ErrorStats::from_poses(&m.predict_batch(&tests)?, &observed),
+    };
     let mut options = OnlineOptions::new();
     if let Some(r) = args.rates {
         options = options.rates(r);
@@ -99,30 +156,22 @@ pub fn run(args: AdaptArgs) -> Result<()> {
             .collect::<Result<Vec<_>>>()?;
         options = options.only(zero_based);
     }
-    let before = error_against(&model, &robot, &tests)?;
+    let before = score(&model)?;
     let every = args
         .samples
         .checked_div(args.curve)
         .map_or(usize::MAX, |e| e.max(1));
     let mut curve = Vec::new();
-    let mut sim = SimulatedRobot::new(robot.clone());
-    let report = adapt(
-        &mut model,
-        &mut sim,
-        args.samples,
-        &options,
-        &mut seeded_rng(args.seed),
-        |step| {
-            if (step.sample + 1) % every == 0 {
-                let s = error_against(step.model, &robot, &tests)?;
-                curve.push(
-                    json!({"samples": step.movements, "position_mean_mm": s.position_mean_mm()}),
-                );
-            }
-            Ok(())
-        },
-    )?;
-    let after = error_against(&model, &robot, &tests)?;
+    let report = adapt_on(&mut model, &mut robot, &configs, &options, |step| {
+        if (step.sample + 1) % every == 0 {
+            let s = score(step.model)?;
+            curve
+                .push(json!({"samples": step.movements, "position_mean_mm": s.position_mean_mm()}));
+        }
+        Ok(())
+    })?;
+    let after = score(&model)?;
+    robot.finish()?;
     let result = json!({
         "samples": report.samples,
         "total_samples": model.samples(),
@@ -141,4 +190,65 @@ pub fn run(args: AdaptArgs) -> Result<()> {
     check_finite(&result)?;
     save_model(&model, &args.out)?;
     print_json(&result)
+}
+
+/// The robot `adapt` moves: a live one (simulated or a driver) or recorded observations.
+enum Source {
+    Live(Box<crate::source::Live>),
+    Recorded(ObservationRobot),
+}
+
+impl Robot for Source {
+    fn dof(&self) -> usize {
+        match self {
+            Source::Live(r) => r.dof(),
+            Source::Recorded(r) => r.dof(),
+        }
+    }
+
+    fn limits(&self) -> Vec<(f64, f64)> {
+        match self {
+            Source::Live(r) => r.limits(),
+            Source::Recorded(r) => r.limits(),
+        }
+    }
+
+    fn move_and_observe(&mut self, q: &[f64]) -> Result<Se3, kinedec_robot::RobotError> {
+        match self {
+            Source::Live(r) => r.move_and_observe(q),
+            Source::Recorded(r) => r.move_and_observe(q),
+        }
+    }
+
+    fn movements(&self) -> usize {
+        match self {
+            Source::Live(r) => r.movements(),
+            Source::Recorded(r) => r.movements(),
+        }
+    }
+}
+
+impl Source {
+    /// Ends a live session (see [`crate::source::Live::finish`]).
+    fn finish(self) -> Result<()> {
+        match self {
+            Source::Live(r) => r.finish(),
+            Source::Recorded(_) => Ok(()),
+        }
+    }
+}
+
+/// Checks that a model and a robot known by `name` have the same number of joints.
+fn check_dof(
+    model: &kinedec_core::Decomposed<kinedec_learners::AnyModel>,
+    dof: usize,
+    name: &str,
+) -> Result<()> {
+    if model.dof() != dof {
+        bail!(
+            "the model has {} joints but the robot {name:?} has {dof}",
+            model.dof()
+        );
+    }
+    Ok(())
 }

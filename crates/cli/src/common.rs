@@ -6,10 +6,10 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use kinedec_core::{Decomposed, ErrorStats, evaluate, seeded_rng, uniform_configs};
-use kinedec_dh::DhRobot;
 use kinedec_learners::AnyModel;
-use kinedec_robot::RobotError;
 use serde_json::Value;
+
+use crate::source::Model;
 
 /// Loads and validates a model file written by `kinedec learn` or `kinedec adapt`.
 pub fn load_model(path: &Path) -> Result<Decomposed<AnyModel>> {
@@ -35,7 +35,7 @@ pub fn show(x: f64) -> String {
 }
 
 /// Checks that a model and a robot have the same number of joints.
-pub fn check_model_robot(model: &Decomposed<AnyModel>, robot: &DhRobot) -> Result<()> {
+pub fn check_model_robot(model: &Decomposed<AnyModel>, robot: &Model) -> Result<()> {
     if model.dof() != robot.dof() {
         bail!(
             "the model has {} joints but the robot {:?} has {}",
@@ -67,10 +67,10 @@ pub fn test_configs(
 /// result, so that `adapt`'s learning-curve callback can use it too).
 pub fn error_against(
     model: &Decomposed<AnyModel>,
-    robot: &DhRobot,
+    robot: &Model,
     tests: &[Vec<f64>],
 ) -> kinedec_core::Result<ErrorStats> {
-    evaluate(model, |q| Ok(robot.fk(q).map_err(RobotError::from)?), tests)
+    evaluate(model, |q| Ok(robot.fk(q)?), tests)
 }
 
 /// The path of the first `null` in a result (`error.position_mean_mm`, `[0].joints[2]`).

@@ -2,31 +2,36 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use clap::Args;
+use kinedec_core::evaluate_robot;
+use kinedec_robot::Robot;
 use serde_json::json;
 
 use crate::common::{check_model_robot, error_against, load_model, print_json, test_configs};
-use crate::io::RobotArgs;
+use crate::source::SourceArgs;
 
 /// One-line help of `kinedec eval`.
 pub const ABOUT: &str = "Error statistics of a learned model against a robot's true poses";
 
 /// Full help of `kinedec eval`.
 pub const LONG_ABOUT: &str = "Draws --test uniformly random joint vectors inside the model's \
-ranges (seeded), and compares the model's poses with the robot's true forward kinematics. \
+ranges (seeded), and compares the model's poses with the robot's true forward kinematics \
+(--robot, --preset, --urdf) or, with --driver, with the poses the robot reports after moving \
+to each (the movements can be --record-ed and --resume-d). \
 Prints JSON: the model's sample count, blocks, and the position error (mean, std, 95 % \
 quantile, max; mm) and orientation error (degrees).";
 
 /// Examples of `kinedec eval`.
 pub const AFTER_HELP: &str = "Example:\n  \
-kinedec eval --preset paper-arm-8 --model model.json --test 1000 --seed 1";
+kinedec eval --preset paper-arm-8 --model model.json --test 1000 --seed 1\n  \
+kinedec eval --driver \"kinedec-sim-driver --preset ur5\" --model ur5.json --test 200";
 
 /// Arguments of `kinedec eval`.
 #[derive(Debug, Args)]
 pub struct EvalArgs {
     #[command(flatten)]
-    robot: RobotArgs,
+    source: SourceArgs,
 
     /// The model file written by `kinedec learn` or `kinedec adapt`.
     #[arg(long, value_name = "FILE")]
@@ -43,11 +48,29 @@ pub struct EvalArgs {
 
 /// Runs `kinedec eval`.
 pub fn run(args: EvalArgs) -> Result<()> {
-    let robot = args.robot.load()?;
     let model = load_model(&args.model)?;
-    check_model_robot(&model, &robot)?;
-    let tests = test_configs(&model, args.test, args.seed)?;
-    let stats = error_against(&model, &robot, &tests)?;
+    let mut opened = args.source.open(None, 0)?;
+    let stats = match &opened.model {
+        Some(robot) => {
+            check_model_robot(&model, robot)?;
+            let tests = test_configs(&model, args.test, args.seed)?;
+            error_against(&model, robot, &tests)?
+        }
+        None => {
+            if model.dof() != opened.live.dof() {
+                bail!(
+                    "the model has {} joints but the robot {:?} has {}",
+                    model.dof(),
+                    opened.name,
+                    opened.live.dof()
+                );
+            }
+            let tests = test_configs(&model, args.test, args.seed)?;
+            let stats = evaluate_robot(&model, &mut opened.live, &tests)?;
+            opened.live.finish()?;
+            stats
+        }
+    };
     print_json(&json!({
         "samples": model.samples(),
         "blocks": model.blocks().sizes(),

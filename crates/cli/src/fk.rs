@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use crate::io::{self, Limits, RobotArgs};
+use crate::io::{self, Limits};
+use crate::source::ModelArgs;
 
 /// One-line help of `kinedec fk`.
 pub const ABOUT: &str =
@@ -14,7 +15,9 @@ pub const ABOUT: &str =
 
 /// Full help of `kinedec fk`.
 pub const LONG_ABOUT: &str = "Forward kinematics of a robot: reads joint vectors and prints \
-the end-effector pose base · A1(q1) ⋯ An(qn) · tool of each.\n\n\
+the end-effector pose base · A1(q1) ⋯ An(qn) · tool of each (for --urdf: the pose of the \
+--tip link's frame in the --base link's frame, joints in order along the chain from base to \
+tip).\n\n\
 Input: a JSON array of joint vectors, e.g. [[0.1, 0.2, 0.3], [0, 0, 0]], in radians \
 (revolute) and metres (prismatic), from --joints FILE or stdin.\n\
 Output (stdout): a JSON array with one row-major 4×4 homogeneous matrix per joint vector, \
@@ -28,13 +31,14 @@ status 2.";
 pub const AFTER_HELP: &str = "Examples:\n  \
 kinedec fk --robot arm.json --joints q.json > poses.json\n  \
 echo '[[0.1, 0.2, 0.3, 0.4, 0.5]]' | kinedec fk --preset paper-arm-5\n  \
-kinedec fk --preset ur5 --no-limits --joints - < q.json";
+kinedec fk --preset ur5 --no-limits --joints - < q.json\n  \
+echo '[[0, 0, 0, 0, 0, 0]]' | kinedec fk --urdf robots/ur5e.urdf --base base_link --tip tool0";
 
 /// Arguments of `kinedec fk`.
 #[derive(Debug, Args)]
 pub struct FkArgs {
     #[command(flatten)]
-    robot: RobotArgs,
+    robot: ModelArgs,
 
     /// Joint vectors (JSON array of arrays); `-` or omitted: read stdin.
     #[arg(long, value_name = "FILE")]
@@ -47,7 +51,7 @@ pub struct FkArgs {
 
 /// Runs `kinedec fk`.
 pub fn run(args: FkArgs) -> Result<()> {
-    let robot = args.robot.load()?;
+    let robot = args.robot.require()?;
     let limits = if args.no_limits {
         Limits::Ignore
     } else {

@@ -11,6 +11,7 @@ use serde_json::{Value, json};
 
 use crate::common::{check_model_robot, load_model, print_json};
 use crate::io;
+use crate::source::ModelArgs;
 
 /// One-line help of `kinedec ik`.
 pub const ABOUT: &str = "Inverse kinematics on a learned model";
@@ -20,7 +21,7 @@ pub const LONG_ABOUT: &str = "Solves N(θ) = T on the composed model by Levenber
 within the model's joint ranges, from several seeded starts. --target is a JSON array of \
 row-major 4×4 poses (or a single 4×4 pose). Prints a JSON array with, per target, the joint \
 vector, the residual on the model (mm, degrees), the iterations and whether it converged; \
-with --robot/--preset also the error of the solution on the true robot.";
+with --robot/--preset/--urdf also the error of the solution on the true robot.";
 
 /// Examples of `kinedec ik`.
 pub const AFTER_HELP: &str = "Example:\n  \
@@ -37,13 +38,10 @@ pub struct IkArgs {
     #[arg(long, value_name = "FILE")]
     target: PathBuf,
 
-    /// True robot (JSON file) to report the real error of each solution.
-    #[arg(long, value_name = "FILE", conflicts_with = "preset")]
-    robot: Option<PathBuf>,
-
-    /// True robot as a built-in preset.
-    #[arg(long, value_name = "NAME")]
-    preset: Option<String>,
+    /// The true robot (--robot FILE, --preset NAME or --urdf FILE), to report the real
+    /// error of each solution.
+    #[command(flatten)]
+    robot: ModelArgs,
 
     /// Match the position only.
     #[arg(long)]
@@ -98,7 +96,7 @@ fn read_targets(path: &Path) -> Result<Vec<Se3>> {
 pub fn run(args: IkArgs) -> Result<()> {
     let model = load_model(&args.model)?;
     let targets = read_targets(&args.target)?;
-    let robot = io::load_robot(args.robot.as_deref(), args.preset.as_deref())?;
+    let robot = args.robot.load()?;
     if let Some(r) = &robot {
         check_model_robot(&model, r)?;
     }

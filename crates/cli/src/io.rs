@@ -2,48 +2,18 @@
 //! writing poses, and turning every failure into one `kinedec: error: …` line with status 2.
 
 use std::io::{BufWriter, IsTerminal, Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, anyhow, bail};
-use clap::Args;
-use kinedec_dh::{DhRobot, presets};
+use kinedec_dh::DhRobot;
 use kinedec_lie::Se3;
 use serde_json::Value;
 
+use crate::source::Model;
+
 /// Exit status for bad input of any kind (usage, files, values).
 pub const EXIT_BAD_INPUT: u8 = 2;
-
-/// Where the robot comes from: a JSON file or a built-in preset (exactly one).
-#[derive(Debug, Clone, Args)]
-#[group(id = "robot-source", required = true, multiple = false)]
-pub struct RobotArgs {
-    /// Robot description (JSON, docs/THEORY.md §10: standard/modified DH, SI units).
-    #[arg(long, value_name = "FILE")]
-    pub robot: Option<PathBuf>,
-
-    /// A built-in robot instead of a file: paper-arm-N, paper-gmm-arm-N, puma560,
-    /// puma560-akb, ur5, ur10, stanford, panda, kr5, irb140.
-    #[arg(long, value_name = "NAME")]
-    pub preset: Option<String>,
-}
-
-impl RobotArgs {
-    /// Loads and validates the robot.
-    pub fn load(&self) -> Result<DhRobot> {
-        load_robot(self.robot.as_deref(), self.preset.as_deref())?
-            .ok_or_else(|| anyhow!("give a robot with --robot FILE or --preset NAME"))
-    }
-}
-
-/// The robot of `--robot FILE` or else `--preset NAME`, if either is given.
-pub fn load_robot(file: Option<&Path>, preset: Option<&str>) -> Result<Option<DhRobot>> {
-    match (file, preset) {
-        (Some(path), _) => load_robot_file(path).map(Some),
-        (None, Some(name)) => Ok(Some(presets::by_name(name)?)),
-        (None, None) => Ok(None),
-    }
-}
 
 /// Loads a robot file; errors say which file and which field.
 pub fn load_robot_file(path: &Path) -> Result<DhRobot> {
@@ -122,7 +92,7 @@ pub enum Limits {
 /// name the vector and the joint: `joints[3][5] = 1.2 is outside its limits [-0.78, 0.78]`.
 pub fn read_joint_vectors(
     path: Option<&Path>,
-    robot: &DhRobot,
+    robot: &Model,
     limits: Limits,
 ) -> Result<Vec<Vec<f64>>> {
     let (source, text) = read_input(path)?;
@@ -133,7 +103,7 @@ pub fn read_joint_vectors(
 /// The checks of [`read_joint_vectors`] on a parsed value.
 pub fn joint_vectors_from_json(
     value: &Value,
-    robot: &DhRobot,
+    robot: &Model,
     limits: Limits,
 ) -> Result<Vec<Vec<f64>>> {
     let dof = robot.dof();
@@ -237,8 +207,14 @@ fn write_poses_to(w: &mut impl Write, poses: &[Se3]) -> std::io::Result<()> {
 }
 
 /// One line, whatever the error: the context chain joined by `: `, newlines flattened.
+/// A driver's stderr lines that follow a message (`…; its last stderr lines:` and the lines)
+/// are left out: kinedec passed them through to its stderr already.
 pub fn one_line(e: &anyhow::Error) -> String {
-    let text = format!("{e:#}");
+    let mut text = format!("{e:#}");
+    if let Some(at) = text.find("; its last stderr lines:\n") {
+        text.truncate(at);
+        text += " (its stderr is above)";
+    }
     text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 

@@ -4,17 +4,19 @@
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use kinedec_core::{
     Blocks, DecompositionKind, LearnOptions, OutputProjection, PrefixMode, learn, seeded_rng,
 };
-use kinedec_dh::{DhRobot, ObservationNoise, SimulatedRobot};
+use kinedec_dh::{DhRobot, ObservationNoise};
+use kinedec_driver::{ObservationRobot, Observations, PlanRecorder, plan_lines};
 use kinedec_learners::{AnySpec, AxisKind, GmmInputs, GmmSpec, PsomSamples, PsomSpec};
+use kinedec_robot::Robot;
 use serde_json::json;
 
 use crate::common::{check_finite, print_json, save_model, show};
-use crate::io::RobotArgs;
+use crate::source::SourceArgs;
 
 /// One-line help of `kinedec learn`.
 pub const ABOUT: &str = "Learn a decomposed kinematics model from end-effector observations";
@@ -53,7 +55,7 @@ kinedec learn --preset paper-arm-8 --learner psom-trig --blocks 4,4 --noise 0.00
 #[derive(Debug, Args)]
 pub struct LearnArgs {
     #[command(flatten)]
-    robot: RobotArgs,
+    source: SourceArgs,
 
     /// psom, psom-chebyshev, psom-trig, gmm or gmm:K.
     #[arg(long, default_value = "psom", value_parser = parse_learner)]
@@ -143,9 +145,9 @@ pub struct LearnArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
 
-    /// Where to write the model.
-    #[arg(long, value_name = "FILE")]
-    out: PathBuf,
+    /// Where to write the model (plan: the plan, instead of stdout).
+    #[arg(long, value_name = "FILE", required = true)]
+    out: Option<PathBuf>,
 }
 
 /// The learner families of `--learner`; `gmm` may carry a component count (`gmm:K`).
@@ -273,10 +275,10 @@ fn block_specs(
     learner: Learner,
     nodes: Option<&[usize]>,
     gmm_samples: Option<usize>,
-    robot: &DhRobot,
+    rotary: &[bool],
     blocks: &Blocks,
 ) -> Result<Vec<AnySpec>> {
-    let n = robot.dof();
+    let n = rotary.len();
     let default_nodes = if learner.kind == LearnerKind::PsomTrig {
         3
     } else {
@@ -310,9 +312,9 @@ fn block_specs(
                 LearnerKind::PsomTrig => {
                     let (q, kinds): (Vec<usize>, Vec<AxisKind>) = q
                         .iter()
-                        .zip(&robot.joints()[r.clone()])
-                        .map(|(&q, joint)| {
-                            if joint.is_revolute() {
+                        .zip(&rotary[r.clone()])
+                        .map(|(&q, &rotates)| {
+                            if rotates {
                                 (q, AxisKind::Trigonometric)
                             } else {
                                 (2, AxisKind::Equidistant)
@@ -424,27 +426,33 @@ fn blocks_from(blocks: Option<&[usize]>, chains: Option<usize>, n: usize) -> Res
     Ok(b)
 }
 
-/// Runs `kinedec learn`.
-pub fn run(args: LearnArgs) -> Result<()> {
-    let robot = args.robot.load()?;
-    let n = robot.dof();
+/// What learning needs besides the robot: the split, the learners and the options.
+struct Setup {
+    blocks: Blocks,
+    specs: Vec<AnySpec>,
+    options: LearnOptions,
+}
+
+/// The learning set-up of `args` for a robot whose joints rotate where `rotary` is true.
+fn setup(args: &LearnArgs, rotary: &[bool]) -> Result<Setup> {
+    let n = rotary.len();
     let blocks = blocks_from(args.blocks.as_deref(), args.chains, n)?;
     let specs = block_specs(
         args.learner,
         args.nodes.as_deref(),
         args.gmm_samples,
-        &robot,
+        rotary,
         &blocks,
     )?;
     let mut options = LearnOptions::new(blocks.clone()).projection(args.projection.into());
-    if let Some(r) = args.reference {
-        options = options.reference(r);
+    if let Some(r) = &args.reference {
+        options = options.reference(r.clone());
     }
-    if let Some(p) = args.prefix {
-        options = options.prefix(p);
+    if let Some(p) = &args.prefix {
+        options = options.prefix(p.clone());
     }
-    if let Some(r) = args.ranges {
-        options = options.ranges(r);
+    if let Some(r) = &args.ranges {
+        options = options.ranges(r.clone());
     }
     if args.alternative {
         options = options.decomposition(DecompositionKind::Alternative);
@@ -456,32 +464,152 @@ pub fn run(args: LearnArgs) -> Result<()> {
         Some(n) => least_squares_specs(specs, n)?,
         None => specs,
     };
+    Ok(Setup {
+        blocks,
+        specs,
+        options,
+    })
+}
+
+/// The joint limits `--ranges` gives for `dof` joints (unbounded without it: learning then
+/// asks for `--ranges`).
+fn ranges_or_unbounded(args: &LearnArgs, dof: usize) -> Result<Vec<(f64, f64)>> {
+    match &args.ranges {
+        Some(r) if r.len() != dof => bail!(
+            "--ranges: {} entries for a robot with {dof} joints",
+            r.len()
+        ),
+        Some(r) => Ok(r.clone()),
+        None => Ok(vec![(f64::NEG_INFINITY, f64::INFINITY); dof]),
+    }
+}
+
+/// The movements learning with `args` makes on a robot with `limits` and `rotary` joints,
+/// in order: learning on a robot that only writes requests down.
+fn plan_movements(
+    args: &LearnArgs,
+    limits: Vec<(f64, f64)>,
+    rotary: &[bool],
+) -> Result<Vec<Vec<f64>>> {
+    let setup = setup(args, rotary)?;
+    let mut planner = PlanRecorder::new(limits)?;
+    learn(
+        &mut planner,
+        &setup.specs,
+        &setup.options,
+        &mut seeded_rng(args.seed),
+    )?;
+    Ok(planner.into_plan())
+}
+
+/// Runs `kinedec plan`: the movements `kinedec learn` with the same options would make,
+/// one `{"id": k, "move": [...]}` line each, on stdout or in `--out`.
+pub fn plan(args: LearnArgs) -> Result<()> {
+    if args.noise.is_some() {
+        bail!("--noise is for learning on a simulated robot; a plan has no observations");
+    }
+    let (limits, rotary) = match (args.source.model()?, args.source.dof) {
+        (Some(model), _) => (model.limits(), model.rotary()),
+        (None, Some(dof)) => {
+            if dof == 0 {
+                bail!("--dof must be at least 1");
+            }
+            (ranges_or_unbounded(&args, dof)?, vec![true; dof])
+        }
+        (None, None) => bail!(
+            "give a robot with --robot FILE, --preset NAME or --urdf FILE, or its joint count \
+             with --dof N --ranges LO:HI,..."
+        ),
+    };
+    if args.source.driver.is_some() || args.source.observations.is_some() {
+        bail!("plan needs --robot, --preset, --urdf or --dof, not a driver or observations");
+    }
+    let text = plan_lines(&plan_movements(&args, limits, &rotary)?);
+    match &args.out {
+        Some(path) => kinedec_core::write_atomic(path, text.as_bytes())
+            .with_context(|| format!("cannot write the plan to {}", path.display())),
+        None => {
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            out.write_all(text.as_bytes())
+                .and_then(|()| out.flush())
+                .context("cannot write to stdout")
+        }
+    }
+}
+
+/// Runs `kinedec learn`.
+pub fn run(args: LearnArgs) -> Result<()> {
+    let Some(out) = args.out.clone() else {
+        bail!("--out FILE is required: where to write the model");
+    };
     let noise = args.noise.as_deref().map(noise_from).transpose()?;
     // The noise stream must not replay the training-input stream: derive its seed.
     let noise_seed = args.seed ^ 0x9e37_79b9_7f4a_7c15;
-    let mut sim = match noise {
-        Some(noise) => SimulatedRobot::with_noise(robot.clone(), noise, noise_seed)?,
-        None => SimulatedRobot::new(robot.clone()),
+    let (model, blocks) = match &args.source.observations {
+        Some(path) => {
+            if noise.is_some() {
+                bail!("--noise is for simulated robots; recorded observations carry their own");
+            }
+            let observations = Observations::load(path)?;
+            let n = observations.dof();
+            if let Some(dof) = args.source.dof
+                && dof != n
+            {
+                bail!(
+                    "--dof {dof}, but the observations in {} have {n} joints",
+                    path.display()
+                );
+            }
+            let rotary = vec![true; n];
+            let limits = ranges_or_unbounded(&args, n)?;
+            let plan = plan_movements(&args, limits.clone(), &rotary)?;
+            observations.check_plan(&plan)?;
+            let setup = setup(&args, &rotary)?;
+            let mut robot = ObservationRobot::new(observations, Some(limits))?;
+            let model = learn(
+                &mut robot,
+                &setup.specs,
+                &setup.options,
+                &mut seeded_rng(args.seed),
+            )?;
+            (model, setup.blocks)
+        }
+        None => {
+            let mut opened = args.source.open(noise, noise_seed)?;
+            let rotary = match &opened.model {
+                Some(m) => m.rotary(),
+                None => vec![true; opened.live.dof()],
+            };
+            let n = rotary.len();
+            let setup = setup(&args, &rotary)?;
+            if std::io::stderr().is_terminal() {
+                // Only for people watching: a script sees one line, the result or the error.
+                eprintln!(
+                    "kinedec: learning {} ({} joints) with {} in blocks {:?}",
+                    opened.name,
+                    n,
+                    args.learner,
+                    setup.blocks.sizes()
+                );
+            }
+            let model = learn(
+                &mut opened.live,
+                &setup.specs,
+                &setup.options,
+                &mut seeded_rng(args.seed),
+            )?;
+            opened.live.finish()?;
+            (model, setup.blocks)
+        }
     };
-    let mut rng = seeded_rng(args.seed);
-    if std::io::stderr().is_terminal() {
-        // Only for people watching: a script sees one line, the result or the error.
-        eprintln!(
-            "kinedec: learning {} ({} joints) with {} in blocks {:?}",
-            robot.name(),
-            n,
-            args.learner,
-            blocks.sizes()
-        );
-    }
-    let model = learn(&mut sim, &specs, &options, &mut rng)?;
     let mut result = json!({
         "samples": model.samples(),
         "blocks": blocks.sizes(),
         "learner": args.learner.to_string(),
         "reference": model.reference(),
         "fit": if args.samples.is_some() { "least-squares" } else { "one-per-node" },
-        "out": args.out.display().to_string(),
+        "out": out.display().to_string(),
     });
     if let Some(n) = args.samples {
         result["samples_per_block"] = json!(n);
@@ -493,6 +621,6 @@ pub fn run(args: LearnArgs) -> Result<()> {
         });
     }
     check_finite(&result)?;
-    save_model(&model, &args.out)?;
+    save_model(&model, &out)?;
     print_json(&result)
 }

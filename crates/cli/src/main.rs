@@ -10,16 +10,19 @@
 //! failure is one line `kinedec: error: …` on stderr and exit status 2 (see [`io::finish`]).
 
 mod adapt;
+mod chain;
 mod common;
 mod eval;
 mod fk;
 mod ik;
 mod io;
 mod learn;
+mod plan;
+mod source;
 
 use std::process::ExitCode;
 
-use clap::{CommandFactory, Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// Learn robot kinematics from end-effector observations, decomposed into sub-chains.
 #[derive(Debug, Parser)]
@@ -53,11 +56,18 @@ enum Command {
     Ik(ik::IkArgs),
     #[command(about = adapt::ABOUT, long_about = adapt::LONG_ABOUT, after_help = adapt::AFTER_HELP)]
     Adapt(adapt::AdaptArgs),
+    #[command(about = plan::ABOUT, long_about = plan::LONG_ABOUT, after_help = plan::AFTER_HELP)]
+    Plan(plan::PlanArgs),
+    #[command(about = chain::ABOUT, long_about = chain::LONG_ABOUT, after_help = chain::AFTER_HELP)]
+    Chain(chain::ChainArgs),
 }
 
 fn main() -> ExitCode {
     io::install_panic_hook();
-    let cli = match Cli::try_parse() {
+    let cli = match command()
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m))
+    {
         Ok(cli) => cli,
         Err(e) => return io::clap_exit(e, &help_hint()),
     };
@@ -67,14 +77,26 @@ fn main() -> ExitCode {
         Command::Eval(args) => eval::run(args),
         Command::Ik(args) => ik::run(args),
         Command::Adapt(args) => adapt::run(args),
+        Command::Plan(args) => plan::run(args),
+        Command::Chain(args) => chain::run(args),
     };
     io::finish(result)
+}
+
+/// The parser: the derived one, with `plan`'s `--out` (learn's model file) optional.
+fn command() -> clap::Command {
+    Cli::command().mut_subcommand("plan", |plan| {
+        plan.mut_arg("out", |out| {
+            out.required(false)
+                .help("Write the plan to FILE instead of stdout")
+        })
+    })
 }
 
 /// `kinedec SUB --help` when the first argument names a subcommand, else `kinedec --help`.
 fn help_hint() -> String {
     match std::env::args().nth(1) {
-        Some(sub) if Cli::command().find_subcommand(&sub).is_some() => {
+        Some(sub) if command().find_subcommand(&sub).is_some() => {
             format!("kinedec {sub} --help")
         }
         _ => "kinedec --help".to_owned(),
