@@ -198,7 +198,7 @@ fn bad_input_is_one_line_and_status_2() {
     write(
         d,
         "v9.json",
-        &model.replacen("\"version\": 1", "\"version\": 9", 1),
+        &model.replacen("\"version\": 2", "\"version\": 9", 1),
     );
     run_bad(
         &["eval", "--robot", "arm.json", "--model", "v9.json"],

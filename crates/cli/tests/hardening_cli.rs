@@ -281,6 +281,9 @@ fn overflowing_results_are_errors_naming_what_overflowed() {
     for w in weights.iter_mut() {
         *w = serde_json::json!(1e300);
     }
+    // Edited weights no longer match their checksum; as a version 1 file (no checksums) it loads.
+    model.as_object_mut().unwrap().remove("checksums");
+    model["version"] = serde_json::json!(1);
     write(d, "heavy.json", &model.to_string());
     run_bad(
         &["eval", "--robot", "arm.json", "--model", "heavy.json"],
