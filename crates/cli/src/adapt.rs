@@ -26,7 +26,11 @@ model's ranges and, after each observation, updates the blocks towards their tar
 per block (default 1/d; the paper uses 0.5,0.5; rates must lie in (0, 1] and sum to at most 1). \
 --only 2 updates only block 2 (blocks numbered from 1), e.g. to learn a tool. Writes the \
 adapted model to --out and prints JSON with the samples used and the error on --test random \
-configurations before and after, plus a learning curve.";
+configurations before and after, plus a learning curve.\n\n\
+With --driver the --test movements are made first and the errors are measured against the \
+poses the robot reported there (the test and adaptation movements can be --record-ed). With \
+--observations FILE the model adapts on the file's rows in file order (at most --samples) and \
+the errors are measured on every row of the file.";
 
 /// Examples of `kinedec adapt`.
 pub const AFTER_HELP: &str = "Example:\n  \

@@ -22,10 +22,17 @@ use crate::source::SourceArgs;
 pub const ABOUT: &str = "Learn a decomposed kinematics model from end-effector observations";
 
 /// Full help of `kinedec learn`.
-pub const LONG_ABOUT: &str = "Learns the forward kinematics of a simulated robot, decomposed \
+pub const LONG_ABOUT: &str = "Learns the forward kinematics of a robot, decomposed \
 into sub-chains of adjacent joints (Algorithms 1 and 2 of Ulbrich et al., generalised to d \
 blocks), observing only end-effector poses, and writes the model (blocks, references, \
 sub-models) to --out as JSON.\n\n\
+Robot: a DH file (--robot), a preset, the chain of a URDF file (--urdf FILE [--base LINK] \
+[--tip LINK]), a live robot behind a driver (--driver \"COMMAND ARGS\" or tcp://HOST:PORT, \
+docs/DRIVER.md; --record FILE keeps every observation, --resume FILE replays a killed run's \
+record and moves only for the missing movements), or recorded observations (--observations \
+FILE, in the --record format or CSV, any row order; give the same options as for `kinedec \
+plan` and --ranges; the plan's movements are checked up front). Without a robot model \
+(driver, observations) psom-trig treats every joint as revolute.\n\n\
 Learners: psom (equidistant nodes, the paper's), psom-chebyshev (C-PSOM), psom-trig \
 (trigonometric basis on revolute joints, 2 linear nodes on prismatic ones: exact with 3 nodes), \
 gmm or gmm:K (Gaussian mixture regression with K components; grid data from --nodes, or \
@@ -49,7 +56,11 @@ kinedec learn --preset paper-arm-8 --learner psom --nodes 5 --blocks 4,4 --out m
 kinedec learn --robot arm.json --learner psom-trig --chains 3 --out exact.json\n  \
 kinedec learn --preset paper-gmm-arm-8 --learner gmm:40 --nodes 3 --out gmm.json\n  \
 kinedec learn --preset paper-arm-8 --learner psom-trig --blocks 4,4 --noise 0.001,0.001 \
---samples 1296 --out noisy.json";
+--samples 1296 --out noisy.json\n  \
+kinedec learn --driver \"kinedec-sim-driver --preset ur5\" --ranges -1:1,-1:1,-1:1,-1:1,-1:1,-1:1 \
+--learner psom-trig --record ur5.jsonl --out ur5.json\n  \
+kinedec learn --observations ur5.jsonl --ranges -1:1,-1:1,-1:1,-1:1,-1:1,-1:1 --learner psom-trig \
+--out ur5.json";
 
 /// Arguments of `kinedec learn`.
 #[derive(Debug, Args)]
