@@ -60,7 +60,7 @@ pub enum PsomError {
         width: f64,
     },
     /// The grid has more nodes (or weights) than can be addressed.
-    #[error("the grid is too large: {what} overflows usize")]
+    #[error("the grid is too large: {what} overflows what this machine can address")]
     GridTooLarge {
         /// What overflowed.
         what: &'static str,

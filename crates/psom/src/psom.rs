@@ -171,6 +171,12 @@ impl Psom {
             .ok_or(PsomError::GridTooLarge {
                 what: "weight count",
             })?;
+        // A Vec holds at most isize::MAX bytes; past that `vec!` panics ("capacity overflow").
+        if total > isize::MAX as usize / std::mem::size_of::<f64>() {
+            return Err(PsomError::GridTooLarge {
+                what: "weight bytes",
+            });
+        }
         let mut values = vec![0.0; total];
         let mut node = vec![0.0; grid.dims()];
         for (i, out) in values.chunks_exact_mut(outputs).enumerate() {
@@ -342,6 +348,31 @@ impl Psom {
             val,
             jac,
             hess,
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Axis;
+
+    #[test]
+    fn weights_past_isize_max_bytes_are_an_error_not_a_panic() {
+        // 4096^5 = 2^60 nodes: the count fits usize, its 2^63 bytes do not fit a Vec.
+        let grid = Grid::uniform(5, Axis::equidistant(0.0, 1.0, 4096)).unwrap();
+        let e = Psom::from_fn(grid, 1, |_, _| {}).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("weight bytes overflows what this machine"),
+            "{e}"
+        );
+        let grid = Grid::uniform(5, Axis::equidistant(0.0, 1.0, 4096)).unwrap();
+        let e = Psom::from_fn(grid, 16, |_, _| {}).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("weight count overflows what this machine"),
+            "{e}"
         );
     }
 }
