@@ -497,6 +497,41 @@ fn driver_failures_are_one_line() {
         d,
         "cannot connect to driver at tcp://127.0.0.1:1",
     );
+    // A driver that dies: its stderr is passed through, the error is one line.
+    let out = cargo_bin_cmd!("kinedec")
+        .args([
+            "learn",
+            "--driver",
+            "sh -c 'echo first words >&2; echo last words >&2; exit 3'",
+            "--out",
+            "m.json",
+        ])
+        .current_dir(d)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(
+        lines,
+        [
+            "first words",
+            "last words",
+            "kinedec: error: driver sh -c 'echo first words >&2; echo last words >&2; exit 3' \
+             exited with exit status: 3 before sending its hello line (its stderr is above)"
+        ]
+    );
+    run_bad(
+        &[
+            "learn",
+            "--driver",
+            "sh -c 'echo not json'",
+            "--out",
+            "m.json",
+        ],
+        d,
+        "bad hello line: not a protocol line",
+    );
     let spec = driver("--preset ur5");
     run_bad(
         &[

@@ -194,6 +194,17 @@ fn a_model_learned_from_a_urdf_evaluates_against_it() {
     // psom-trig with 3 nodes is exact on revolute joints: the error is rounding.
     assert!(stats["error"]["position_max_mm"].as_f64().unwrap() < 1e-6);
     assert!(stats["error"]["orientation_max_deg"].as_f64().unwrap() < 1e-6);
+    // IK on the model, checked on the true URDF robot: a pose the robot reaches is solved.
+    let q = [0.1, 0.2, 0.3, 0.1, 0.2, 0.3];
+    let ur5e = SerialChain::from_urdf_file(UR5E, Some("base_link"), Some("tool0")).unwrap();
+    let target = ur5e.fk(&q).unwrap().to_rows();
+    std::fs::write(d.join("t.json"), serde_json::to_string(&target).unwrap()).unwrap();
+    let mut ik = vec!["ik"];
+    ik.extend(chain);
+    ik.extend(["--model", "m.json", "--target", "t.json"]);
+    let solved = run_ok(&ik, d);
+    assert_eq!(solved[0]["converged"], true);
+    assert!(solved[0]["true_position_error_mm"].as_f64().unwrap() < 1e-3);
 }
 
 #[test]
