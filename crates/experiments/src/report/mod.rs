@@ -210,8 +210,8 @@ the check).\n\
 - **Online experiments.** The paper shows one run per method; we report mean ± std over several \
 seeded runs and, per method, keep the rate with the best final error among those tried (each \
 section lists them), so the comparison is fair to the single map.\n\
-- **Beyond the paper.** Noise, least squares, arms beyond 12 joints and IK accuracy are our own \
-studies (docs/THEORY.md §8). A least-squares fit of a map with `N` nodes from `n` noisy movements \
+- **Beyond the paper.** Noise, least squares, arms beyond 12 joints, IK accuracy and the \
+published arms are our own studies (docs/THEORY.md §8). A least-squares fit of a map with `N` nodes from `n` noisy movements \
 has a noise part that falls roughly like `σ·√(N/n)`; a single map can only be fitted on grids of \
 at most 10 000 nodes (dense normal equations). IK targets lie inside a central fraction of the \
 limits so that they are reachable; IK minimises the *model's* residual, so its error on the true \
