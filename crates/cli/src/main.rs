@@ -34,7 +34,9 @@ use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 observations only (no markers on intermediate links), decomposing the chain into sub-chains \
 that each need far fewer samples (Ulbrich, Ruiz de Angulo, Asfour, Torras).\n\n\
 Robots are JSON files (docs/THEORY.md §10: standard or modified DH, revolute and prismatic joints, \
-offsets, limits, base and tool; SI units) or built-in presets. Data goes to stdout as JSON, \
+offsets, limits, base and tool; SI units), built-in presets, the serial chain of a URDF file \
+(--urdf), a live robot behind a driver (--driver, docs/DRIVER.md) or recorded observations \
+(--observations). Data goes to stdout as JSON, \
 messages to stderr; bad input exits with status 2 and one line saying what is wrong.",
     after_help = "Example:\n  echo '[[0,0,0,0,0,0,0,0]]' | kinedec fk --preset paper-arm-8"
 )]
