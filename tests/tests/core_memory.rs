@@ -118,7 +118,7 @@ fn huge_test_sets_are_refused() {
         .unwrap_err();
     assert!(
         e.to_string()
-            .contains("a test set of 1.0e11 joint vectors needs 8.8e12 bytes"),
+            .contains("1.0e11 random joint vectors needs 8.8e12 bytes"),
         "{e}"
     );
     // usize::MAX vectors cannot fit any machine's available memory either.

@@ -180,3 +180,24 @@ fn an_outlier_without_threshold_is_learned_and_thresholds_are_validated() {
         assert!(e.to_string().contains("outlier threshold"), "{e}");
     }
 }
+
+#[test]
+fn an_absurd_sample_count_is_refused_before_moving() {
+    let mut m = model();
+    let mut robot = arm();
+    let e = kinedec_core::adapt(
+        &mut m,
+        &mut robot,
+        usize::MAX,
+        &OnlineOptions::new(),
+        &mut seeded_rng(2),
+        |_| Ok(()),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("1.8e19 random joint vectors needs"),
+        "{e}"
+    );
+    assert_eq!(robot.movements(), 0);
+    assert!(weights(&m) == weights(&model()));
+}

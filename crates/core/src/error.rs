@@ -103,7 +103,7 @@ pub enum CoreError {
         crate::memory::describe_bytes(u128::from(*limit))
     )]
     TooLarge {
-        /// What was requested ("PSOM of block 0 (100^4 nodes)", "a test set of 10^11 joint vectors", ...).
+        /// What was requested ("learning 2 blocks (the largest, block 0: PSOM of 100^4 = 1.0e8 nodes)", "1.0e11 random joint vectors", ...).
         what: String,
         /// Bytes it needs (`u128::MAX`: more than can be counted).
         needed: u128,

@@ -30,7 +30,7 @@ pub fn uniform_configs(
 /// let ranges = [(-1.0, 1.0); 6];
 /// let e = uniform_configs_within(&ranges, 100_000_000_000, &MemoryBudget::new(1 << 30),
 ///     &mut seeded_rng(1)).unwrap_err();
-/// assert!(e.to_string().contains("a test set of 1.0e11 joint vectors needs 7.2e12 bytes"), "{e}");
+/// assert!(e.to_string().contains("1.0e11 random joint vectors needs 7.2e12 bytes"), "{e}");
 /// ```
 pub fn uniform_configs_within(
     ranges: &[(f64, f64)],
@@ -40,10 +40,7 @@ pub fn uniform_configs_within(
 ) -> Result<Vec<Vec<f64>>> {
     check_ranges(ranges)?;
     budget.check(
-        &format!(
-            "a test set of {} joint vectors",
-            describe_count(count as u128)
-        ),
+        &format!("{} random joint vectors", describe_count(count as u128)),
         vecs_bytes(count as u128, ranges.len() as u128),
     )?;
     Ok((0..count).map(|_| uniform_in(ranges, rng)).collect())

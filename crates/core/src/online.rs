@@ -5,7 +5,7 @@ use kinedec_lie::Se3;
 use kinedec_robot::Robot;
 use rand::Rng;
 
-use crate::learn::uniform_in;
+use crate::eval::uniform_configs;
 use crate::model::PoseModel;
 use crate::{CoreError, Decomposed, Result};
 
@@ -271,7 +271,8 @@ fn check_threshold(threshold: Option<(f64, f64)>) -> Result<()> {
 }
 
 /// Algorithm 3 on `samples` uniformly random joint vectors inside the model's ranges (drawn
-/// from `rng`). See [`adapt_on`].
+/// from `rng`; a count whose joint vectors do not fit in the available memory is refused
+/// before drawing, [`crate::uniform_configs`]). See [`adapt_on`].
 pub fn adapt<M: PoseModel, R: Robot + ?Sized, F>(
     model: &mut Decomposed<M>,
     robot: &mut R,
@@ -283,9 +284,8 @@ pub fn adapt<M: PoseModel, R: Robot + ?Sized, F>(
 where
     F: FnMut(&OnlineStep<'_, M>) -> Result<()>,
 {
-    let configs: Vec<Vec<f64>> = (0..samples)
-        .map(|_| uniform_in(model.ranges(), rng))
-        .collect();
+    // The same draws as before, but a count that does not fit in memory is refused up front.
+    let configs = uniform_configs(model.ranges(), samples, rng)?;
     adapt_on(model, robot, &configs, options, on_step)
 }
 
@@ -387,7 +387,11 @@ mod tests {
         let before = r#"{"samples":1,"position_errors":[0.5],"orientation_errors":[0.25]}"#;
         assert_eq!(serde_json::to_string(&r).unwrap(), before);
         r.skipped.push(3);
-        assert!(serde_json::to_string(&r).unwrap().ends_with(r#","skipped":[3]}"#));
+        assert!(
+            serde_json::to_string(&r)
+                .unwrap()
+                .ends_with(r#","skipped":[3]}"#)
+        );
     }
 
     #[test]
