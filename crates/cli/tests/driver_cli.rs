@@ -563,3 +563,55 @@ fn driver_failures_are_one_line() {
         "--observations is for learn and adapt",
     );
 }
+
+/// The independent driver of `examples/drivers/planar_arm.py` (written from docs/DRIVER.md
+/// alone, Python standard library only) over stdio: learning through it gives the model of
+/// the same arm as a DH file, to rounding, and `eval --driver` agrees.
+#[test]
+fn the_python_planar_arm_driver_learns_the_same_arm_as_its_dh_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("planar.json"),
+        r#"{"name": "planar", "convention": "standard", "joints": [
+            {"type": "revolute", "a": 0.4, "limits": [-2.0, 2.0]},
+            {"type": "revolute", "a": 0.3, "limits": [-2.5, 2.5]}]}"#,
+    )
+    .unwrap();
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/drivers/planar_arm.py"
+    );
+    let spec = format!("python3 {script}");
+    let learn = ["--learner", "psom-trig", "--chains", "2"];
+    let a = run_ok(
+        &args(
+            &["learn", "--robot", "planar.json", "--out", "dh.json"],
+            &learn,
+        ),
+        d,
+    );
+    let b = run_ok(
+        &args(&["learn", "--driver", &spec, "--out", "py.json"], &learn),
+        d,
+    );
+    assert_eq!(a["samples"], b["samples"]);
+    // Each model against the other robot: exact up to rounding (psom-trig, 3 nodes).
+    for (source, model) in [
+        (["--robot", "planar.json"], "py.json"),
+        (["--driver", spec.as_str()], "dh.json"),
+    ] {
+        let out = run_ok(
+            &args(
+                &["eval"],
+                &args(&source, &["--model", model, "--test", "100"]),
+            ),
+            d,
+        );
+        assert!(
+            out["error"]["position_max_mm"].as_f64().unwrap() < 1e-9,
+            "{model}: {out}"
+        );
+        assert!(out["error"]["orientation_max_deg"].as_f64().unwrap() < 1e-9);
+    }
+}
