@@ -200,4 +200,18 @@ fn an_absurd_sample_count_is_refused_before_moving() {
     );
     assert_eq!(robot.movements(), 0);
     assert!(weights(&m) == weights(&model()));
+    // 100 vectors of 4 joints take 5600 bytes: refused under a 1000-byte budget, not under 1 MB.
+    for (bytes, ok) in [(1000, false), (1 << 20, true)] {
+        let options = OnlineOptions::new().max_memory(kinedec_core::MemoryBudget::new(bytes));
+        let r = kinedec_core::adapt(
+            &mut m,
+            &mut robot,
+            100,
+            &options,
+            &mut seeded_rng(2),
+            |_| Ok(()),
+        );
+        assert_eq!(r.is_ok(), ok, "{bytes}: {r:?}");
+    }
+    assert_eq!(robot.movements(), 100);
 }

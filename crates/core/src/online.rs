@@ -5,9 +5,9 @@ use kinedec_lie::Se3;
 use kinedec_robot::Robot;
 use rand::Rng;
 
-use crate::eval::uniform_configs;
+use crate::eval::uniform_configs_within;
 use crate::model::PoseModel;
-use crate::{CoreError, Decomposed, Result};
+use crate::{CoreError, Decomposed, MemoryBudget, Result};
 
 /// Validated per-block learning rates of Algorithm 3; inactive blocks have rate 0.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,6 +106,9 @@ pub struct OnlineOptions {
     /// [`OnlineReport::skipped`] instead of failing the run. Default: none (such an
     /// observation is an error naming the sample, and the model stays as it was before it).
     pub outlier_threshold: Option<(f64, f64)>,
+    /// The memory [`adapt`]'s random joint vectors may take (default: what the machine has
+    /// available, [`MemoryBudget::available`]).
+    pub memory: MemoryBudget,
 }
 
 impl OnlineOptions {
@@ -128,6 +131,11 @@ impl OnlineOptions {
     /// Both must be finite and > 0; [`adapt_on`] checks them.
     pub fn with_outlier_threshold(mut self, metres: f64, radians: f64) -> Self {
         self.outlier_threshold = Some((metres, radians));
+        self
+    }
+    /// Sets the memory budget of [`adapt`]'s random joint vectors (e.g. from `--max-memory`).
+    pub fn max_memory(mut self, memory: MemoryBudget) -> Self {
+        self.memory = memory;
         self
     }
 }
@@ -272,7 +280,7 @@ fn check_threshold(threshold: Option<(f64, f64)>) -> Result<()> {
 
 /// Algorithm 3 on `samples` uniformly random joint vectors inside the model's ranges (drawn
 /// from `rng`; a count whose joint vectors do not fit in the available memory is refused
-/// before drawing, [`crate::uniform_configs`]). See [`adapt_on`].
+/// before drawing, [`OnlineOptions::max_memory`]). See [`adapt_on`].
 pub fn adapt<M: PoseModel, R: Robot + ?Sized, F>(
     model: &mut Decomposed<M>,
     robot: &mut R,
@@ -285,7 +293,7 @@ where
     F: FnMut(&OnlineStep<'_, M>) -> Result<()>,
 {
     // The same draws as before, but a count that does not fit in memory is refused up front.
-    let configs = uniform_configs(model.ranges(), samples, rng)?;
+    let configs = uniform_configs_within(model.ranges(), samples, &options.memory, rng)?;
     adapt_on(model, robot, &configs, options, on_step)
 }
 
