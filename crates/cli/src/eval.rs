@@ -4,7 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use kinedec_core::evaluate_robot;
+use kinedec_core::{ErrorStats, evaluate_robot};
+use kinedec_driver::Observations;
+use kinedec_lie::Se3;
 use kinedec_robot::Robot;
 use serde_json::json;
 
@@ -18,7 +20,8 @@ pub const ABOUT: &str = "Error statistics of a learned model against a robot's t
 pub const LONG_ABOUT: &str = "Draws --test uniformly random joint vectors inside the model's \
 ranges (seeded), and compares the model's poses with the robot's true forward kinematics \
 (--robot, --preset, --urdf) or, with --driver, with the poses the robot reports after moving \
-to each (the movements can be --record-ed and --resume-d). \
+to each (the movements can be --record-ed and --resume-d), or with --observations FILE with \
+every recorded row of the file (no --test set then). \
 Prints JSON: the model's sample count, blocks, and the position error (mean, std, 95 % \
 quantile, max; mm) and orientation error (degrees).";
 
@@ -49,6 +52,31 @@ pub struct EvalArgs {
 /// Runs `kinedec eval`.
 pub fn run(args: EvalArgs) -> Result<()> {
     let model = load_model(&args.model)?;
+    if let Some(path) = &args.source.observations {
+        // Recorded observations: the error on every row, no movement made.
+        let observations = Observations::load(path)?;
+        if model.dof() != observations.dof() {
+            bail!(
+                "the model has {} joints but the observations in {} have {}",
+                model.dof(),
+                path.display(),
+                observations.dof()
+            );
+        }
+        let qs: Vec<Vec<f64>> = observations
+            .rows()
+            .iter()
+            .map(|o| o.joints.clone())
+            .collect();
+        let poses: Vec<Se3> = observations.rows().iter().map(|o| o.pose).collect();
+        let stats = ErrorStats::from_poses(&model.predict_batch(&qs)?, &poses)?;
+        return print_json(&json!({
+            "samples": model.samples(),
+            "blocks": model.blocks().sizes(),
+            "test": qs.len(),
+            "error": stats,
+        }));
+    }
     let mut opened = args.source.open(None, 0)?;
     let stats = match &opened.model {
         Some(robot) => {

@@ -190,7 +190,7 @@ pub struct SourceArgs {
     #[arg(long, value_name = "SPEC", group = "robot-source")]
     pub driver: Option<String>,
 
-    /// learn and adapt: recorded observations (the --record format, or CSV with a header
+    /// learn, adapt and eval: recorded observations (the --record format, or CSV with a header
     /// q1..qn then x,y,z,qw,qx,qy,qz or r11..r33,x,y,z).
     #[arg(long, value_name = "FILE", group = "robot-source")]
     pub observations: Option<PathBuf>,
@@ -379,7 +379,7 @@ impl SourceArgs {
                 (None, Base::Driver(Box::new(driver)), name)
             }
             (None, None) if self.observations.is_some() => {
-                bail!("--observations is for learn and adapt; give a robot or a driver")
+                bail!("--observations is read by learn, adapt and eval; give a robot or a driver")
             }
             (None, None) => {
                 bail!("give a robot with --robot FILE, --preset NAME, --urdf FILE or --driver SPEC")

@@ -461,6 +461,13 @@ fn adapting_through_the_driver_and_from_observations() {
     assert!(out["after"]["position_max_mm"].as_f64().unwrap() < 1e-6);
     // Test movements first, then the adaptation samples, all recorded.
     assert_eq!(read(d, "adapt.jsonl").lines().count(), 50);
+    // eval on the recorded rows: every one, no movement.
+    let out = run_ok(
+        &["eval", "--observations", "adapt.jsonl", "--model", "m.json"],
+        d,
+    );
+    assert_eq!(out["test"], 50);
+    assert!(out["error"]["position_max_mm"].as_f64().unwrap() < 1e-6);
     let out = run_ok(
         &[
             "adapt",
@@ -560,7 +567,7 @@ fn driver_failures_are_one_line() {
     run_bad(
         &["eval", "--observations", "x.jsonl", "--model", "m.json"],
         d,
-        "--observations is for learn and adapt",
+        "x.jsonl",
     );
 }
 
