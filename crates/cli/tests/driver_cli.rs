@@ -528,6 +528,22 @@ fn driver_failures_are_one_line() {
              exited with exit status: 3 before sending its hello line (its stderr is above)"
         ]
     );
+    // A driver that says hello and never answers: the per-move timeout ends the run.
+    run_bad(
+        &[
+            "learn",
+            "--driver",
+            r#"sh -c 'echo {\"kinedec_driver\":1,\"dof\":1,\"limits\":[[-1,1]]}; exec sleep 30'"#,
+            "--move-timeout",
+            "0.5",
+            "--chains",
+            "1",
+            "--out",
+            "m.json",
+        ],
+        d,
+        "movement 0: no answer within 0.5 s (the per-move timeout; raise it with --move-timeout)",
+    );
     run_bad(
         &[
             "learn",
