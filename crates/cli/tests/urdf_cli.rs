@@ -278,3 +278,58 @@ fn every_kind_of_bad_urdf_exits_2_with_one_line_naming_the_joint_or_link() {
     run_bad(&["chain", "--urdf", "arm.urdf"], d, "tool0");
     run_bad(&["chain", "--urdf", "missing.urdf"], d, "missing.urdf");
 }
+
+/// `kinedec fk --urdf` against an independent URDF implementation: the poses Pinocchio
+/// computed for the chain crate's cross-check (`crates/chain/tests/data/pinocchio_fk.json`:
+/// the published arms, gripper branches, fixed joints inside the chain, continuous and
+/// prismatic joints, slanted and negative axes, rpy origins, base links that are not the
+/// root), to 1e-9 m and 1e-9 in every rotation entry.
+#[test]
+fn fk_urdf_agrees_with_pinocchio_to_1e_9() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let text = std::fs::read_to_string(format!("{root}/crates/chain/tests/data/pinocchio_fk.json"))
+        .unwrap();
+    let reference: Value = serde_json::from_str(&text).unwrap();
+    let cases = reference["cases"].as_array().unwrap();
+    assert!(cases.len() >= 14);
+    let mut worst: f64 = 0.0;
+    for case in cases {
+        let file = format!("{root}/{}", case["file"].as_str().unwrap());
+        let (base, tip) = (
+            case["base"].as_str().unwrap(),
+            case["tip"].as_str().unwrap(),
+        );
+        let samples = case["samples"].as_array().unwrap();
+        let qs: Vec<&Value> = samples.iter().map(|s| &s["q"]).collect();
+        let out = cargo_bin_cmd!("kinedec")
+            .args([
+                "fk",
+                "--urdf",
+                &file,
+                "--base",
+                base,
+                "--tip",
+                tip,
+                "--no-limits",
+            ])
+            .write_stdin(serde_json::to_string(&qs).unwrap())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{file} {base}->{tip}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let poses: Vec<[[f64; 4]; 4]> = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(poses.len(), samples.len());
+        for (pose, sample) in poses.iter().zip(samples) {
+            let expected: [[f64; 4]; 4] = serde_json::from_value(sample["pose"].clone()).unwrap();
+            for (r, e) in pose.iter().zip(&expected) {
+                for (x, y) in r.iter().zip(e) {
+                    worst = worst.max((x - y).abs());
+                }
+            }
+        }
+    }
+    assert!(worst < 1e-9, "largest entry difference {worst:e}");
+}
