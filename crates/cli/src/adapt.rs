@@ -4,14 +4,14 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use kinedec_core::{ErrorStats, OnlineOptions, adapt_on, seeded_rng, uniform_configs};
+use kinedec_core::{ErrorStats, OnlineOptions, adapt_on, seeded_rng, uniform_configs_within};
 use kinedec_driver::{ObservationRobot, Observations};
 use kinedec_lie::Se3;
 use kinedec_robot::Robot;
 use serde_json::json;
 
 use crate::common::{
-    check_finite, check_model_robot, error_against, load_model, print_json, save_model,
+    MemoryArgs, check_finite, check_model_robot, error_against, load_model, print_json, save_model,
     test_configs,
 };
 use crate::source::SourceArgs;
@@ -73,6 +73,20 @@ pub struct AdaptArgs {
     /// Where to write the adapted model.
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
+
+    /// Skip an observation (and count it in the output's `skipped`) when it is not finite or
+    /// lies farther than METRES in position or RADIANS in orientation from the model's
+    /// prediction; without it such an observation ends the run, the model unchanged.
+    #[arg(
+        long,
+        value_name = "METRES,RADIANS",
+        value_delimiter = ',',
+        num_args = 1
+    )]
+    outlier_threshold: Option<Vec<f64>>,
+
+    #[command(flatten)]
+    memory: MemoryArgs,
 }
 
 /// Runs `kinedec adapt`.
@@ -99,11 +113,18 @@ pub fn run(args: AdaptArgs) -> Result<()> {
         None => {
             let opened = args.source.open(None, 0)?;
             let mut live = opened.live;
-            let tests = test_configs(&model, args.test, args.seed.wrapping_add(1))?;
+            let budget = args.memory.budget();
+            let tests = test_configs(&model, args.test, args.seed.wrapping_add(1), &budget)?;
             let configs = if args.samples == 0 {
                 Vec::new()
             } else {
-                uniform_configs(model.ranges(), args.samples, &mut seeded_rng(args.seed))?
+                uniform_configs_within(
+                    model.ranges(),
+                    args.samples,
+                    &budget,
+                    &mut seeded_rng(args.seed),
+                )
+                .map_err(|e| anyhow::anyhow!("--samples {}: {e}", args.samples))?
             };
             let observed = match &opened.model {
                 Some(truth) => {
@@ -136,7 +157,19 @@ pub fn run(args: AdaptArgs) -> Result<()> {
         Some(robot) => error_against(m, robot, &tests),
         None => ErrorStats::from_poses(&m.predict_batch(&tests)?, &observed),
     };
-    let mut options = OnlineOptions::new();
+    let mut options = OnlineOptions::new().max_memory(args.memory.budget());
+    if let Some(t) = &args.outlier_threshold {
+        let [metres, radians] = t[..] else {
+            bail!(
+                "--outlier-threshold takes two numbers, METRES,RADIANS (got {})",
+                t.len()
+            );
+        };
+        if !(metres > 0.0 && radians > 0.0 && metres.is_finite() && radians.is_finite()) {
+            bail!("--outlier-threshold: both limits must be positive and finite");
+        }
+        options = options.with_outlier_threshold(metres, radians);
+    }
     if let Some(r) = args.rates {
         options = options.rates(r);
     }
@@ -188,6 +221,7 @@ pub fn run(args: AdaptArgs) -> Result<()> {
         "before": before,
         "after": after,
         "curve": curve,
+        "skipped": report.skipped,
         "out": args.out.display().to_string(),
     });
     // A model that computes non-finite errors must not replace a good file.

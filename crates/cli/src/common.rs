@@ -5,7 +5,10 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use kinedec_core::{Decomposed, ErrorStats, evaluate, seeded_rng, uniform_configs};
+use clap::Args;
+use kinedec_core::{
+    Decomposed, ErrorStats, MemoryBudget, evaluate, seeded_rng, uniform_configs_within,
+};
 use kinedec_learners::AnyModel;
 use serde_json::Value;
 
@@ -47,20 +50,62 @@ pub fn check_model_robot(model: &Decomposed<AnyModel>, robot: &Model) -> Result<
     Ok(())
 }
 
-/// `--test COUNT` joint vectors drawn uniformly inside the model's ranges from `seed`.
+/// `--max-memory`: the most memory a request may need (PSOM weights, normal equations, sample
+/// and test sets), checked before anything is allocated or the robot moves.
+#[derive(Debug, Clone, Args)]
+pub struct MemoryArgs {
+    /// Refuse requests needing more memory than this: bytes, or with a K, M, G or T suffix
+    /// (powers of 1024), e.g. 8G. Default: the memory available now.
+    #[arg(long, value_name = "BYTES", value_parser = parse_bytes)]
+    max_memory: Option<u64>,
+}
+
+impl MemoryArgs {
+    /// The budget requested (`--max-memory`), or the memory available now.
+    pub fn budget(&self) -> MemoryBudget {
+        self.max_memory
+            .map_or_else(MemoryBudget::available, MemoryBudget::new)
+    }
+}
+
+/// Parses `--max-memory`: a whole number of bytes with an optional K, M, G or T suffix.
+fn parse_bytes(text: &str) -> std::result::Result<u64, String> {
+    let t = text.trim();
+    let (digits, unit) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => (&t[..i], c.to_ascii_uppercase()),
+        _ => (t, 'B'),
+    };
+    let shift = match unit {
+        'B' => 0,
+        'K' => 10,
+        'M' => 20,
+        'G' => 30,
+        'T' => 40,
+        _ => return Err(format!("{text:?}: the unit must be K, M, G or T")),
+    };
+    let n: u64 = digits
+        .parse()
+        .map_err(|_| format!("{text:?} is not a whole number of bytes (e.g. 8G)"))?;
+    if n == 0 {
+        return Err("must be at least 1 byte".into());
+    }
+    n.checked_mul(1u64 << shift)
+        .ok_or_else(|| format!("{text:?} is more bytes than this machine can count"))
+}
+
+/// `--test COUNT` joint vectors drawn uniformly inside the model's ranges from `seed`, refused
+/// before allocating when they would need more than `budget`.
 pub fn test_configs(
     model: &Decomposed<AnyModel>,
     count: usize,
     seed: u64,
+    budget: &MemoryBudget,
 ) -> Result<Vec<Vec<f64>>> {
     if count == 0 {
         bail!("--test must be at least 1");
     }
-    Ok(uniform_configs(
-        model.ranges(),
-        count,
-        &mut seeded_rng(seed),
-    )?)
+    uniform_configs_within(model.ranges(), count, budget, &mut seeded_rng(seed))
+        .map_err(|e| anyhow::anyhow!("--test {count}: {e}"))
 }
 
 /// The error of `model` against the true forward kinematics of `robot` on `tests` (a core

@@ -10,7 +10,9 @@ use kinedec_lie::Se3;
 use kinedec_robot::Robot;
 use serde_json::json;
 
-use crate::common::{check_model_robot, error_against, load_model, print_json, test_configs};
+use crate::common::{
+    MemoryArgs, check_model_robot, error_against, load_model, print_json, test_configs,
+};
 use crate::source::SourceArgs;
 
 /// One-line help of `kinedec eval`.
@@ -47,6 +49,9 @@ pub struct EvalArgs {
     /// Seed of the test set.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+
+    #[command(flatten)]
+    memory: MemoryArgs,
 }
 
 /// Runs `kinedec eval`.
@@ -81,7 +86,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let stats = match &opened.model {
         Some(robot) => {
             check_model_robot(&model, robot)?;
-            let tests = test_configs(&model, args.test, args.seed)?;
+            let tests = test_configs(&model, args.test, args.seed, &args.memory.budget())?;
             error_against(&model, robot, &tests)?
         }
         None => {
@@ -93,7 +98,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
                     opened.live.dof()
                 );
             }
-            let tests = test_configs(&model, args.test, args.seed)?;
+            let tests = test_configs(&model, args.test, args.seed, &args.memory.budget())?;
             let stats = evaluate_robot(&model, &mut opened.live, &tests)?;
             opened.live.finish()?;
             stats

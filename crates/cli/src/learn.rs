@@ -15,7 +15,7 @@ use kinedec_learners::{AnySpec, AxisKind, GmmInputs, GmmSpec, PsomSamples, PsomS
 use kinedec_robot::Robot;
 use serde_json::json;
 
-use crate::common::{check_finite, print_json, save_model, show};
+use crate::common::{MemoryArgs, check_finite, print_json, save_model, show};
 use crate::source::SourceArgs;
 
 /// One-line help of `kinedec learn`.
@@ -67,6 +67,9 @@ kinedec learn --observations ur5.jsonl --ranges -1:1,-1:1,-1:1,-1:1,-1:1,-1:1 --
 pub struct LearnArgs {
     #[command(flatten)]
     source: SourceArgs,
+
+    #[command(flatten)]
+    memory: MemoryArgs,
 
     /// psom, psom-chebyshev, psom-trig, gmm or gmm:K.
     #[arg(long, default_value = "psom", value_parser = parse_learner)]
@@ -455,7 +458,9 @@ fn setup(args: &LearnArgs, rotary: &[bool]) -> Result<Setup> {
         rotary,
         &blocks,
     )?;
-    let mut options = LearnOptions::new(blocks.clone()).projection(args.projection.into());
+    let mut options = LearnOptions::new(blocks.clone())
+        .projection(args.projection.into())
+        .max_memory(args.memory.budget());
     if let Some(r) = &args.reference {
         options = options.reference(r.clone());
     }
