@@ -187,7 +187,7 @@ pub struct SourceArgs {
 
     /// A robot driver (docs/DRIVER.md): a command line, split like a shell would and run
     /// without a shell, or tcp://HOST:PORT.
-    #[arg(long, value_name = "SPEC", group = "robot-source")]
+    #[arg(long, value_name = "CMD|tcp://HOST:PORT", group = "robot-source")]
     pub driver: Option<String>,
 
     /// learn, adapt and eval: recorded observations (the --record format, or CSV with a header
@@ -382,7 +382,7 @@ impl SourceArgs {
                 bail!("--observations is read by learn, adapt and eval; give a robot or a driver")
             }
             (None, None) => {
-                bail!("give a robot with --robot FILE, --preset NAME, --urdf FILE or --driver SPEC")
+                bail!("give a robot with --robot FILE, --preset NAME, --urdf FILE or --driver CMD|tcp://HOST:PORT")
             }
         };
         let live = match (&self.resume, &self.record) {
