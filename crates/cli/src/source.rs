@@ -382,7 +382,9 @@ impl SourceArgs {
                 bail!("--observations is read by learn, adapt and eval; give a robot or a driver")
             }
             (None, None) => {
-                bail!("give a robot with --robot FILE, --preset NAME, --urdf FILE or --driver CMD|tcp://HOST:PORT")
+                bail!(
+                    "give a robot with --robot FILE, --preset NAME, --urdf FILE or --driver CMD|tcp://HOST:PORT"
+                )
             }
         };
         let live = match (&self.resume, &self.record) {
