@@ -307,8 +307,13 @@ fn block_specs(
             q.len()
         ),
     };
-    if let Some(j) = nodes.iter().position(|&q| q == 0) {
-        bail!("--nodes: joint {j} has 0 nodes");
+    if let Some(j) = nodes.iter().position(|&q| q < 2) {
+        bail!(
+            "--nodes: joint {} has {} node(s); a grid needs at least 2 per joint (one node \
+             can only learn a constant)",
+            j + 1,
+            nodes[j]
+        );
     }
     if gmm_samples.is_some() && learner.kind != LearnerKind::Gmm {
         bail!("--gmm-samples is for gmm learners; use --samples with {learner}");
@@ -418,8 +423,9 @@ fn least_squares_specs(specs: Vec<AnySpec>, samples: usize) -> Result<Vec<AnySpe
                 let nodes: usize = p.nodes.iter().product();
                 if nodes > samples {
                     bail!(
-                        "--samples {samples}: block {j} has {nodes} nodes; least squares needs \
-                         at least one movement per node"
+                        "--samples {samples}: block {} has {nodes} nodes; least squares needs \
+                         at least one movement per node",
+                        j + 1
                     );
                 }
                 Ok(AnySpec::Psom(p.least_squares(PsomSamples::Random(samples))))

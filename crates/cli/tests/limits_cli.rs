@@ -172,3 +172,22 @@ fn adapt_skips_and_counts_an_outlier_beyond_the_threshold() {
         "--outlier-threshold",
     );
 }
+
+#[test]
+fn a_grid_of_one_node_per_joint_is_refused_in_the_users_numbering() {
+    let dir = tempfile::tempdir().unwrap();
+    run_bad(
+        &[
+            "learn",
+            "--preset",
+            "paper-arm-5",
+            "--nodes",
+            "5,5,1,5,5",
+            "--out",
+            "x.json",
+        ],
+        dir.path(),
+        "--nodes: joint 3 has 1 node(s)",
+    );
+    assert!(!dir.path().join("x.json").exists());
+}
