@@ -72,7 +72,7 @@ fn an_edited_weight_is_reported_naming_its_block() {
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("invalid model: block 1: its weights hash to fnv1a64:"),
+            e.starts_with("invalid model: block 2: its weights hash to fnv1a64:"),
             "{kind}: {e}"
         );
         assert!(

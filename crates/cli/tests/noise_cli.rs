@@ -135,7 +135,7 @@ fn bad_noise_and_samples_are_one_line_errors() {
     bad(&["--samples", "0"], "not a positive whole number");
     bad(
         &["--nodes", "4", "--samples", "100"],
-        "block 0 has 256 nodes",
+        "block 1 has 256 nodes",
     );
     bad(&["--learner", "gmm", "--samples", "100"], "--gmm-samples");
     assert!(!d.join("x.json").exists());

@@ -46,7 +46,8 @@ impl Blocks {
         }
         if let Some(j) = sizes.iter().position(|&s| s == 0) {
             return Err(CoreError::InvalidBlocks(format!(
-                "block {j} has no joints (sizes {sizes:?})"
+                "block {} has no joints (sizes {sizes:?}; blocks numbered from 1)",
+                j + 1
             )));
         }
         Ok(Self {

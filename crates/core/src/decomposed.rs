@@ -215,7 +215,8 @@ impl<M: PoseModel + Serialize> TryFrom<DecomposedRepr<M>> for Decomposed<M> {
                     let computed = block_checksum(m)?;
                     if &computed != stored {
                         return Err(CoreError::InvalidModel(format!(
-                            "block {j}: its weights hash to {computed}, the file says {stored}: the file was edited by hand or damaged in transit"
+                            "block {}: its weights hash to {computed}, the file says {stored}: the file was edited by hand or damaged in transit",
+                            j + 1
                         )));
                     }
                 }
@@ -286,7 +287,8 @@ impl<M: PoseModel> Decomposed<M> {
         for (j, (m, &k)) in p.models.iter().zip(p.blocks.sizes()).enumerate() {
             if m.dof() != k {
                 return Err(CoreError::InvalidModel(format!(
-                    "sub-model {j} has {} inputs, block {j} has {k} joints",
+                    "sub-model {} has {} inputs, its block has {k} joints",
+                    j + 1,
                     m.dof()
                 )));
             }
@@ -467,7 +469,8 @@ impl<M: PoseModel> Decomposed<M> {
             let out = m.predict_raw_batch(&inputs).map_err(|e| e.in_block(j))?;
             if out.len() != qs.len() {
                 return Err(CoreError::InvalidModel(format!(
-                    "block {j}: batch prediction returned {} outputs for {} inputs",
+                    "block {}: batch prediction returned {} outputs for {} inputs",
+                    j + 1,
                     out.len(),
                     qs.len()
                 )));

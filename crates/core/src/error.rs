@@ -21,9 +21,9 @@ pub enum CoreError {
     #[error("learner: {0}")]
     Learner(Box<dyn std::error::Error + Send + Sync>),
     /// An error inside the sub-model of one block.
-    #[error("block {block}: {error}")]
+    #[error("block {}: {error}", .block + 1)]
     InBlock {
-        /// Block index, from 0.
+        /// Block index, from 0 (shown to people from 1, as the command line numbers blocks).
         block: usize,
         /// What went wrong.
         error: Box<CoreError>,

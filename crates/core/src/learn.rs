@@ -255,8 +255,9 @@ fn check_memory<S: LearnerSpec>(
     match largest {
         Some((_, j, what)) => budget.check(
             &format!(
-                "learning {} blocks (the largest, block {j}: {what})",
-                blocks.len()
+                "learning {} blocks (the largest, block {}: {what})",
+                blocks.len(),
+                j + 1
             ),
             total,
         ),
@@ -326,12 +327,16 @@ pub fn learn_with<S: LearnerSpec, R: Robot + ?Sized>(
             .map_err(|e| e.in_block(j))?;
         if inputs.is_empty() {
             return Err(CoreError::InvalidParameter(format!(
-                "the learner of block {j} asked for no training inputs"
+                "the learner of block {} asked for no training inputs",
+                j + 1
             )));
         }
         for (i, x) in inputs.iter().enumerate() {
             check_inside(
-                &format!("training input {i} of block {j} (joint index within the block)"),
+                &format!(
+                    "training input {i} of block {} (joint index within the block)",
+                    j + 1
+                ),
                 x,
                 block_ranges,
             )?;
@@ -413,7 +418,8 @@ pub fn learn_with<S: LearnerSpec, R: Robot + ?Sized>(
             .map_err(|e| e.in_block(j))?;
         if model.dof() != r.len() {
             return Err(CoreError::InvalidModel(format!(
-                "the learner of block {j} returned a model with {} inputs, the block has {}",
+                "the learner of block {} returned a model with {} inputs, the block has {}",
+                j + 1,
                 model.dof(),
                 r.len()
             )));

@@ -38,11 +38,15 @@ impl Rates {
         for (i, &j) in active.iter().enumerate() {
             if j >= d {
                 return Err(CoreError::InvalidRates(format!(
-                    "block {j} does not exist (the model has {d} blocks, numbered from 0)"
+                    "block {} does not exist (the model has {d} blocks, numbered from 1)",
+                    j + 1
                 )));
             }
             if active[..i].contains(&j) {
-                return Err(CoreError::InvalidRates(format!("block {j} selected twice")));
+                return Err(CoreError::InvalidRates(format!(
+                    "block {} selected twice",
+                    j + 1
+                )));
             }
         }
         let mut per_block = vec![0.0; d];
@@ -74,7 +78,8 @@ impl Rates {
             let v = per_block[j];
             if !(v.is_finite() && v > 0.0 && v <= 1.0) {
                 return Err(CoreError::InvalidRates(format!(
-                    "rate of block {j} is {v}; rates must lie in (0, 1]"
+                    "rate of block {} is {v}; rates must lie in (0, 1]",
+                    j + 1
                 )));
             }
         }
