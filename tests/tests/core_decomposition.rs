@@ -260,7 +260,7 @@ fn references_default_to_the_middle_and_are_validated() {
     let e = learn(&mut robot, &[spec], &bad, &mut rng).unwrap_err();
     assert!(
         e.to_string()
-            .contains("reference: joint 2 = 1 is outside its range"),
+            .contains("reference: joint 3 = 1 is outside its range"),
         "{e}"
     );
     assert_eq!(robot.movements(), 0);
@@ -298,7 +298,7 @@ fn unbounded_joints_need_explicit_ranges() {
         &mut rng,
     )
     .unwrap_err();
-    assert!(e.to_string().contains("joint 1"), "{e}");
+    assert!(e.to_string().contains("joint 2"), "{e}");
     assert!(e.to_string().contains("explicit"), "{e}");
     // With explicit ranges it learns.
     let spec = ExactSpec::new(

@@ -163,7 +163,7 @@ fn bad_input_is_one_line_and_status_2() {
             "x.json",
         ],
         d,
-        "reference: joint 2 = 1 is outside its range",
+        "reference: joint 3 = 1 is outside its range",
     );
     run_bad(
         &[

@@ -132,7 +132,8 @@ pub fn check_ranges(ranges: &[(f64, f64)]) -> Result<()> {
         }
         if min > max {
             return Err(CoreError::InvalidParameter(format!(
-                "joint {joint}: range [{min}, {max}] is empty"
+                "joint {}: range [{min}, {max}] is empty",
+                joint + 1
             )));
         }
     }
@@ -152,7 +153,7 @@ pub fn check_inside(what: &str, q: &[f64], ranges: &[(f64, f64)]) -> Result<()> 
     for (joint, (&value, &(min, max))) in q.iter().zip(ranges).enumerate() {
         if !value.is_finite() {
             return Err(CoreError::NonFinite {
-                what: format!("joint {joint} of the {what}"),
+                what: format!("joint {} of the {what}", joint + 1),
                 value,
             });
         }
@@ -206,11 +207,11 @@ mod tests {
         assert!(Blocks::from_sizes(&[3, 0]).is_err());
         assert!(Blocks::from_sizes(&[3, 2]).unwrap().check_dof(6).is_err());
         let e = check_ranges(&[(0.0, 1.0), (f64::NEG_INFINITY, 1.0)]).unwrap_err();
-        assert!(e.to_string().contains("joint 1"), "{e}");
+        assert!(e.to_string().contains("joint 2"), "{e}");
         let e = check_inside("reference", &[0.0, 2.0], &[(0.0, 1.0), (0.0, 1.0)]).unwrap_err();
         assert_eq!(
             e.to_string(),
-            "reference: joint 1 = 2 is outside its range [0, 1]"
+            "reference: joint 2 = 2 is outside its range [0, 1]"
         );
     }
 

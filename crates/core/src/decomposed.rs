@@ -396,7 +396,7 @@ impl<M: PoseModel> Decomposed<M> {
         for (joint, &value) in q.iter().enumerate() {
             if !value.is_finite() {
                 return Err(CoreError::NonFinite {
-                    what: format!("joint {joint}"),
+                    what: format!("joint {}", joint + 1),
                     value,
                 });
             }

@@ -55,11 +55,11 @@ pub enum CoreError {
         value: f64,
     },
     /// A joint value lies outside the range used for learning.
-    #[error("{what}: joint {joint} = {value} is outside its range [{min}, {max}]")]
+    #[error("{what}: joint {} = {value} is outside its range [{min}, {max}]", .joint + 1)]
     OutOfRange {
         /// Which vector ("reference", "prefix", "training input 4 of block 1", ...).
         what: String,
-        /// Joint index, from 0 (over the whole robot unless stated otherwise).
+        /// Joint index, from 0 (over the whole robot unless stated otherwise); shown from 1.
         joint: usize,
         /// The value.
         value: f64,
@@ -70,10 +70,11 @@ pub enum CoreError {
     },
     /// A joint has infinite limits, so no training range is known.
     #[error(
-        "joint {joint} has limits [{min}, {max}]; learning needs finite ranges, give them explicitly (e.g. --ranges)"
+        "joint {} has limits [{min}, {max}]; learning needs finite ranges, give them explicitly (e.g. --ranges)",
+        .joint + 1
     )]
     UnboundedJoint {
-        /// Joint index, from 0.
+        /// Joint index, from 0 (shown from 1).
         joint: usize,
         /// Lower limit.
         min: f64,
