@@ -191,3 +191,71 @@ fn a_grid_of_one_node_per_joint_is_refused_in_the_users_numbering() {
     );
     assert!(!dir.path().join("x.json").exists());
 }
+
+#[test]
+fn a_full_disk_on_stdout_is_one_line_and_status_2_in_every_subcommand() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    arm_and_model(d);
+    std::fs::write(d.join("q.json"), "[[0, 0, 0, 0, 0]]").unwrap();
+    std::fs::write(
+        d.join("t.json"),
+        serde_json::to_string(
+            &presets::paper_arm(5)
+                .unwrap()
+                .fk(&[0.1; 5])
+                .unwrap()
+                .to_rows(),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let runs: [&[&str]; 5] = [
+        &["fk", "--robot", "arm.json", "--joints", "q.json"],
+        &[
+            "learn",
+            "--robot",
+            "arm.json",
+            "--learner",
+            "psom-trig",
+            "--out",
+            "m2.json",
+        ],
+        &[
+            "eval", "--robot", "arm.json", "--model", "m.json", "--test", "10",
+        ],
+        &[
+            "ik", "--robot", "arm.json", "--model", "m.json", "--target", "t.json",
+        ],
+        &[
+            "adapt",
+            "--robot",
+            "arm.json",
+            "--model",
+            "m.json",
+            "--samples",
+            "5",
+            "--out",
+            "a.json",
+        ],
+    ];
+    for args in runs {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_kinedec"))
+            .args(args)
+            .current_dir(d)
+            .stdout(full)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("No space left on device"),
+            "{args:?}: {stderr}"
+        );
+    }
+}
