@@ -4,17 +4,12 @@
 use kinedec_lie::{Se3, Vector3};
 use nalgebra::Matrix6xX;
 use rand::{Rng, RngExt};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::ChainError;
+use crate::batch::fk_batch_with;
 use crate::joint::{ChainJoint, JointType, rows};
-use crate::kernel::{Kernel, LANES};
-
-/// Batches with at least this many configurations are split across rayon's threads.
-const PARALLEL_MIN_CONFIGS: usize = 4096;
-/// Configurations per rayon task.
-const CONFIGS_PER_TASK: usize = 1024;
+use crate::kernel::Kernel;
 /// Axes shorter than this are treated as zero.
 const MIN_AXIS_NORM: f64 = 1e-9;
 
@@ -335,24 +330,13 @@ impl SerialChain {
                 value: qs[k],
             });
         }
-        let serial = |qs: &[f64], out: &mut [Se3]| {
-            let mut q_blocks = qs.chunks_exact(LANES * dof);
-            let mut out_blocks = out.chunks_exact_mut(LANES);
-            for (q, poses) in (&mut q_blocks).zip(&mut out_blocks) {
-                self.kernel.fk_lanes(q, poses);
-            }
-            let rest = q_blocks.remainder().chunks_exact(dof);
-            for (q, pose) in rest.zip(out_blocks.into_remainder()) {
-                *pose = self.kernel.fk(q).to_se3();
-            }
-        };
-        if out.len() >= PARALLEL_MIN_CONFIGS {
-            qs.par_chunks(CONFIGS_PER_TASK * dof)
-                .zip(out.par_chunks_mut(CONFIGS_PER_TASK))
-                .for_each(|(qs, out)| serial(qs, out));
-        } else {
-            serial(qs, out);
-        }
+        fk_batch_with(
+            qs,
+            out,
+            dof,
+            |q, poses| self.kernel.fk_lanes(q, poses),
+            |q| self.kernel.fk(q).to_se3(),
+        );
         Ok(())
     }
 

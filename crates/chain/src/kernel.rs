@@ -22,8 +22,7 @@ use kinedec_lie::{Affine, Matrix3, Se3, Vector3};
 
 use crate::joint::ChainJoint;
 
-/// Configurations evaluated together by [`Kernel::fk_lanes`].
-pub(crate) const LANES: usize = 8;
+pub(crate) use crate::batch::LANES;
 
 /// A rotation `Q` with `Q · e_z = axis` (`axis` a unit vector): exact signed permutations for
 /// the coordinate axes, a Gram–Schmidt frame otherwise.

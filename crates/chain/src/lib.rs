@@ -63,6 +63,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod batch;
 mod chain;
 mod deform;
 mod error;

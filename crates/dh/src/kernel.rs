@@ -9,8 +9,7 @@ use kinedec_lie::{Affine, Se3};
 
 use crate::joint::{Convention, Joint, JointKind};
 
-/// Configurations evaluated together by [`Chain::fk_lanes`].
-pub(crate) const LANES: usize = 8;
+pub(crate) use kinedec_chain::batch::LANES;
 
 /// One joint's constants, ready for the inner loop.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,18 +1,13 @@
 //! [`DhRobot`]: a validated DH chain with base and tool; FK, link frames, Jacobians, batches.
 
+use kinedec_chain::batch::fk_batch_with;
 use kinedec_lie::{Affine, Se3, Vector3};
 use nalgebra::Matrix6xX;
 use rand::{Rng, RngExt};
-use rayon::prelude::*;
 
 use crate::DhError;
 use crate::joint::{Convention, Joint, JointKind};
-use crate::kernel::{Chain, LANES};
-
-/// Batches with at least this many configurations are split across rayon's threads.
-const PARALLEL_MIN_CONFIGS: usize = 4096;
-/// Configurations per rayon task.
-const CONFIGS_PER_TASK: usize = 1024;
+use crate::kernel::Chain;
 
 /// A serial robot described by Denavit–Hartenberg parameters, with base and tool transforms.
 ///
@@ -254,24 +249,13 @@ impl DhRobot {
                 value: qs[k],
             });
         }
-        let serial = |qs: &[f64], out: &mut [Se3]| {
-            let mut q_blocks = qs.chunks_exact(LANES * dof);
-            let mut out_blocks = out.chunks_exact_mut(LANES);
-            for (q, poses) in (&mut q_blocks).zip(&mut out_blocks) {
-                self.chain.fk_lanes(q, poses);
-            }
-            let rest = q_blocks.remainder().chunks_exact(dof);
-            for (q, pose) in rest.zip(out_blocks.into_remainder()) {
-                *pose = self.chain.fk(q).to_se3();
-            }
-        };
-        if out.len() >= PARALLEL_MIN_CONFIGS {
-            qs.par_chunks(CONFIGS_PER_TASK * dof)
-                .zip(out.par_chunks_mut(CONFIGS_PER_TASK))
-                .for_each(|(qs, out)| serial(qs, out));
-        } else {
-            serial(qs, out);
-        }
+        fk_batch_with(
+            qs,
+            out,
+            dof,
+            |q, poses| self.chain.fk_lanes(q, poses),
+            |q| self.chain.fk(q).to_se3(),
+        );
         Ok(())
     }
 
