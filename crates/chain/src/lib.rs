@@ -24,6 +24,9 @@
 //!   [`kinedec_robot::Robot`] with limits enforced, seeded observation noise and a movement
 //!   counter; and the **deformations** (tool, base, encoder offsets, longer last link as
 //!   trait methods; [`SerialChain::perturbed`] for random errors of origins and axes).
+//! * **Arms that are not rigid** ([`NonRigid`]): joint compliance under gravity and coupled
+//!   joints, functions of the joint vector that make the kinematics more than a product of
+//!   one-joint transforms.
 //!
 //! # Layering
 //!
@@ -70,6 +73,7 @@ mod error;
 mod joint;
 mod kernel;
 mod kinematics;
+mod nonrigid;
 mod scan;
 mod sim;
 mod urdf;
@@ -78,6 +82,9 @@ pub use chain::{ChainDescription, SerialChain, random_configuration};
 pub use error::ChainError;
 pub use joint::{ChainJoint, JointType, xyz_rpy};
 pub use kinematics::Kinematics;
+pub use nonrigid::{
+    Compliance, Coupling, LinkMass, NonRigid, NonRigidDescription, NonRigidEffects,
+};
 pub use sim::{ObservationNoise, Simulated};
 
 /// Re-export of the nalgebra type of [`SerialChain::jacobian`].
