@@ -225,7 +225,7 @@ impl NonRigid {
             }
             for (i, s) in comp.stiffness.iter().enumerate() {
                 if let Some(k) = *s
-                    && !(k > 0.0)
+                    && (k.is_nan() || k <= 0.0)
                 {
                     return Err(ChainError::invalid(
                         format!("compliance.stiffness[{i}]"),
