@@ -317,13 +317,7 @@ impl SerialChain {
     /// same configuration, whatever the thread count.
     pub fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) -> Result<(), ChainError> {
         let dof = self.dof();
-        if qs.len() != out.len() * dof {
-            return Err(ChainError::BatchShape {
-                len: qs.len(),
-                dof,
-                configs: out.len(),
-            });
-        }
+        check_batch_shape(qs.len(), dof, out.len())?;
         if let Some(k) = qs.iter().position(|v| !v.is_finite()) {
             return Err(ChainError::NonFiniteJoint {
                 joint: k % dof,
@@ -433,6 +427,15 @@ impl SerialChain {
             message: e.to_string(),
         })?;
         SerialChain::try_from(desc)
+    }
+}
+
+/// That `len` joint values are `configs` configurations of `dof` joints.
+pub(crate) fn check_batch_shape(len: usize, dof: usize, configs: usize) -> Result<(), ChainError> {
+    if len == configs * dof {
+        Ok(())
+    } else {
+        Err(ChainError::BatchShape { len, dof, configs })
     }
 }
 

@@ -426,13 +426,7 @@ impl Kinematics for NonRigid {
 
     fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) -> Result<(), ChainError> {
         let dof = self.dof();
-        if qs.len() != out.len() * dof {
-            return Err(ChainError::BatchShape {
-                len: qs.len(),
-                dof,
-                configs: out.len(),
-            });
-        }
+        crate::chain::check_batch_shape(qs.len(), dof, out.len())?;
         let mut actual = Vec::with_capacity(qs.len());
         for q in qs.chunks_exact(dof) {
             actual.extend(self.actual_joints(q)?);
