@@ -12,6 +12,7 @@ use crate::decomposed::{DecomposedParts, DecompositionKind};
 use crate::memory::vecs_bytes;
 use crate::model::{LearnerSpec, PoseModel};
 use crate::project::{OutputProjection, to_pose};
+use crate::refine::{RefineOptions, refine};
 use crate::{Blocks, CoreError, Decomposed, MemoryBudget, Result};
 
 /// Moves a robot and remembers what it saw during one learning run.
@@ -22,7 +23,10 @@ use crate::{Blocks, CoreError, Decomposed, MemoryBudget, Result};
 /// delta — is the number of real samples spent.
 pub struct Observer<'a, R: Robot + ?Sized> {
     robot: &'a mut R,
-    cache: HashMap<Vec<u64>, Se3>,
+    /// Joint-vector bits → index into `seen`.
+    cache: HashMap<Vec<u64>, usize>,
+    /// Every distinct movement and its observation, in the order they were made.
+    seen: Vec<(Vec<f64>, Se3)>,
     start: usize,
 }
 
@@ -33,6 +37,7 @@ impl<'a, R: Robot + ?Sized> Observer<'a, R> {
         Self {
             robot,
             cache: HashMap::new(),
+            seen: Vec::new(),
             start,
         }
     }
@@ -40,12 +45,19 @@ impl<'a, R: Robot + ?Sized> Observer<'a, R> {
     /// The end-effector pose at `q`: moves the robot unless `q` was visited before.
     pub fn observe(&mut self, q: &[f64]) -> Result<Se3> {
         let key: Vec<u64> = q.iter().map(|v| v.to_bits()).collect();
-        if let Some(pose) = self.cache.get(&key) {
-            return Ok(*pose);
+        if let Some(&i) = self.cache.get(&key) {
+            return Ok(self.seen[i].1);
         }
         let pose = self.robot.move_and_observe(q)?;
-        self.cache.insert(key, pose);
+        self.cache.insert(key, self.seen.len());
+        self.seen.push((q.to_vec(), pose));
         Ok(pose)
+    }
+
+    /// Every distinct joint vector visited and the pose observed there, in movement order
+    /// (the data of [`crate::refine`]).
+    pub fn observations(&self) -> &[(Vec<f64>, Se3)] {
+        &self.seen
     }
 
     /// Real movements made since [`Observer::new`].
@@ -101,6 +113,9 @@ pub struct LearnOptions {
     /// The memory a run may allocate (default: what the machine has available); checked
     /// against every block's [`LearnerSpec::training_size`] before the robot moves.
     pub memory: MemoryBudget,
+    /// After the block-wise fit, refine all blocks jointly over every movement
+    /// ([`crate::refine`], docs/THEORY.md §11); `None` (the default): no refinement.
+    pub refine: Option<RefineOptions>,
 }
 
 impl LearnOptions {
@@ -116,7 +131,13 @@ impl LearnOptions {
             decomposition: DecompositionKind::Forward,
             prefix_mode: PrefixMode::Fixed,
             memory: MemoryBudget::available(),
+            refine: None,
         }
+    }
+    /// Refines the learned blocks jointly over all movements ([`crate::refine`]).
+    pub fn refine(mut self, refine: RefineOptions) -> Self {
+        self.refine = Some(refine);
+        self
     }
     /// Sets the memory budget (e.g. `MemoryBudget::new(bytes)` from `--max-memory`).
     pub fn max_memory(mut self, memory: MemoryBudget) -> Self {
@@ -427,7 +448,7 @@ pub fn learn_with<S: LearnerSpec, R: Robot + ?Sized>(
         models[j] = Some(model);
     }
     let models: Vec<S::Model> = models.into_iter().flatten().collect();
-    Decomposed::from_parts(DecomposedParts {
+    let mut model = Decomposed::from_parts(DecomposedParts {
         blocks: blocks.clone(),
         ranges: s.ranges,
         reference: s.reference,
@@ -436,5 +457,9 @@ pub fn learn_with<S: LearnerSpec, R: Robot + ?Sized>(
         decomposition: options.decomposition,
         models,
         samples: obs.movements(),
-    })
+    })?;
+    if let Some(r) = &options.refine {
+        refine(&mut model, obs.observations(), r)?;
+    }
+    Ok(model)
 }

@@ -89,6 +89,7 @@ mod memory;
 mod model;
 mod online;
 mod project;
+mod refine;
 
 pub use atomic::write_atomic;
 pub use blocks::{Blocks, check_inside, check_ranges, middle};
@@ -105,6 +106,7 @@ pub use memory::{FALLBACK_BYTES, MemoryBudget};
 pub use model::{LearnerSpec, Matrix12xX, PoseModel, RawJacobian, TrainingSize, check_input};
 pub use online::{OnlineOptions, OnlineReport, OnlineStep, Rates, adapt, adapt_on};
 pub use project::OutputProjection;
+pub use refine::{MAX_REFINE_WEIGHTS, RefineOptions, RefineReport, refine};
 
 /// The project's portable random generator (`Xoshiro256PlusPlus`): same seed, same numbers on
 /// every platform.

@@ -94,6 +94,24 @@ pub trait PoseModel: Send + Sync {
         let _ = (q, target, rate);
         Err(CoreError::UpdateUnsupported)
     }
+
+    /// For models linear in their weights, `raw(q) = Σ_a φ_a(q)·w_a` with one 12-vector `w_a`
+    /// per basis function: the basis row `φ(q)`. `None` (the default) for other models; joint
+    /// refinement ([`crate::refine`]) needs it.
+    fn linear_basis(&self, q: &[f64]) -> Result<Option<Vec<f64>>> {
+        let _ = q;
+        Ok(None)
+    }
+
+    /// Replaces the weights of a linear model: basis-function-major, `12` entries per basis
+    /// function of [`PoseModel::linear_basis`]. The default refuses
+    /// ([`CoreError::InvalidModel`]).
+    fn set_linear_weights(&mut self, weights: Vec<f64>) -> Result<()> {
+        let _ = weights;
+        Err(CoreError::InvalidModel(
+            "this model is not linear in its weights".into(),
+        ))
+    }
 }
 
 /// What a learner will ask for and hold while learning one block ([`LearnerSpec::training_size`]),
@@ -158,6 +176,12 @@ impl<M: PoseModel + ?Sized> PoseModel for Box<M> {
     }
     fn update(&mut self, q: &[f64], target: &Vec12, rate: f64) -> Result<()> {
         (**self).update(q, target, rate)
+    }
+    fn linear_basis(&self, q: &[f64]) -> Result<Option<Vec<f64>>> {
+        (**self).linear_basis(q)
+    }
+    fn set_linear_weights(&mut self, weights: Vec<f64>) -> Result<()> {
+        (**self).set_linear_weights(weights)
     }
 }
 

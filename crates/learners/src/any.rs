@@ -114,6 +114,20 @@ impl PoseModel for AnyModel {
             AnyModel::Gauged(m) => m.update(q, target, rate),
         }
     }
+    fn linear_basis(&self, q: &[f64]) -> Result<Option<Vec<f64>>> {
+        match self {
+            AnyModel::Psom(m) => m.linear_basis(q),
+            AnyModel::Gmm(m) => m.linear_basis(q),
+            AnyModel::Gauged(m) => m.linear_basis(q),
+        }
+    }
+    fn set_linear_weights(&mut self, weights: Vec<f64>) -> Result<()> {
+        match self {
+            AnyModel::Psom(m) => m.set_linear_weights(weights),
+            AnyModel::Gmm(m) => m.set_linear_weights(weights),
+            AnyModel::Gauged(m) => m.set_linear_weights(weights),
+        }
+    }
 }
 
 impl LearnerSpec for AnySpec {

@@ -433,4 +433,16 @@ impl PoseModel for PsomModel {
         check_input(q, self.dof())?;
         with_workspace(|ws| self.psom.update_nlms_with(ws, q, target, rate)).map_err(psom_err)
     }
+
+    /// A PSOM is linear in its node weights: `raw(q) = Σ_a h_a(q)·w_a`, `h` the grid's basis row.
+    fn linear_basis(&self, q: &[f64]) -> Result<Option<Vec<f64>>> {
+        check_input(q, self.dof())?;
+        let mut row = vec![0.0; self.psom.grid().len()];
+        self.psom.grid().basis_row(q, &mut row).map_err(psom_err)?;
+        Ok(Some(row))
+    }
+
+    fn set_linear_weights(&mut self, weights: Vec<f64>) -> Result<()> {
+        self.psom.set_weights(weights).map_err(psom_err)
+    }
 }
