@@ -30,6 +30,13 @@ impl ObservationNoise {
         orientation_sigma: 0.0,
     };
 
+    /// The seed of the noise stream when one user seed drives both the training inputs and the
+    /// noise (`kinedec learn --seed`, the Python package's `learn(seed=…)`): derived from it, so
+    /// that the noise does not replay the training-input stream.
+    pub fn stream_seed(seed: u64) -> u64 {
+        seed ^ 0x9e37_79b9_7f4a_7c15
+    }
+
     fn is_none(&self) -> bool {
         self.position_sigma == 0.0 && self.orientation_sigma == 0.0
     }

@@ -7,11 +7,12 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use kinedec_core::{
-    Blocks, DecompositionKind, LearnOptions, OutputProjection, PrefixMode, learn, seeded_rng,
+    Blocks, DecompositionKind, LearnOptions, OutputProjection, PrefixMode, RefineOptions, learn,
+    seeded_rng,
 };
 use kinedec_dh::{DhRobot, ObservationNoise};
 use kinedec_driver::{ObservationRobot, Observations, PlanRecorder, plan_lines};
-use kinedec_learners::{AnySpec, AxisKind, GmmInputs, GmmSpec, PsomSamples, PsomSpec};
+use kinedec_learners::{AnySpec, LearnerChoice, OptionNames, SpecOptions, block_specs};
 use kinedec_robot::Robot;
 use serde_json::json;
 
@@ -46,8 +47,10 @@ by least squares from N uniformly random movements instead of one movement per g
 which averages the noise out (N must be at least the block's node count; about 4-16x is \
 useful). With noise, Algorithm 2's single reference movement puts its noise into every later \
 block; --per-sample-prefix (a random prefix per sample, target N1(ζ)⁻¹·T, no reference \
-movement) lets least squares average that out too. `kinedec eval` always measures against \
-the true, noise-free robot.\n\n\
+movement) lets least squares average that out too; --refine SWEEPS then re-fits every block \
+from every movement made (joint least squares on the product, rotation residuals weighted by \
+--refine-weight σ_pos/σ_rot), which uses each movement for all blocks. `kinedec eval` always \
+measures against the true, noise-free robot.\n\n\
 Prints JSON with the number of samples (robot movements, reference movements included).";
 
 /// Examples of `kinedec learn`.
@@ -73,7 +76,7 @@ pub struct LearnArgs {
 
     /// psom, psom-chebyshev, psom-trig, gmm or gmm:K.
     #[arg(long, default_value = "psom", value_parser = parse_learner)]
-    learner: Learner,
+    learner: LearnerChoice,
 
     /// Nodes per joint: one number for all joints, or one per joint (5,5,4,...).
     /// Default 5 (3 for psom-trig).
@@ -145,6 +148,16 @@ pub struct LearnArgs {
     #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = parse_samples)]
     samples: Option<usize>,
 
+    /// After the block-wise fit, refine all blocks jointly by least squares over every movement
+    /// made, SWEEPS times (PSOM learners; docs/THEORY.md §11).
+    #[arg(long, value_name = "SWEEPS", allow_hyphen_values = true, value_parser = parse_sweeps)]
+    refine: Option<usize>,
+
+    /// Weight of rotation-entry residuals against position residuals in --refine, in metres
+    /// per radian (sigma_pos / sigma_rot weighs both by their precision; default 1).
+    #[arg(long, value_name = "M_PER_RAD", requires = "refine", value_parser = parse_weight)]
+    refine_weight: Option<f64>,
+
     /// Observation noise of the simulated robot: position sigma (m) and orientation sigma
     /// (rad per rotation-vector component), e.g. 0.001,0.001.
     #[arg(
@@ -164,61 +177,18 @@ pub struct LearnArgs {
     out: Option<PathBuf>,
 }
 
-/// The learner families of `--learner`; `gmm` may carry a component count (`gmm:K`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum LearnerKind {
-    /// PSOM on equidistant nodes (the paper's).
-    Psom,
-    /// PSOM on Chebyshev nodes (C-PSOM).
-    PsomChebyshev,
-    /// PSOM with the trigonometric basis on revolute joints.
-    PsomTrig,
-    /// Gaussian mixture regression.
-    Gmm,
+/// Parses `--learner` ([`LearnerChoice`]: a family name, and `:K` after `gmm`).
+fn parse_learner(text: &str) -> Result<LearnerChoice, String> {
+    text.parse()
+        .map_err(|e: kinedec_learners::LearnerError| e.to_string())
 }
 
-/// A parsed `--learner`: the family and, for `gmm:K`, the component count.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Learner {
-    kind: LearnerKind,
-    components: Option<usize>,
-}
-
-impl std::fmt::Display for Learner {
-    /// The spelling the user gave, e.g. `psom-trig` or `gmm:40`.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if let Some(v) = self.kind.to_possible_value() {
-            f.write_str(v.get_name())?;
-        }
-        match self.components {
-            Some(k) => write!(f, ":{k}"),
-            None => Ok(()),
-        }
-    }
-}
-
-const LEARNER_HINT: &str = "use psom, psom-chebyshev, psom-trig, gmm or gmm:K";
-
-/// Parses `--learner`: a [`LearnerKind`] name, and `:K` after `gmm`.
-fn parse_learner(text: &str) -> Result<Learner, String> {
-    let (name, components) = match text.split_once(':') {
-        Some((name, k)) => (name, Some(k)),
-        None => (text, None),
-    };
-    let kind = LearnerKind::from_str(name, false)
-        .map_err(|_| format!("unknown {text:?} ({LEARNER_HINT})"))?;
-    let components = match components {
-        None => None,
-        Some(k) if kind == LearnerKind::Gmm => Some(
-            k.parse::<usize>()
-                .ok()
-                .filter(|&k| k > 0)
-                .ok_or_else(|| format!("the component count {k:?} is not a positive number"))?,
-        ),
-        Some(_) => return Err(format!("only gmm takes a component count ({LEARNER_HINT})")),
-    };
-    Ok(Learner { kind, components })
-}
+/// How learner messages name this command's options.
+const OPTION_NAMES: OptionNames = OptionNames {
+    nodes: "--nodes",
+    samples: "--samples",
+    gmm_samples: "--gmm-samples",
+};
 
 /// `--projection`, mapped onto [`OutputProjection`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -273,6 +243,28 @@ fn parse_joint_value(text: &str) -> Result<f64, String> {
     Ok(x)
 }
 
+/// Parses `--refine SWEEPS` (1 to 1000).
+fn parse_sweeps(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if (1..=1000).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "{:?} is not a sweep count (a whole number from 1 to 1000)",
+            text.trim()
+        )),
+    }
+}
+
+/// Parses `--refine-weight M_PER_RAD` (finite, > 0).
+fn parse_weight(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(w) if w.is_finite() && w > 0.0 && w <= 1e9 => Ok(w),
+        _ => Err(format!(
+            "{:?} is not a weight (a number of metres per radian, > 0 and <= 1e9)",
+            text.trim()
+        )),
+    }
+}
+
 /// Parses `--samples N` (a positive integer).
 fn parse_samples(text: &str) -> Result<usize, String> {
     match text.trim().parse::<usize>() {
@@ -282,94 +274,6 @@ fn parse_samples(text: &str) -> Result<usize, String> {
             text.trim()
         )),
     }
-}
-
-/// The per-block learner specs for `learner` (see the help) on `robot` split by `blocks`.
-fn block_specs(
-    learner: Learner,
-    nodes: Option<&[usize]>,
-    gmm_samples: Option<usize>,
-    rotary: &[bool],
-    blocks: &Blocks,
-) -> Result<Vec<AnySpec>> {
-    let n = rotary.len();
-    let default_nodes = if learner.kind == LearnerKind::PsomTrig {
-        3
-    } else {
-        5
-    };
-    let nodes = match nodes {
-        None => vec![default_nodes; n],
-        Some(&[q]) => vec![q; n],
-        Some(q) if q.len() == n => q.to_vec(),
-        Some(q) => bail!(
-            "--nodes: {} entries for a robot with {n} joints (give 1 or {n})",
-            q.len()
-        ),
-    };
-    if let Some(j) = nodes.iter().position(|&q| q < 2) {
-        bail!(
-            "--nodes: joint {} has {} node(s); a grid needs at least 2 per joint (one node \
-             can only learn a constant)",
-            j + 1,
-            nodes[j]
-        );
-    }
-    if gmm_samples.is_some() && learner.kind != LearnerKind::Gmm {
-        bail!("--gmm-samples is for gmm learners; use --samples with {learner}");
-    }
-    blocks
-        .ranges()
-        .into_iter()
-        .map(|r| {
-            let q = nodes[r.clone()].to_vec();
-            Ok(match learner.kind {
-                LearnerKind::Psom => PsomSpec::per_joint(q, vec![AxisKind::Equidistant]).into(),
-                LearnerKind::PsomChebyshev => {
-                    PsomSpec::per_joint(q, vec![AxisKind::Chebyshev]).into()
-                }
-                LearnerKind::PsomTrig => {
-                    let (q, kinds): (Vec<usize>, Vec<AxisKind>) = q
-                        .iter()
-                        .zip(&rotary[r.clone()])
-                        .map(|(&q, &rotates)| {
-                            if rotates {
-                                (q, AxisKind::Trigonometric)
-                            } else {
-                                (2, AxisKind::Equidistant)
-                            }
-                        })
-                        .unzip();
-                    if let Some(bad) = q
-                        .iter()
-                        .zip(&kinds)
-                        .position(|(q, k)| *k == AxisKind::Trigonometric && q % 2 == 0)
-                    {
-                        bail!(
-                            "--nodes: psom-trig needs an odd node count on revolute joints \
-                             (joint {} has {})",
-                            r.start + bad,
-                            q[bad]
-                        );
-                    }
-                    PsomSpec::per_joint(q, kinds).into()
-                }
-                LearnerKind::Gmm => {
-                    let count = gmm_samples.unwrap_or_else(|| q.iter().product());
-                    let k = learner.components.unwrap_or((count / 10).max(1));
-                    match gmm_samples {
-                        Some(c) => GmmSpec::random(k, c),
-                        None => {
-                            let mut spec = GmmSpec::grid(k, 1);
-                            spec.inputs = GmmInputs::Grid(q);
-                            spec
-                        }
-                    }
-                    .into()
-                }
-            })
-        })
-        .collect()
 }
 
 /// Checks `--noise POS_M,ROT_RAD`: two finite standard deviations `>= 0`.
@@ -412,40 +316,6 @@ fn noise_from(values: &[f64]) -> Result<ObservationNoise> {
     })
 }
 
-/// Switches every PSOM spec to least squares from `samples` random movements per block;
-/// errors for non-PSOM learners or a block with more nodes than `samples`.
-fn least_squares_specs(specs: Vec<AnySpec>, samples: usize) -> Result<Vec<AnySpec>> {
-    specs
-        .into_iter()
-        .enumerate()
-        .map(|(j, spec)| match spec {
-            AnySpec::Psom(p) => {
-                let nodes: usize = p.nodes.iter().product();
-                if nodes > samples {
-                    bail!(
-                        "--samples {samples}: block {} has {nodes} nodes; least squares needs \
-                         at least one movement per node",
-                        j + 1
-                    );
-                }
-                Ok(AnySpec::Psom(p.least_squares(PsomSamples::Random(samples))))
-            }
-            _ => bail!("--samples is for PSOM learners; use --gmm-samples with gmm"),
-        })
-        .collect()
-}
-
-/// The split from `--blocks` / `--chains` (default 2 chains).
-fn blocks_from(blocks: Option<&[usize]>, chains: Option<usize>, n: usize) -> Result<Blocks> {
-    let b = match (blocks, chains) {
-        (Some(sizes), _) => Blocks::from_sizes(sizes)?,
-        (None, Some(d)) => Blocks::paper_rule(n, d)?,
-        (None, None) => Blocks::paper_rule(n, 2.min(n))?,
-    };
-    b.check_dof(n)?;
-    Ok(b)
-}
-
 /// What learning needs besides the robot: the split, the learners and the options.
 struct Setup {
     blocks: Blocks,
@@ -456,14 +326,13 @@ struct Setup {
 /// The learning set-up of `args` for a robot whose joints rotate where `rotary` is true.
 fn setup(args: &LearnArgs, rotary: &[bool]) -> Result<Setup> {
     let n = rotary.len();
-    let blocks = blocks_from(args.blocks.as_deref(), args.chains, n)?;
-    let specs = block_specs(
-        args.learner,
-        args.nodes.as_deref(),
-        args.gmm_samples,
-        rotary,
-        &blocks,
-    )?;
+    let blocks = Blocks::requested(args.blocks.as_deref(), args.chains, n)?;
+    let spec_options = SpecOptions {
+        nodes: args.nodes.as_deref(),
+        samples: args.samples,
+        gmm_samples: args.gmm_samples,
+    };
+    let specs = block_specs(&args.learner, &spec_options, rotary, &blocks, &OPTION_NAMES)?;
     let mut options = LearnOptions::new(blocks.clone())
         .projection(args.projection.into())
         .max_memory(args.memory.budget());
@@ -482,10 +351,15 @@ fn setup(args: &LearnArgs, rotary: &[bool]) -> Result<Setup> {
     if args.per_sample_prefix {
         options = options.prefix_mode(PrefixMode::PerSample);
     }
-    let specs = match args.samples {
-        Some(n) => least_squares_specs(specs, n)?,
-        None => specs,
-    };
+    if let Some(sweeps) = args.refine {
+        if !matches!(specs.first(), Some(AnySpec::Psom(_))) {
+            bail!("--refine is for PSOM learners (a GMM is not linear in its weights)");
+        }
+        options = options.refine(RefineOptions::new(
+            sweeps,
+            args.refine_weight.unwrap_or(1.0),
+        ));
+    }
     Ok(Setup {
         blocks,
         specs,
@@ -567,7 +441,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
     };
     let noise = args.noise.as_deref().map(noise_from).transpose()?;
     // The noise stream must not replay the training-input stream: derive its seed.
-    let noise_seed = args.seed ^ 0x9e37_79b9_7f4a_7c15;
+    let noise_seed = ObservationNoise::stream_seed(args.seed);
     let (model, blocks) = match &args.source.observations {
         Some(path) => {
             if noise.is_some() {
@@ -635,6 +509,12 @@ pub fn run(args: LearnArgs) -> Result<()> {
     });
     if let Some(n) = args.samples {
         result["samples_per_block"] = json!(n);
+    }
+    if let Some(sweeps) = args.refine {
+        result["refine"] = json!({
+            "sweeps": sweeps,
+            "rotation_weight_m_per_rad": args.refine_weight.unwrap_or(1.0),
+        });
     }
     if let Some(n) = noise {
         result["noise"] = json!({

@@ -80,6 +80,28 @@ impl Blocks {
         Self::from_sizes(&sizes)
     }
 
+    /// The split a user asks for on `n` joints: the given block `sizes`, else the paper's rule
+    /// for `chains` blocks, else two blocks (one for a single joint); checked to cover the `n`
+    /// joints. The one default of the command line's `--blocks`/`--chains` and of the Python
+    /// package's `blocks=`/`chains=`.
+    ///
+    /// ```
+    /// use kinedec_core::Blocks;
+    /// assert_eq!(Blocks::requested(None, None, 5).unwrap().sizes(), &[3, 2]);
+    /// assert_eq!(Blocks::requested(None, Some(3), 6).unwrap().sizes(), &[2, 2, 2]);
+    /// assert_eq!(Blocks::requested(Some(&[1, 4]), None, 5).unwrap().sizes(), &[1, 4]);
+    /// assert!(Blocks::requested(Some(&[1, 3]), None, 5).is_err());
+    /// ```
+    pub fn requested(sizes: Option<&[usize]>, chains: Option<usize>, n: usize) -> Result<Self> {
+        let blocks = match (sizes, chains) {
+            (Some(sizes), _) => Self::from_sizes(sizes)?,
+            (None, Some(d)) => Self::paper_rule(n, d)?,
+            (None, None) => Self::paper_rule(n, 2.min(n))?,
+        };
+        blocks.check_dof(n)?;
+        Ok(blocks)
+    }
+
     /// Block sizes in joint order.
     pub fn sizes(&self) -> &[usize] {
         &self.sizes

@@ -110,6 +110,14 @@ impl Observations {
         }
     }
 
+    /// Observations given in memory (a caller's own arrays): `name` stands for the file in
+    /// messages and row `k` counts as its line `k + 1`. Errors as for a file: no rows, or rows
+    /// of different joint counts.
+    pub fn from_rows(name: impl AsRef<Path>, rows: Vec<Observation>) -> Result<Self, DriverError> {
+        let lines = (1..=rows.len()).collect();
+        Self::from_parts(name.as_ref(), rows, lines)
+    }
+
     fn from_parts(
         path: &Path,
         rows: Vec<Observation>,

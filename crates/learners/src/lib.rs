@@ -15,6 +15,9 @@
 //!   number of components; offline only.
 //! - [`AnySpec`] / [`AnyModel`]: serde-tagged enums (`"kind": "psom" | "gmm"`) so tools can save
 //!   and load `Decomposed<AnyModel>` without generics.
+//! - [`LearnerChoice`] / [`block_specs`]: a learner as people name it (`psom-trig`, `gmm:40`)
+//!   and the per-block specs it means, the one reading of the command line's and the Python
+//!   package's learner options.
 //!
 //! Both adapters return their Jacobians in the core's learner-seam form
 //! ([`kinedec_core::RawJacobian`]: `∂(12-vector)/∂θ_B`, a 12 × k nalgebra matrix), built from
@@ -60,12 +63,14 @@
 #![deny(missing_docs)]
 
 mod any;
+mod choice;
 mod error;
 mod gmm;
 mod psom;
 mod size;
 
 pub use any::{AnyModel, AnySpec};
+pub use choice::{LEARNER_HINT, LearnerChoice, LearnerKind, OptionNames, SpecOptions, block_specs};
 pub use error::LearnerError;
 pub use gmm::{GmmComponents, GmmInputs, GmmModel, GmmSpec};
 pub use psom::{DEFAULT_RIDGE, PsomFit, PsomModel, PsomSamples, PsomSpec};
