@@ -1,0 +1,556 @@
+//! `kinedec.learn`, `kinedec.plan`, `kinedec.learn_from_observations` and `kinedec.evaluate`:
+//! the command line's `learn`, `plan`, `learn --observations` and `eval` with the same options
+//! and the same library calls, so a seed gives the same model in both.
+
+use std::sync::Arc;
+
+use kinedec_chain::ObservationNoise;
+use kinedec_core::{
+    Blocks, DecompositionKind, ErrorStats, LearnOptions, MemoryBudget, OutputProjection,
+    PrefixMode, evaluate as evaluate_model, evaluate_robot, learn as learn_model, seeded_rng,
+    uniform_configs_within,
+};
+use kinedec_driver::{Observation, ObservationRobot, Observations, PlanRecorder};
+use kinedec_learners::{AnySpec, LearnerChoice, OptionNames, SpecOptions, block_specs};
+use kinedec_robot::Robot;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::arrays;
+use crate::errors::{Stash, value_error};
+use crate::model::PyModel;
+use crate::pyrobot::PyObjectRobot;
+use crate::robot::{Kinematics, kinematics_of};
+
+/// How learner messages name this package's keyword arguments.
+const OPTION_NAMES: OptionNames = OptionNames {
+    nodes: "nodes",
+    samples: "samples",
+    gmm_samples: "gmm_samples",
+};
+
+/// The robot argument of `learn`, `evaluate` and `Model.adapt`: simulated (a `kinedec.Robot`)
+/// or a Python object.
+pub enum RobotArg {
+    /// A `kinedec.Robot`: its kinematics and a simulated robot moving by them.
+    Simulated(Box<Kinematics>, Box<dyn Robot + Send>),
+    /// Any Python object with `dof`, `limits` and `move_and_observe`.
+    Object(PyObjectRobot),
+}
+
+impl RobotArg {
+    /// Opens `robot`; `noise` (simulated robots only) seeded by `noise_seed`.
+    pub fn open(
+        robot: &Bound<'_, PyAny>,
+        noise: Option<ObservationNoise>,
+        noise_seed: u64,
+        stash: Arc<Stash>,
+    ) -> PyResult<Self> {
+        match kinematics_of(robot) {
+            Some(k) => {
+                let sim = k
+                    .simulate(noise.unwrap_or(ObservationNoise::NONE), noise_seed)
+                    .map_err(value_error)?;
+                Ok(RobotArg::Simulated(Box::new(k), sim))
+            }
+            None => {
+                if noise.is_some() {
+                    return Err(PyValueError::new_err(
+                        "noise is for simulated robots (kinedec.Robot); a robot object's \
+                         observations are its own",
+                    ));
+                }
+                Ok(RobotArg::Object(PyObjectRobot::new(robot, stash)?))
+            }
+        }
+    }
+
+    /// Whether each joint rotates (for `psom-trig`).
+    pub fn rotary(&self) -> Vec<bool> {
+        match self {
+            RobotArg::Simulated(k, _) => k.rotary(),
+            RobotArg::Object(o) => o.rotary().to_vec(),
+        }
+    }
+
+    /// The robot to move.
+    pub fn as_robot(&mut self) -> &mut (dyn Robot + Send) {
+        match self {
+            RobotArg::Simulated(_, r) => r.as_mut(),
+            RobotArg::Object(o) => o,
+        }
+    }
+}
+
+/// `max_memory` in bytes (at least 1), or the memory available now.
+pub fn memory_budget(max_memory: Option<u64>) -> PyResult<MemoryBudget> {
+    match max_memory {
+        None => Ok(MemoryBudget::available()),
+        Some(0) => Err(PyValueError::new_err("max_memory must be at least 1 byte")),
+        Some(b) => Ok(MemoryBudget::new(b)),
+    }
+}
+
+/// `nodes`: an int for every joint or a sequence of one per joint.
+fn nodes_arg(nodes: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<usize>>> {
+    let Some(nodes) = nodes.filter(|n| !n.is_none()) else {
+        return Ok(None);
+    };
+    if let Ok(q) = nodes.extract::<usize>() {
+        return Ok(Some(vec![q]));
+    }
+    nodes
+        .extract::<Vec<usize>>()
+        .map(Some)
+        .map_err(|_| PyTypeError::new_err("nodes must be a non-negative int or a sequence of them"))
+}
+
+/// The learning options every entry point takes (the command line's `learn` options).
+pub struct Setup {
+    blocks: Blocks,
+    specs: Vec<AnySpec>,
+    options: LearnOptions,
+}
+
+/// Builds the split, the per-block learner specs and the options for `rotary.len()` joints.
+#[allow(clippy::too_many_arguments)]
+fn setup(
+    rotary: &[bool],
+    learner: &str,
+    nodes: Option<&Bound<'_, PyAny>>,
+    blocks: Option<Vec<usize>>,
+    chains: Option<usize>,
+    ranges: Option<&Bound<'_, PyAny>>,
+    reference: Option<&Bound<'_, PyAny>>,
+    prefix: Option<&Bound<'_, PyAny>>,
+    projection: &str,
+    per_sample_prefix: bool,
+    alternative: bool,
+    gmm_samples: Option<usize>,
+    samples: Option<usize>,
+    max_memory: Option<u64>,
+) -> PyResult<Setup> {
+    let n = rotary.len();
+    let choice: LearnerChoice = learner
+        .parse()
+        .map_err(|e| value_error(format!("learner: {e}")))?;
+    let blocks = Blocks::requested(blocks.as_deref(), chains, n).map_err(value_error)?;
+    let nodes = nodes_arg(nodes)?;
+    let spec_options = SpecOptions {
+        nodes: nodes.as_deref(),
+        samples,
+        gmm_samples,
+    };
+    let specs =
+        block_specs(&choice, &spec_options, rotary, &blocks, &OPTION_NAMES).map_err(value_error)?;
+    let projection = match projection {
+        "gram-schmidt" => OutputProjection::GramSchmidt,
+        "polar" => OutputProjection::Polar,
+        "none" => OutputProjection::None,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "projection: unknown {other:?} (use gram-schmidt, polar or none)"
+            )));
+        }
+    };
+    if per_sample_prefix && prefix.is_some_and(|p| !p.is_none()) {
+        return Err(PyValueError::new_err(
+            "per_sample_prefix draws a prefix per sample; it cannot be combined with prefix",
+        ));
+    }
+    let mut options = LearnOptions::new(blocks.clone())
+        .projection(projection)
+        .max_memory(memory_budget(max_memory)?);
+    if let Some(r) = reference.filter(|r| !r.is_none()) {
+        options = options.reference(arrays::joint_vector(r, n, "reference")?);
+    }
+    if let Some(p) = prefix.filter(|p| !p.is_none()) {
+        options = options.prefix(arrays::joint_vector(p, n, "prefix")?);
+    }
+    if let Some(r) = ranges.filter(|r| !r.is_none()) {
+        let r = arrays::limits(r, "ranges")?;
+        if r.len() != n {
+            return Err(PyValueError::new_err(format!(
+                "ranges: {} rows for a robot with {n} joints",
+                r.len()
+            )));
+        }
+        options = options.ranges(r);
+    }
+    if alternative {
+        options = options.decomposition(DecompositionKind::Alternative);
+    }
+    if per_sample_prefix {
+        options = options.prefix_mode(PrefixMode::PerSample);
+    }
+    Ok(Setup {
+        blocks,
+        specs,
+        options,
+    })
+}
+
+/// Learns a decomposed model of ``robot`` from its end-effector poses (Algorithms 1 and 2 of
+/// the paper, for any number of blocks); the Python twin of ``kinedec learn``, option for
+/// option, and with the same ``seed`` the same model.
+///
+/// ``robot``: a :class:`Robot` (simulated, optionally with ``noise``) or **any object** with
+/// ``dof`` (int), ``limits`` (``(n, 2)``) and ``move_and_observe(q) -> (4, 4)`` (and optionally
+/// ``rotary``, one bool per joint, for ``psom-trig``; default all revolute). An exception
+/// raised by ``move_and_observe`` propagates unchanged.
+///
+/// ``learner``: ``"psom"``, ``"psom-chebyshev"``, ``"psom-trig"``, ``"gmm"`` or ``"gmm:K"``.
+/// ``nodes``: nodes per joint, one int or one per joint (default 5, 3 for psom-trig).
+/// ``blocks``: block sizes in joint order, e.g. ``[3, 3]``; else ``chains`` blocks by the
+/// paper's rule (default 2). ``ranges``: ``(n, 2)`` training ranges (default: the robot's
+/// limits). ``reference``, ``prefix``: ``(n,)`` joint vectors. ``projection``:
+/// ``"gram-schmidt"``, ``"polar"`` or ``"none"``. ``per_sample_prefix``, ``alternative``:
+/// the variants of ``kinedec learn --help``. ``samples``: PSOM least squares from that many
+/// random movements per block; ``gmm_samples``: random GMM samples per block. ``noise``:
+/// ``(position_sigma_m, orientation_sigma_rad)`` for a simulated robot. ``max_memory``: bytes.
+///
+/// The GIL is released while learning (taken back only to call a Python robot object).
+#[pyfunction]
+#[pyo3(signature = (robot, learner="psom", nodes=None, blocks=None, chains=None, ranges=None, reference=None, seed=0, *, prefix=None, projection="gram-schmidt", per_sample_prefix=false, alternative=false, gmm_samples=None, samples=None, noise=None, max_memory=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn learn(
+    py: Python<'_>,
+    robot: &Bound<'_, PyAny>,
+    learner: &str,
+    nodes: Option<&Bound<'_, PyAny>>,
+    blocks: Option<Vec<usize>>,
+    chains: Option<usize>,
+    ranges: Option<&Bound<'_, PyAny>>,
+    reference: Option<&Bound<'_, PyAny>>,
+    seed: u64,
+    prefix: Option<&Bound<'_, PyAny>>,
+    projection: &str,
+    per_sample_prefix: bool,
+    alternative: bool,
+    gmm_samples: Option<usize>,
+    samples: Option<usize>,
+    noise: Option<(f64, f64)>,
+    max_memory: Option<u64>,
+) -> PyResult<PyModel> {
+    let noise = noise.map(|(position_sigma, orientation_sigma)| ObservationNoise {
+        position_sigma,
+        orientation_sigma,
+    });
+    let stash = Arc::new(Stash::default());
+    let mut robot = RobotArg::open(
+        robot,
+        noise,
+        ObservationNoise::stream_seed(seed),
+        stash.clone(),
+    )?;
+    let setup = setup(
+        &robot.rotary(),
+        learner,
+        nodes,
+        blocks,
+        chains,
+        ranges,
+        reference,
+        prefix,
+        projection,
+        per_sample_prefix,
+        alternative,
+        gmm_samples,
+        samples,
+        max_memory,
+    )?;
+    let model = py
+        .detach(|| {
+            learn_model(
+                robot.as_robot(),
+                &setup.specs,
+                &setup.options,
+                &mut seeded_rng(seed),
+            )
+        })
+        .map_err(|e| stash.or_value_error(e))?;
+    debug_assert_eq!(model.blocks(), &setup.blocks);
+    Ok(PyModel { model })
+}
+
+/// The movements :func:`learn` with the same options makes on a robot of ``dof`` joints
+/// within ``ranges`` (``(dof, 2)``), in order: an ``(M, dof)`` array to move a robot
+/// elsewhere (a real arm, a tracker) and record the poses for
+/// :func:`learn_from_observations`. ``rotary`` (one bool per joint) tells ``psom-trig``
+/// which joints rotate (default all). The same list as ``kinedec plan``.
+#[pyfunction]
+#[pyo3(signature = (dof, ranges, learner="psom", nodes=None, blocks=None, chains=None, reference=None, seed=0, *, rotary=None, prefix=None, per_sample_prefix=false, alternative=false, gmm_samples=None, samples=None, max_memory=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn plan<'py>(
+    py: Python<'py>,
+    dof: usize,
+    ranges: &Bound<'py, PyAny>,
+    learner: &str,
+    nodes: Option<&Bound<'py, PyAny>>,
+    blocks: Option<Vec<usize>>,
+    chains: Option<usize>,
+    reference: Option<&Bound<'py, PyAny>>,
+    seed: u64,
+    rotary: Option<Vec<bool>>,
+    prefix: Option<&Bound<'py, PyAny>>,
+    per_sample_prefix: bool,
+    alternative: bool,
+    gmm_samples: Option<usize>,
+    samples: Option<usize>,
+    max_memory: Option<u64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let rotary = rotary_arg(rotary, dof)?;
+    let limits = arrays::limits(ranges, "ranges")?;
+    let movements = plan_movements(
+        py,
+        &rotary,
+        &limits,
+        ranges,
+        learner,
+        nodes,
+        blocks,
+        chains,
+        reference,
+        seed,
+        prefix,
+        per_sample_prefix,
+        alternative,
+        gmm_samples,
+        samples,
+        max_memory,
+    )?;
+    let m = movements.len();
+    Ok(arrays::matrix(py, m, dof, movements.concat())?.into_any())
+}
+
+/// `rotary` checked against `dof` (default: every joint revolute).
+fn rotary_arg(rotary: Option<Vec<bool>>, dof: usize) -> PyResult<Vec<bool>> {
+    if dof == 0 {
+        return Err(PyValueError::new_err("dof must be at least 1"));
+    }
+    match rotary {
+        None => Ok(vec![true; dof]),
+        Some(r) if r.len() == dof => Ok(r),
+        Some(r) => Err(PyValueError::new_err(format!(
+            "rotary: {} entries for {dof} joints",
+            r.len()
+        ))),
+    }
+}
+
+/// The movements learning makes within `limits`: learning on a robot that only writes the
+/// requests down ([`PlanRecorder`]), as `kinedec plan` does.
+#[allow(clippy::too_many_arguments)]
+fn plan_movements(
+    py: Python<'_>,
+    rotary: &[bool],
+    limits: &[(f64, f64)],
+    ranges: &Bound<'_, PyAny>,
+    learner: &str,
+    nodes: Option<&Bound<'_, PyAny>>,
+    blocks: Option<Vec<usize>>,
+    chains: Option<usize>,
+    reference: Option<&Bound<'_, PyAny>>,
+    seed: u64,
+    prefix: Option<&Bound<'_, PyAny>>,
+    per_sample_prefix: bool,
+    alternative: bool,
+    gmm_samples: Option<usize>,
+    samples: Option<usize>,
+    max_memory: Option<u64>,
+) -> PyResult<Vec<Vec<f64>>> {
+    if limits.len() != rotary.len() {
+        return Err(PyValueError::new_err(format!(
+            "ranges: {} rows for {} joints",
+            limits.len(),
+            rotary.len()
+        )));
+    }
+    let setup = setup(
+        rotary,
+        learner,
+        nodes,
+        blocks,
+        chains,
+        Some(ranges),
+        reference,
+        prefix,
+        "gram-schmidt",
+        per_sample_prefix,
+        alternative,
+        gmm_samples,
+        samples,
+        max_memory,
+    )?;
+    let mut planner = PlanRecorder::new(limits.to_vec()).map_err(value_error)?;
+    py.detach(|| {
+        learn_model(
+            &mut planner,
+            &setup.specs,
+            &setup.options,
+            &mut seeded_rng(seed),
+        )
+    })
+    .map_err(value_error)?;
+    Ok(planner.into_plan())
+}
+
+/// Learns from recorded observations: ``q`` ``(M, n)`` joint vectors and ``poses``
+/// ``(M, 4, 4)`` the end-effector poses observed there, in any row order, with the options of
+/// :func:`plan` that produced the movements (``ranges`` required: ``(n, 2)``). Every movement
+/// of the plan must be among the rows (checked up front). The same model as ``kinedec learn
+/// --observations``.
+#[pyfunction]
+#[pyo3(signature = (q, poses, ranges, learner="psom", nodes=None, blocks=None, chains=None, reference=None, seed=0, *, rotary=None, prefix=None, projection="gram-schmidt", per_sample_prefix=false, alternative=false, gmm_samples=None, samples=None, max_memory=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn learn_from_observations(
+    py: Python<'_>,
+    q: &Bound<'_, PyAny>,
+    poses: &Bound<'_, PyAny>,
+    ranges: &Bound<'_, PyAny>,
+    learner: &str,
+    nodes: Option<&Bound<'_, PyAny>>,
+    blocks: Option<Vec<usize>>,
+    chains: Option<usize>,
+    reference: Option<&Bound<'_, PyAny>>,
+    seed: u64,
+    rotary: Option<Vec<bool>>,
+    prefix: Option<&Bound<'_, PyAny>>,
+    projection: &str,
+    per_sample_prefix: bool,
+    alternative: bool,
+    gmm_samples: Option<usize>,
+    samples: Option<usize>,
+    max_memory: Option<u64>,
+) -> PyResult<PyModel> {
+    let q_array = arrays::float_array(q, "q")?;
+    let n = match numpy::PyUntypedArrayMethods::shape(&q_array) {
+        [_, n] => *n,
+        shape => {
+            return Err(PyValueError::new_err(format!(
+                "q: shape {shape:?}; expected (M, n) joint vectors"
+            )));
+        }
+    };
+    let rows = arrays::joint_rows(q, n, "q")?;
+    let (observed, _) = arrays::poses(poses, "poses")?;
+    if observed.len() != rows.len() {
+        return Err(PyValueError::new_err(format!(
+            "q has {} rows but poses has {}",
+            rows.len(),
+            observed.len()
+        )));
+    }
+    let rotary = rotary_arg(rotary, n)?;
+    let limits = arrays::limits(ranges, "ranges")?;
+    let plan = plan_movements(
+        py,
+        &rotary,
+        &limits,
+        ranges,
+        learner,
+        nodes,
+        blocks.clone(),
+        chains,
+        reference,
+        seed,
+        prefix,
+        per_sample_prefix,
+        alternative,
+        gmm_samples,
+        samples,
+        max_memory,
+    )?;
+    let observations = Observations::from_rows(
+        "<observations>",
+        rows.into_iter()
+            .zip(observed)
+            .map(|(joints, pose)| Observation { joints, pose })
+            .collect(),
+    )
+    .map_err(value_error)?;
+    observations.check_plan(&plan).map_err(value_error)?;
+    let setup = setup(
+        &rotary,
+        learner,
+        nodes,
+        blocks,
+        chains,
+        Some(ranges),
+        reference,
+        prefix,
+        projection,
+        per_sample_prefix,
+        alternative,
+        gmm_samples,
+        samples,
+        max_memory,
+    )?;
+    let mut robot = ObservationRobot::new(observations, Some(limits)).map_err(value_error)?;
+    let model = py
+        .detach(|| {
+            learn_model(
+                &mut robot,
+                &setup.specs,
+                &setup.options,
+                &mut seeded_rng(seed),
+            )
+        })
+        .map_err(value_error)?;
+    Ok(PyModel { model })
+}
+
+/// Error statistics of ``model`` on ``n`` joint vectors drawn uniformly inside its ranges from
+/// ``seed`` (the test set of ``kinedec eval --test n --seed seed``; its default seed is 1):
+/// against the true forward kinematics of a :class:`Robot`, or against the poses a robot
+/// object reports after moving to each.
+///
+/// Returns a dict: ``count``, ``position_mean_mm``, ``position_std_mm``,
+/// ``position_q95_mm``, ``position_max_mm``, ``orientation_mean_deg``,
+/// ``orientation_q95_deg``, ``orientation_max_deg`` (the ``error`` of ``kinedec eval``).
+#[pyfunction]
+#[pyo3(signature = (model, robot, n=1000, seed=1, *, max_memory=None))]
+pub fn evaluate<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyModel>,
+    robot: &Bound<'py, PyAny>,
+    n: usize,
+    seed: u64,
+    max_memory: Option<u64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    if n == 0 {
+        return Err(PyValueError::new_err("evaluate: n must be at least 1"));
+    }
+    let model = model.borrow();
+    let model = &model.model;
+    let stash = Arc::new(Stash::default());
+    let mut robot = RobotArg::open(robot, None, 0, stash.clone())?;
+    if robot.as_robot().dof() != model.dof() {
+        return Err(PyValueError::new_err(format!(
+            "the model has {} joints but the robot has {}",
+            model.dof(),
+            robot.as_robot().dof()
+        )));
+    }
+    let budget = memory_budget(max_memory)?;
+    let stats: ErrorStats = py
+        .detach(|| {
+            let tests = uniform_configs_within(model.ranges(), n, &budget, &mut seeded_rng(seed))?;
+            match &mut robot {
+                RobotArg::Simulated(k, _) => evaluate_model(model, |q| Ok(k.fk(q)?), &tests),
+                RobotArg::Object(o) => evaluate_robot(model, o, &tests),
+            }
+        })
+        .map_err(|e| stash.or_value_error(e))?;
+    let out = PyDict::new(py);
+    out.set_item("count", stats.count)?;
+    out.set_item("position_mean_mm", stats.position_mean_mm())?;
+    out.set_item("position_std_mm", stats.position_std_mm())?;
+    out.set_item("position_q95_mm", stats.position_q95_mm())?;
+    out.set_item("position_max_mm", stats.position_max_mm())?;
+    out.set_item("orientation_mean_deg", stats.orientation_mean_deg())?;
+    out.set_item("orientation_q95_deg", stats.orientation_q95_deg())?;
+    out.set_item("orientation_max_deg", stats.orientation_max_deg())?;
+    Ok(out)
+}
