@@ -5,44 +5,16 @@
 mod common;
 
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
-use std::sync::OnceLock;
 
 use assert_cmd::cargo::cargo_bin_cmd;
 use common::{run_bad, run_ok};
 use serde_json::Value;
 
-/// The `kinedec-sim-driver` binary beside `kinedec`, built first with the same cargo, target
-/// directory and profile (a no-op under `cargo test --workspace`, which builds it anyway).
+/// The `kinedec-sim-driver` binary of this package, built by cargo with the tests.
 fn sim_driver() -> &'static Path {
-    static PATH: OnceLock<PathBuf> = OnceLock::new();
-    PATH.get_or_init(|| {
-        let kinedec = PathBuf::from(env!("CARGO_BIN_EXE_kinedec"));
-        let profile_dir = kinedec.parent().expect("the binary has a directory");
-        let target_dir = profile_dir
-            .parent()
-            .expect("a profile directory has a parent");
-        let mut build = Command::new(env!("CARGO"));
-        build
-            .args([
-                "build",
-                "--quiet",
-                "-p",
-                "kinedec-sim-driver",
-                "--target-dir",
-            ])
-            .arg(target_dir);
-        if profile_dir.file_name().is_some_and(|n| n == "release") {
-            build.arg("--release");
-        }
-        let status = build.status().expect("cargo runs");
-        assert!(status.success(), "building kinedec-sim-driver failed");
-        profile_dir.join(format!(
-            "kinedec-sim-driver{}",
-            std::env::consts::EXE_SUFFIX
-        ))
-    })
+    Path::new(env!("CARGO_BIN_EXE_kinedec-sim-driver"))
 }
 
 /// The `--driver` command serving `robot_args` over stdio.
