@@ -127,12 +127,19 @@ impl From<InMmDeg> for ErrorStats {
     }
 }
 
-/// The `p`-quantile of sorted values with linear interpolation (numpy's default).
-fn quantile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
+/// The `p`-quantile of sorted values with linear interpolation (numpy's default); NaN for no
+/// values or a NaN `p`, the nearest end for `p` outside `[0, 1]`.
+///
+/// ```
+/// assert_eq!(kinedec_core::quantile(&[1.0, 2.0, 3.0, 4.0, 10.0], 0.5), 3.0);
+/// assert!((kinedec_core::quantile(&[1.0, 2.0, 3.0, 4.0, 10.0], 0.95) - 8.8).abs() < 1e-12);
+/// ```
+pub fn quantile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() || p.is_nan() {
         return f64::NAN;
     }
-    let pos = p * (sorted.len() - 1) as f64;
+    // `p` outside [0, 1] is the nearest end (never an index out of bounds).
+    let pos = p.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
     let lo = pos.floor() as usize;
     let hi = pos.ceil() as usize;
     let w = pos - lo as f64;

@@ -98,7 +98,9 @@ pub use decomposed::{
     MODEL_VERSION_OLDEST, PoseJacobian,
 };
 pub use error::{CoreError, Result};
-pub use eval::{ErrorStats, evaluate, evaluate_robot, uniform_configs, uniform_configs_within};
+pub use eval::{
+    ErrorStats, evaluate, evaluate_robot, quantile, uniform_configs, uniform_configs_within,
+};
 pub use gauge::Gauged;
 pub use ik::{IkMode, IkOptions, IkSolution, solve_ik};
 pub use learn::{LearnOptions, Observer, PrefixMode, learn, learn_with, uniform_in};

@@ -83,15 +83,28 @@ pub fn restrict(
     chain: &SerialChain,
     study: &ArmsStudy,
 ) -> Result<(SerialChain, Vec<ArmJoint>), Error> {
+    restrict_to(
+        id,
+        name,
+        chain,
+        study.range_deg.to_radians(),
+        study.prismatic_fraction,
+    )
+}
+
+/// [`restrict`] with the ranges given directly: rotary joints `±half_width` (radians) about
+/// the middle of their limits, prismatic joints the central `fraction` of their travel.
+pub fn restrict_to(
+    id: &str,
+    name: &str,
+    chain: &SerialChain,
+    half_width: f64,
+    fraction: f64,
+) -> Result<(SerialChain, Vec<ArmJoint>), Error> {
     let mut desc = chain.description().clone();
     let mut joints = Vec::with_capacity(desc.joints.len());
     for j in &mut desc.joints {
-        let (lo, hi) = study_range(
-            j.kind,
-            j.limits,
-            study.range_deg.to_radians(),
-            study.prismatic_fraction,
-        );
+        let (lo, hi) = study_range(j.kind, j.limits, half_width, fraction);
         if !(lo.is_finite() && hi.is_finite() && lo < hi) {
             return Err(Error::Learning {
                 id: id.to_owned(),

@@ -102,32 +102,87 @@ pub struct LsSeries {
     pub points: Vec<GridPoint>,
 }
 
-/// Error statistics of inverse-kinematics solutions on the true robot, mm and degrees.
+/// Quantiles of a per-target quantity (mm, degrees or iterations).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quantiles {
+    /// Mean.
+    pub mean: f64,
+    /// Median.
+    pub q50: f64,
+    /// 90 % quantile.
+    pub q90: f64,
+    /// 99 % quantile.
+    pub q99: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+impl Quantiles {
+    /// The quantiles of `values` (any order; NaN fields when empty).
+    pub fn of(values: &[f64]) -> Self {
+        let mut v = values.to_vec();
+        v.sort_by(f64::total_cmp);
+        let q = |p| kinedec_core::quantile(&v, p);
+        Self {
+            mean: v.iter().sum::<f64>() / v.len() as f64,
+            q50: q(0.5),
+            q90: q(0.9),
+            q99: q(0.99),
+            max: q(1.0),
+        }
+    }
+}
+
+/// Inverse kinematics through one learned model: its own forward error, and the IK solutions
+/// scored on the true robot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct IkPoint {
-    /// Label, e.g. `4⁴+4⁴`.
+    /// Label, e.g. `PSOM 5⁴+5⁴`.
     pub label: String,
-    /// The block grids.
-    pub grids: Vec<Grid>,
+    /// The learner: `PSOM`, `C-PSOM`, `trigonometric grid` or `GMM`.
+    pub learner: String,
+    /// Single map or decomposition.
+    pub method: Method,
     /// Robot movements used to learn the model.
     pub samples: usize,
     /// The model's own forward error on the uniform test set.
     pub model: ErrorStats,
     /// `‖K(θ_ik) − T‖` on the true robot over the targets.
     pub true_robot: ErrorStats,
+    /// Position error on the true robot per target, mm.
+    pub position_mm: Quantiles,
+    /// Orientation error on the true robot per target, degrees.
+    pub orientation_deg: Quantiles,
+    /// Levenberg–Marquardt iterations per target, over all its starts.
+    pub iterations: Quantiles,
+    /// Starts per target.
+    pub starts: Quantiles,
     /// Mean residual of the IK solution on the model, mm (how well IK solved the model).
     pub model_residual_mean_mm: f64,
     /// Targets whose solve met the tolerances on the model.
     pub converged: usize,
+    /// Targets solved on the true robot within the study's success bounds.
+    pub successes: usize,
     /// Targets.
     pub targets: usize,
+}
+
+/// The IK study's models on one robot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IkRobotResult {
+    /// The robot's name.
+    pub name: String,
+    /// Its joints.
+    pub dof: usize,
+    /// One entry per model, in config order.
+    pub points: Vec<IkPoint>,
 }
 
 /// Results of an IK study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct IkResult {
-    /// One entry per decomposition, in config order.
-    pub points: Vec<IkPoint>,
+    /// One entry per robot, in config order.
+    pub robots: Vec<IkRobotResult>,
 }
 
 /// One joint of a published arm as the arms study moves it.
@@ -368,23 +423,38 @@ impl ResultFile {
             ExperimentResult::Ik(r) => {
                 let _ = writeln!(
                     out,
-                    "grids,samples,targets,converged,model_residual_mean_mm,model_{},true_{}",
+                    "robot,model,learner,method,samples,targets,successes,converged,\
+                     iterations_mean,iterations_max,starts_mean,true_position_q50_mm,\
+                     true_position_q99_mm,true_orientation_q50_deg,true_orientation_q99_deg,\
+                     model_residual_mean_mm,model_{},true_{}",
                     stats_header().replace(',', ",model_"),
                     stats_header().replace(',', ",true_")
                 );
-                for p in &r.points {
-                    let grids: Vec<String> = p.grids.iter().map(Grid::to_string).collect();
-                    let _ = writeln!(
-                        out,
-                        "{},{},{},{},{},{},{}",
-                        grids.join("+"),
-                        p.samples,
-                        p.targets,
-                        p.converged,
-                        p.model_residual_mean_mm,
-                        stats_csv(&p.model),
-                        stats_csv(&p.true_robot)
-                    );
+                for rb in &r.robots {
+                    for p in &rb.points {
+                        let _ = writeln!(
+                            out,
+                            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                            rb.name.replace(',', ";"),
+                            p.label,
+                            p.learner,
+                            p.method,
+                            p.samples,
+                            p.targets,
+                            p.successes,
+                            p.converged,
+                            p.iterations.mean,
+                            p.iterations.max,
+                            p.starts.mean,
+                            p.position_mm.q50,
+                            p.position_mm.q99,
+                            p.orientation_deg.q50,
+                            p.orientation_deg.q99,
+                            p.model_residual_mean_mm,
+                            stats_csv(&p.model),
+                            stats_csv(&p.true_robot)
+                        );
+                    }
                 }
             }
             ExperimentResult::Online(r) => {

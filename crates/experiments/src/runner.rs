@@ -86,10 +86,7 @@ pub fn run_experiment(
             let robot = robot(id, s.robot)?;
             ExperimentResult::Gmm(gmm_study::run(id, s, &robot, seed, task_for)?)
         }
-        ExperimentKind::Ik(s) => {
-            let robot = robot(id, s.robot)?;
-            ExperimentResult::Ik(ik_study::run(id, s, &robot, seed, task_for)?)
-        }
+        ExperimentKind::Ik(s) => ExperimentResult::Ik(ik_study::run(id, s, seed, task_for)?),
         ExperimentKind::Arms(s) => ExperimentResult::Arms(arms_study::run(id, s, seed, task_for)?),
     })
 }

@@ -43,7 +43,8 @@ fn shrink(e: &mut Experiment) {
             }
         }
         ExperimentKind::Ik(s) => {
-            s.decomposed.truncate(1);
+            s.robots.truncate(1);
+            s.robots[0].models.truncate(1);
             s.targets = 6;
             s.test_points = 40;
             s.starts = 2;
@@ -246,7 +247,7 @@ fn verdict_follows_the_numbers(dir: &Path) {
     let path = dir.join("T5.json");
     let mut t5: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&path).expect("T5.json")).expect("JSON");
-    let point = &mut t5["result"]["ik"]["points"][0];
+    let point = &mut t5["result"]["ik"]["robots"][0]["points"][0];
     let model = point["model"]["position_mean_mm"]
         .as_f64()
         .expect("a number");

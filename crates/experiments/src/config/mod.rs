@@ -22,7 +22,7 @@ use std::path::Path;
 pub use arms::{ArmSpec, ArmsStudy, BasisSweep, MAX_ARM_SAMPLES};
 pub use common::{ConfigError, GridBasis, Method, NoiseSpec, Reference, RobotSpec};
 pub use gmm::{Arrangement, EmSettings, GmmStudy};
-pub use ik::IkStudy;
+pub use ik::{IkModel, IkRobot, IkRobotSpec, IkStudy, IkSuccess};
 pub use offline::{GridStudy, HypothesisSpec, LeastSquaresSpec, MAX_LEAST_SQUARES_NODES};
 pub use online::{Deformation, OnlineStudy};
 

@@ -100,9 +100,11 @@ fn studies_beyond_the_paper_have_their_settings() {
     let Some(ExperimentKind::Ik(t5)) = find("T5") else {
         panic!("T5 is an IK study")
     };
-    assert_eq!(
-        (t5.robot.dof(), t5.targets, t5.decomposed.len()),
-        (8, 200, 3)
+    assert_eq!((t5.robots.len(), t5.targets, t5.starts), (2, 1000, 16));
+    assert!(
+        t5.robots
+            .iter()
+            .all(|r| r.models.iter().any(|m| matches!(m, IkModel::Gmm { .. })))
     );
 }
 

@@ -144,7 +144,7 @@ pub fn generate(out: &Path) -> Result<Summary, Error> {
             ExperimentResult::GridStudy(r) => offline::section(f, r, &mut page)?,
             ExperimentResult::Online(r) => online::section(f, r, &mut page)?,
             ExperimentResult::Gmm(r) => gmm::section(f, r, &mut page)?,
-            ExperimentResult::Ik(r) => ik::section(f, r, &mut page),
+            ExperimentResult::Ik(r) => ik::section(f, r, &mut page)?,
             ExperimentResult::Arms(r) => arms::section(f, r, &mut page)?,
         }
     }
