@@ -13,6 +13,7 @@ mod arms;
 mod common;
 mod gmm;
 mod ik;
+mod nonrigid;
 mod offline;
 mod online;
 
@@ -24,6 +25,9 @@ pub use common::{ConfigError, GridBasis, Method, NoiseSpec, Reference, RobotSpec
 pub use gmm::{Arrangement, EmSettings, GmmStudy};
 pub use ik::{IkModel, IkRobot, IkRobotSpec, IkStudy, IkSuccess};
 pub use offline::{GridStudy, HypothesisSpec, LeastSquaresSpec, MAX_LEAST_SQUARES_NODES};
+pub use nonrigid::{
+    ArmSource, LearnedMethod, MAX_NONRIGID_SAMPLES, NonRigidArm, NonRigidStudy, Variant,
+};
 pub use online::{Deformation, OnlineStudy};
 
 use crate::Error;
@@ -76,6 +80,9 @@ pub enum ExperimentKind {
     Ik(IkStudy),
     /// The published arms (URDF), single map against decompositions (docs/THEORY.md §8).
     Arms(ArmsStudy),
+    /// Arms that are not rigid, and parametric calibration against learning
+    /// (docs/THEORY.md §8).
+    NonRigid(NonRigidStudy),
 }
 
 impl ExperimentKind {
@@ -87,6 +94,7 @@ impl ExperimentKind {
             ExperimentKind::Gmm(_) => "gmm",
             ExperimentKind::Ik(_) => "ik",
             ExperimentKind::Arms(_) => "arms",
+            ExperimentKind::NonRigid(_) => "non_rigid",
         }
     }
 
@@ -98,6 +106,7 @@ impl ExperimentKind {
             ExperimentKind::Gmm(s) => s.validate(),
             ExperimentKind::Ik(s) => s.validate(),
             ExperimentKind::Arms(s) => s.validate(),
+            ExperimentKind::NonRigid(s) => s.validate(),
         }
     }
 }
