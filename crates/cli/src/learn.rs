@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use kinedec_core::{
-    Blocks, DecompositionKind, LearnOptions, OutputProjection, PrefixMode, learn, seeded_rng,
+    Blocks, DecompositionKind, LearnOptions, OutputProjection, PrefixMode, RefineOptions, learn,
+    seeded_rng,
 };
 use kinedec_dh::{DhRobot, ObservationNoise};
 use kinedec_driver::{ObservationRobot, Observations, PlanRecorder, plan_lines};
@@ -46,8 +47,10 @@ by least squares from N uniformly random movements instead of one movement per g
 which averages the noise out (N must be at least the block's node count; about 4-16x is \
 useful). With noise, Algorithm 2's single reference movement puts its noise into every later \
 block; --per-sample-prefix (a random prefix per sample, target N1(ζ)⁻¹·T, no reference \
-movement) lets least squares average that out too. `kinedec eval` always measures against \
-the true, noise-free robot.\n\n\
+movement) lets least squares average that out too; --refine SWEEPS then re-fits every block \
+from every movement made (joint least squares on the product, rotation residuals weighted by \
+--refine-weight σ_pos/σ_rot), which uses each movement for all blocks. `kinedec eval` always \
+measures against the true, noise-free robot.\n\n\
 Prints JSON with the number of samples (robot movements, reference movements included).";
 
 /// Examples of `kinedec learn`.
@@ -145,6 +148,16 @@ pub struct LearnArgs {
     #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = parse_samples)]
     samples: Option<usize>,
 
+    /// After the block-wise fit, refine all blocks jointly by least squares over every movement
+    /// made, SWEEPS times (PSOM learners; docs/THEORY.md §11).
+    #[arg(long, value_name = "SWEEPS", allow_hyphen_values = true, value_parser = parse_sweeps)]
+    refine: Option<usize>,
+
+    /// Weight of rotation-entry residuals against position residuals in --refine, in metres
+    /// per radian (sigma_pos / sigma_rot weighs both by their precision; default 1).
+    #[arg(long, value_name = "M_PER_RAD", requires = "refine", value_parser = parse_weight)]
+    refine_weight: Option<f64>,
+
     /// Observation noise of the simulated robot: position sigma (m) and orientation sigma
     /// (rad per rotation-vector component), e.g. 0.001,0.001.
     #[arg(
@@ -228,6 +241,28 @@ fn parse_joint_value(text: &str) -> Result<f64, String> {
         ));
     }
     Ok(x)
+}
+
+/// Parses `--refine SWEEPS` (1 to 1000).
+fn parse_sweeps(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if (1..=1000).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "{:?} is not a sweep count (a whole number from 1 to 1000)",
+            text.trim()
+        )),
+    }
+}
+
+/// Parses `--refine-weight M_PER_RAD` (finite, > 0).
+fn parse_weight(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(w) if w.is_finite() && w > 0.0 && w <= 1e9 => Ok(w),
+        _ => Err(format!(
+            "{:?} is not a weight (a number of metres per radian, > 0 and <= 1e9)",
+            text.trim()
+        )),
+    }
 }
 
 /// Parses `--samples N` (a positive integer).
@@ -315,6 +350,15 @@ fn setup(args: &LearnArgs, rotary: &[bool]) -> Result<Setup> {
     }
     if args.per_sample_prefix {
         options = options.prefix_mode(PrefixMode::PerSample);
+    }
+    if let Some(sweeps) = args.refine {
+        if !matches!(specs.first(), Some(AnySpec::Psom(_))) {
+            bail!("--refine is for PSOM learners (a GMM is not linear in its weights)");
+        }
+        options = options.refine(RefineOptions::new(
+            sweeps,
+            args.refine_weight.unwrap_or(1.0),
+        ));
     }
     Ok(Setup {
         blocks,
@@ -465,6 +509,12 @@ pub fn run(args: LearnArgs) -> Result<()> {
     });
     if let Some(n) = args.samples {
         result["samples_per_block"] = json!(n);
+    }
+    if let Some(sweeps) = args.refine {
+        result["refine"] = json!({
+            "sweeps": sweeps,
+            "rotation_weight_m_per_rad": args.refine_weight.unwrap_or(1.0),
+        });
     }
     if let Some(n) = noise {
         result["noise"] = json!({

@@ -41,8 +41,8 @@ pub enum ExperimentResult {
     Ik(IkResult),
     /// The published arms: samples against precision per arm, basis and block count (T6).
     Arms(ArmsResult),
-    /// Arms that are not rigid, calibration against learning.
-    NonRigid(crate::nonrigid_study::NonRigidResult),
+    /// Precision against movements under noise (docs/THEORY.md §11).
+    NoiseFloor(crate::noise_study::NoiseFloorResult),
 }
 
 /// One learned model and its test error.
@@ -476,6 +476,7 @@ impl ResultFile {
                     }
                 }
             }
+            ExperimentResult::NoiseFloor(r) => out.push_str(&r.to_csv()),
             ExperimentResult::Arms(r) => {
                 let _ = writeln!(
                     out,
@@ -501,7 +502,6 @@ impl ResultFile {
                     }
                 }
             }
-            ExperimentResult::NonRigid(r) => out.push_str(&r.to_csv()),
             ExperimentResult::Gmm(r) => {
                 let _ = writeln!(
                     out,

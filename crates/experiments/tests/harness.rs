@@ -65,16 +65,6 @@ fn shrink(e: &mut Experiment) {
             }
             s.max_samples = 1000;
         }
-        ExperimentKind::NonRigid(s) => {
-            s.arms.truncate(1);
-            s.test_points = 40;
-            s.calibration_poses.truncate(2);
-            s.methods.truncate(2);
-            for m in &mut s.methods {
-                m.nodes.truncate(2);
-            }
-            s.max_samples = 1000;
-        }
         ExperimentKind::Gmm(s) => {
             s.test_points = 50;
             s.validation_points = 30;
@@ -82,6 +72,14 @@ fn shrink(e: &mut Experiment) {
             s.decomposed_grids.truncate(1);
             s.single_random = vec![128];
             s.decomposed_random = vec![32];
+        }
+        ExperimentKind::NoiseFloor(s) => {
+            s.test_points = 40;
+            s.samples = vec![400, 800];
+            s.seeds = 1;
+            s.levels.truncate(1);
+            s.levels[0].methods = vec![2, 3];
+            s.goal.samples = 800;
         }
     }
 }

@@ -106,48 +106,45 @@ fn nodes_arg(nodes: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<usize>>> {
         .map_err(|_| PyTypeError::new_err("nodes must be a non-negative int or a sequence of them"))
 }
 
-/// The learning options every entry point takes (the command line's `learn` options), as the
-/// keyword arguments gave them.
-pub struct Options<'a, 'py> {
-    learner: &'a str,
-    nodes: Option<&'a Bound<'py, PyAny>>,
-    blocks: Option<Vec<usize>>,
-    chains: Option<usize>,
-    ranges: Option<&'a Bound<'py, PyAny>>,
-    reference: Option<&'a Bound<'py, PyAny>>,
-    prefix: Option<&'a Bound<'py, PyAny>>,
-    projection: &'a str,
-    per_sample_prefix: bool,
-    alternative: bool,
-    gmm_samples: Option<usize>,
-    samples: Option<usize>,
-    max_memory: Option<u64>,
-}
-
-/// What learning needs besides the robot: the split, the per-block learners and the options.
+/// The learning options every entry point takes (the command line's `learn` options).
 pub struct Setup {
     blocks: Blocks,
     specs: Vec<AnySpec>,
     options: LearnOptions,
 }
 
-/// Builds the [`Setup`] of `o` for `rotary.len()` joints.
-fn setup(rotary: &[bool], o: &Options<'_, '_>) -> PyResult<Setup> {
+/// Builds the split, the per-block learner specs and the options for `rotary.len()` joints.
+#[allow(clippy::too_many_arguments)]
+fn setup(
+    rotary: &[bool],
+    learner: &str,
+    nodes: Option<&Bound<'_, PyAny>>,
+    blocks: Option<Vec<usize>>,
+    chains: Option<usize>,
+    ranges: Option<&Bound<'_, PyAny>>,
+    reference: Option<&Bound<'_, PyAny>>,
+    prefix: Option<&Bound<'_, PyAny>>,
+    projection: &str,
+    per_sample_prefix: bool,
+    alternative: bool,
+    gmm_samples: Option<usize>,
+    samples: Option<usize>,
+    max_memory: Option<u64>,
+) -> PyResult<Setup> {
     let n = rotary.len();
-    let choice: LearnerChoice = o
-        .learner
+    let choice: LearnerChoice = learner
         .parse()
         .map_err(|e| value_error(format!("learner: {e}")))?;
-    let blocks = Blocks::requested(o.blocks.as_deref(), o.chains, n).map_err(value_error)?;
-    let nodes = nodes_arg(o.nodes)?;
+    let blocks = Blocks::requested(blocks.as_deref(), chains, n).map_err(value_error)?;
+    let nodes = nodes_arg(nodes)?;
     let spec_options = SpecOptions {
         nodes: nodes.as_deref(),
-        samples: o.samples,
-        gmm_samples: o.gmm_samples,
+        samples,
+        gmm_samples,
     };
     let specs =
         block_specs(&choice, &spec_options, rotary, &blocks, &OPTION_NAMES).map_err(value_error)?;
-    let projection = match o.projection {
+    let projection = match projection {
         "gram-schmidt" => OutputProjection::GramSchmidt,
         "polar" => OutputProjection::Polar,
         "none" => OutputProjection::None,
@@ -157,21 +154,21 @@ fn setup(rotary: &[bool], o: &Options<'_, '_>) -> PyResult<Setup> {
             )));
         }
     };
-    if o.per_sample_prefix && o.prefix.is_some_and(|p| !p.is_none()) {
+    if per_sample_prefix && prefix.is_some_and(|p| !p.is_none()) {
         return Err(PyValueError::new_err(
             "per_sample_prefix draws a prefix per sample; it cannot be combined with prefix",
         ));
     }
     let mut options = LearnOptions::new(blocks.clone())
         .projection(projection)
-        .max_memory(memory_budget(o.max_memory)?);
-    if let Some(r) = o.reference.filter(|r| !r.is_none()) {
+        .max_memory(memory_budget(max_memory)?);
+    if let Some(r) = reference.filter(|r| !r.is_none()) {
         options = options.reference(arrays::joint_vector(r, n, "reference")?);
     }
-    if let Some(p) = o.prefix.filter(|p| !p.is_none()) {
+    if let Some(p) = prefix.filter(|p| !p.is_none()) {
         options = options.prefix(arrays::joint_vector(p, n, "prefix")?);
     }
-    if let Some(r) = o.ranges.filter(|r| !r.is_none()) {
+    if let Some(r) = ranges.filter(|r| !r.is_none()) {
         let r = arrays::limits(r, "ranges")?;
         if r.len() != n {
             return Err(PyValueError::new_err(format!(
@@ -181,10 +178,10 @@ fn setup(rotary: &[bool], o: &Options<'_, '_>) -> PyResult<Setup> {
         }
         options = options.ranges(r);
     }
-    if o.alternative {
+    if alternative {
         options = options.decomposition(DecompositionKind::Alternative);
     }
-    if o.per_sample_prefix {
+    if per_sample_prefix {
         options = options.prefix_mode(PrefixMode::PerSample);
     }
     Ok(Setup {
@@ -247,7 +244,8 @@ pub fn learn(
         ObservationNoise::stream_seed(seed),
         stash.clone(),
     )?;
-    let options = Options {
+    let setup = setup(
+        &robot.rotary(),
         learner,
         nodes,
         blocks,
@@ -261,8 +259,7 @@ pub fn learn(
         gmm_samples,
         samples,
         max_memory,
-    };
-    let setup = setup(&robot.rotary(), &options)?;
+    )?;
     let model = py
         .detach(|| {
             learn_model(
@@ -304,22 +301,25 @@ pub fn plan<'py>(
     max_memory: Option<u64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let rotary = rotary_arg(rotary, dof)?;
-    let options = Options {
+    let limits = arrays::limits(ranges, "ranges")?;
+    let movements = plan_movements(
+        py,
+        &rotary,
+        &limits,
+        ranges,
         learner,
         nodes,
         blocks,
         chains,
-        ranges: Some(ranges),
         reference,
+        seed,
         prefix,
-        projection: "gram-schmidt",
         per_sample_prefix,
         alternative,
         gmm_samples,
         samples,
         max_memory,
-    };
-    let movements = plan_movements(py, &rotary, &options, seed)?;
+    )?;
     let m = movements.len();
     Ok(arrays::matrix(py, m, dof, movements.concat())?.into_any())
 }
@@ -339,18 +339,27 @@ fn rotary_arg(rotary: Option<Vec<bool>>, dof: usize) -> PyResult<Vec<bool>> {
     }
 }
 
-/// The movements learning with `options` makes within its ranges: learning on a robot that
-/// only writes the requests down ([`PlanRecorder`]), as `kinedec plan` does.
+/// The movements learning makes within `limits`: learning on a robot that only writes the
+/// requests down ([`PlanRecorder`]), as `kinedec plan` does.
+#[allow(clippy::too_many_arguments)]
 fn plan_movements(
     py: Python<'_>,
     rotary: &[bool],
-    options: &Options<'_, '_>,
+    limits: &[(f64, f64)],
+    ranges: &Bound<'_, PyAny>,
+    learner: &str,
+    nodes: Option<&Bound<'_, PyAny>>,
+    blocks: Option<Vec<usize>>,
+    chains: Option<usize>,
+    reference: Option<&Bound<'_, PyAny>>,
     seed: u64,
+    prefix: Option<&Bound<'_, PyAny>>,
+    per_sample_prefix: bool,
+    alternative: bool,
+    gmm_samples: Option<usize>,
+    samples: Option<usize>,
+    max_memory: Option<u64>,
 ) -> PyResult<Vec<Vec<f64>>> {
-    let Some(ranges) = options.ranges else {
-        return Err(PyValueError::new_err("ranges are needed to plan movements"));
-    };
-    let limits = arrays::limits(ranges, "ranges")?;
     if limits.len() != rotary.len() {
         return Err(PyValueError::new_err(format!(
             "ranges: {} rows for {} joints",
@@ -358,8 +367,23 @@ fn plan_movements(
             rotary.len()
         )));
     }
-    let setup = setup(rotary, options)?;
-    let mut planner = PlanRecorder::new(limits).map_err(value_error)?;
+    let setup = setup(
+        rotary,
+        learner,
+        nodes,
+        blocks,
+        chains,
+        Some(ranges),
+        reference,
+        prefix,
+        "gram-schmidt",
+        per_sample_prefix,
+        alternative,
+        gmm_samples,
+        samples,
+        max_memory,
+    )?;
+    let mut planner = PlanRecorder::new(limits.to_vec()).map_err(value_error)?;
     py.detach(|| {
         learn_model(
             &mut planner,
@@ -419,23 +443,25 @@ pub fn learn_from_observations(
         )));
     }
     let rotary = rotary_arg(rotary, n)?;
-    let options = Options {
+    let limits = arrays::limits(ranges, "ranges")?;
+    let plan = plan_movements(
+        py,
+        &rotary,
+        &limits,
+        ranges,
         learner,
         nodes,
-        blocks,
+        blocks.clone(),
         chains,
-        ranges: Some(ranges),
         reference,
+        seed,
         prefix,
-        projection,
         per_sample_prefix,
         alternative,
         gmm_samples,
         samples,
         max_memory,
-    };
-    let plan = plan_movements(py, &rotary, &options, seed)?;
-    let limits = arrays::limits(ranges, "ranges")?;
+    )?;
     let observations = Observations::from_rows(
         "<observations>",
         rows.into_iter()
@@ -445,7 +471,22 @@ pub fn learn_from_observations(
     )
     .map_err(value_error)?;
     observations.check_plan(&plan).map_err(value_error)?;
-    let setup = setup(&rotary, &options)?;
+    let setup = setup(
+        &rotary,
+        learner,
+        nodes,
+        blocks,
+        chains,
+        Some(ranges),
+        reference,
+        prefix,
+        projection,
+        per_sample_prefix,
+        alternative,
+        gmm_samples,
+        samples,
+        max_memory,
+    )?;
     let mut robot = ObservationRobot::new(observations, Some(limits)).map_err(value_error)?;
     let model = py
         .detach(|| {

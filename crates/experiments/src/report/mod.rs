@@ -11,8 +11,8 @@ pub mod arms;
 pub mod gmm;
 pub mod hypothesis;
 pub mod ik;
-pub mod nonrigid;
 pub mod offline;
+pub mod noise;
 pub mod online;
 pub mod references;
 mod table;
@@ -41,6 +41,9 @@ pub struct Summary {
     pub hypothesis: Option<HypothesisCheck>,
     /// Per experiment, one line of outcome.
     pub experiments: BTreeMap<String, String>,
+    /// The noise-floor study's headline run and its command line (absent without that study).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_floor: Option<noise::NoiseFloorSummary>,
 }
 
 /// The Markdown being written and the summary being filled, passed to each study's section.
@@ -137,6 +140,7 @@ pub fn generate(out: &Path) -> Result<Summary, Error> {
             seed,
             hypothesis: None,
             experiments: BTreeMap::new(),
+            noise_floor: None,
         },
     };
     for f in &files {
@@ -147,7 +151,7 @@ pub fn generate(out: &Path) -> Result<Summary, Error> {
             ExperimentResult::Gmm(r) => gmm::section(f, r, &mut page)?,
             ExperimentResult::Ik(r) => ik::section(f, r, &mut page)?,
             ExperimentResult::Arms(r) => arms::section(f, r, &mut page)?,
-            ExperimentResult::NonRigid(r) => nonrigid::section(f, r, &mut page)?,
+            ExperimentResult::NoiseFloor(r) => noise::section(f, r, &mut page)?,
         }
     }
     let mut md = String::new();
