@@ -4,7 +4,7 @@ use kinedec_gmm::{CovarianceType, GmmParams, SelectionCriterion, select_componen
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-#[path = "../../crates/gmm/benches/common/mod.rs"]
+#[path = "../../crates/gmm/examples/paper_arm_data/mod.rs"]
 mod bench_arm;
 
 #[test]

@@ -31,6 +31,7 @@ pub mod hypothesis;
 pub mod ik_study;
 pub mod learners;
 pub mod manifest;
+pub mod nonrigid_study;
 pub mod offline;
 pub mod noise_study;
 pub mod online;

@@ -41,6 +41,8 @@ pub enum ExperimentResult {
     Ik(IkResult),
     /// The published arms: samples against precision per arm, basis and block count (T6).
     Arms(ArmsResult),
+    /// Arms that are not rigid, calibration against learning.
+    NonRigid(crate::nonrigid_study::NonRigidResult),
     /// Precision against movements under noise (docs/THEORY.md §11).
     NoiseFloor(crate::noise_study::NoiseFloorResult),
 }
@@ -502,6 +504,7 @@ impl ResultFile {
                     }
                 }
             }
+            ExperimentResult::NonRigid(r) => out.push_str(&r.to_csv()),
             ExperimentResult::Gmm(r) => {
                 let _ = writeln!(
                     out,

@@ -12,6 +12,7 @@ use crate::config::{Experiment, ExperimentKind, Plan, RobotSpec};
 use crate::gmm_study;
 use crate::ik_study;
 use crate::manifest::{self, Manifest};
+use crate::nonrigid_study;
 use crate::offline;
 use crate::noise_study;
 use crate::online;
@@ -89,6 +90,9 @@ pub fn run_experiment(
         }
         ExperimentKind::Ik(s) => ExperimentResult::Ik(ik_study::run(id, s, seed, task_for)?),
         ExperimentKind::Arms(s) => ExperimentResult::Arms(arms_study::run(id, s, seed, task_for)?),
+        ExperimentKind::NonRigid(s) => {
+            ExperimentResult::NonRigid(nonrigid_study::run(id, s, seed, task_for)?)
+        }
         ExperimentKind::NoiseFloor(s) => {
             let robot = robot(id, s.robot)?;
             ExperimentResult::NoiseFloor(noise_study::run(id, s, &robot, seed, task_for)?)

@@ -65,6 +65,16 @@ fn shrink(e: &mut Experiment) {
             }
             s.max_samples = 1000;
         }
+        ExperimentKind::NonRigid(s) => {
+            s.arms.truncate(1);
+            s.test_points = 40;
+            s.calibration_poses.truncate(2);
+            s.methods.truncate(2);
+            for m in &mut s.methods {
+                m.nodes.truncate(2);
+            }
+            s.max_samples = 1000;
+        }
         ExperimentKind::Gmm(s) => {
             s.test_points = 50;
             s.validation_points = 30;

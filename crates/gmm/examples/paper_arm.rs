@@ -1,7 +1,7 @@
 //! The paper's GMM experiment arm: EM timing against scikit-learn and GMR position accuracy.
 //!
 //! `cargo run --release -p kinedec-gmm --example paper_arm -- export DIR` writes the
-//! benchmark data and the shared initialisation for `benches/sklearn_compare.py` and times
+//! benchmark data and the shared initialisation for `examples/sklearn_compare.py` and times
 //! our EM from that initialisation; `... -- gmr K1 K2 ...` fits on 4096 random samples and
 //! reports the GMR position error on 1000 random test configurations for each `K`.
 
@@ -11,7 +11,7 @@ use kinedec_gmm::{CovarianceType, GmmParams};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-#[path = "../benches/common/mod.rs"]
+#[path = "paper_arm_data/mod.rs"]
 mod common;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

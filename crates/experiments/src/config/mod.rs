@@ -13,6 +13,7 @@ mod arms;
 mod common;
 mod gmm;
 mod ik;
+mod nonrigid;
 mod offline;
 mod noise;
 mod online;
@@ -26,6 +27,9 @@ pub use gmm::{Arrangement, EmSettings, GmmStudy};
 pub use ik::{IkModel, IkRobot, IkRobotSpec, IkStudy, IkSuccess};
 pub use offline::{GridStudy, HypothesisSpec, LeastSquaresSpec, MAX_LEAST_SQUARES_NODES};
 pub use noise::{NoiseFloorStudy, NoiseGoal, NoiseLearner, NoiseLevel, NoiseMethod};
+pub use nonrigid::{
+    ArmSource, LearnedMethod, MAX_NONRIGID_SAMPLES, NonRigidArm, NonRigidStudy, Variant,
+};
 pub use online::{Deformation, OnlineStudy};
 
 use crate::Error;
@@ -78,6 +82,9 @@ pub enum ExperimentKind {
     Ik(IkStudy),
     /// The published arms (URDF), single map against decompositions (docs/THEORY.md §8).
     Arms(ArmsStudy),
+    /// Arms that are not rigid, and parametric calibration against learning
+    /// (docs/THEORY.md §8).
+    NonRigid(NonRigidStudy),
     /// Precision against movements under tracker noise, and the headline run that the command
     /// line reproduces (docs/THEORY.md §11).
     NoiseFloor(NoiseFloorStudy),
@@ -92,6 +99,7 @@ impl ExperimentKind {
             ExperimentKind::Gmm(_) => "gmm",
             ExperimentKind::Ik(_) => "ik",
             ExperimentKind::Arms(_) => "arms",
+            ExperimentKind::NonRigid(_) => "non_rigid",
             ExperimentKind::NoiseFloor(_) => "noise_floor",
         }
     }
@@ -104,6 +112,7 @@ impl ExperimentKind {
             ExperimentKind::Gmm(s) => s.validate(),
             ExperimentKind::Ik(s) => s.validate(),
             ExperimentKind::Arms(s) => s.validate(),
+            ExperimentKind::NonRigid(s) => s.validate(),
             ExperimentKind::NoiseFloor(s) => s.validate(),
         }
     }

@@ -343,3 +343,55 @@ fn the_arms_study_names_the_bad_field() {
     assert_eq!((s.range_deg, s.blocks.as_slice()), (60.0, &[1, 2, 3][..]));
     assert_eq!(s.targets_mm, [1.0, 0.1]);
 }
+
+#[test]
+fn the_non_rigid_study_names_the_bad_field() {
+    type Edit = Box<dyn FnOnce(&mut NonRigidStudy)>;
+    let cases: Vec<(Edit, &str, &str)> = vec![
+        (Box::new(|s| s.arms.clear()), "arms", "at least one arm"),
+        (
+            Box::new(|s| s.arms[0].stiffness = vec![0.0]),
+            "arms[0].stiffness",
+            "> 0",
+        ),
+        (
+            Box::new(|s| s.arms[0].masses_kg = vec![-1.0]),
+            "arms[0].masses_kg",
+            "≥ 0",
+        ),
+        (
+            Box::new(|s| s.arms[0].couplings.clear()),
+            "arms[0].couplings",
+            "coupled variant",
+        ),
+        (
+            Box::new(|s| s.noise[0].position_mm = f64::NAN),
+            "noise[0].position_mm",
+            "NaN",
+        ),
+        (
+            Box::new(|s| s.methods[0].nodes = vec![3, 4]),
+            "methods[0].nodes",
+            "odd",
+        ),
+        (
+            Box::new(|s| s.calibration_poses = vec![100, 20]),
+            "calibration_poses",
+            "increasing",
+        ),
+        (
+            Box::new(|s| s.max_samples = MAX_NONRIGID_SAMPLES + 1),
+            "max_samples",
+            "1000001",
+        ),
+    ];
+    for (edit, field, word) in cases {
+        let err = rejected("T7", |k| {
+            if let ExperimentKind::NonRigid(s) = k {
+                edit(s);
+            }
+        });
+        assert_eq!(err.field, format!("kind.non_rigid.{field}"), "{err}");
+        assert!(err.reason.contains(word), "{field}: {err}");
+    }
+}

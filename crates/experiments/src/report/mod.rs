@@ -11,6 +11,7 @@ pub mod arms;
 pub mod gmm;
 pub mod hypothesis;
 pub mod ik;
+pub mod nonrigid;
 pub mod offline;
 pub mod noise;
 pub mod online;
@@ -151,6 +152,7 @@ pub fn generate(out: &Path) -> Result<Summary, Error> {
             ExperimentResult::Gmm(r) => gmm::section(f, r, &mut page)?,
             ExperimentResult::Ik(r) => ik::section(f, r, &mut page)?,
             ExperimentResult::Arms(r) => arms::section(f, r, &mut page)?,
+            ExperimentResult::NonRigid(r) => nonrigid::section(f, r, &mut page)?,
             ExperimentResult::NoiseFloor(r) => noise::section(f, r, &mut page)?,
         }
     }

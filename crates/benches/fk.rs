@@ -1,5 +1,5 @@
 //! Criterion benchmarks of forward kinematics: single calls and the batch API on the paper's
-//! 8-DOF arm and on a modified-DH arm (`cargo bench -p kinedec-dh`).
+//! 8-DOF arm and on a modified-DH arm (`cargo bench -p kinedec-benches --bench fk`).
 
 use std::hint::black_box;
 

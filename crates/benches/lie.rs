@@ -1,5 +1,5 @@
 //! Criterion benchmarks of the pose maths: composition, inverse, projections, exp/log,
-//! Jacobians and dual quaternions (`cargo bench -p kinedec-lie`).
+//! Jacobians and dual quaternions (`cargo bench -p kinedec-benches --bench lie`).
 
 use std::hint::black_box;
 

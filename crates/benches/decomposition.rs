@@ -1,9 +1,10 @@
 //! Criterion benches of the composed model on the paper's 8-DOF arm (5⁴ + 5⁴ PSOM): learning,
 //! prediction, batch prediction, the Jacobian of eq. 12, and IK.
 //!
-//! Run with `cargo bench -p kinedec-tests --bench decomposition`. It lives in the harness crate
-//! because it needs a learner (`kinedec-learners`) and a robot model (`kinedec-dh`), neither of
-//! which `kinedec-core` may depend on, not even for development.
+//! Run with `cargo bench -p kinedec-benches --bench decomposition`. All benchmarks live in
+//! `kinedec-benches`, a package with no tests, so `cargo test` never builds criterion; this one
+//! also needs a learner (`kinedec-learners`) and a robot model (`kinedec-dh`), which
+//! `kinedec-core` may not depend on, not even for development.
 
 use std::hint::black_box;
 

@@ -1,4 +1,4 @@
-//! Criterion benchmarks of general-chain FK (`cargo bench -p kinedec-chain --bench
+//! Criterion benchmarks of general-chain FK (`cargo bench -p kinedec-benches --bench
 //! chain_fk`): batch FK of 100 000 configurations of the 7-joint Panda and iiwa 14 URDF
 //! chains (and, for comparison in the same run, the DH kernel on the Panda's DH table),
 //! single FK calls and the geometric Jacobian.

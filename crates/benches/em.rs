@@ -5,6 +5,7 @@ use kinedec_gmm::{CovarianceType, GmmParams};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+#[path = "../gmm/examples/paper_arm_data/mod.rs"]
 mod common;
 
 fn paper_em(c: &mut Criterion) {

@@ -1,6 +1,6 @@
 //! Criterion benchmarks of PSOM evaluation, plus a printed GEMM-rate comparison with faer.
 //!
-//! Run with `cargo bench -p kinedec-psom`. Before the criterion groups, the bench prints the
+//! Run with `cargo bench -p kinedec-benches --bench psom`. Before the criterion groups, the bench prints the
 //! multiply-add rate of [`Psom::eval_batch`] on a 5⁸-node, 12-output map at 1000 points and the
 //! rate of faer's own matrix product on the same GEMM shape and on a square product, and the
 //! ratio (target ≥ 0.5).
