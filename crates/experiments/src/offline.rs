@@ -3,16 +3,16 @@
 
 use kinedec_core::{Blocks, Decomposed, LearnOptions, learn};
 use kinedec_dh::{DhRobot, ObservationNoise, SimulatedRobot};
-use kinedec_learners::{PsomModel, PsomSpec};
+use kinedec_learners::{LocalPsomSpec, PsomModel, PsomSpec};
 use rayon::prelude::*;
 
 use crate::Error;
-use crate::config::{GridBasis, GridStudy, Method, NoiseSpec};
+use crate::config::{GridBasis, GridStudy, Method, NoiseSpec, VariantLearner};
 use crate::grid::{Grid, blocks_label};
 use crate::hypothesis::{self, CurvePoint, samples_at_precision};
 use crate::learners::{grid_spec, least_squares_spec};
 use crate::progress::Task;
-use crate::results::{BestMatch, GridPoint, GridStudyResult, LsSeries};
+use crate::results::{BestMatch, GridPoint, GridStudyResult, LsSeries, VariantSeries};
 use crate::seeds::{derive_seed, task_rng};
 use crate::testset::{TestSet, learning_error};
 
@@ -62,11 +62,7 @@ pub(crate) fn learn_point(
     let (model, samples) = learn_grids(at, what)?;
     let grids = what.grids;
     Ok(GridPoint {
-        label: if grids.len() == 1 {
-            grids[0].label()
-        } else {
-            blocks_label(grids)
-        },
+        label: point_label(grids),
         grids: grids.to_vec(),
         samples,
         stats: test.evaluate(at.id, &model)?,
@@ -96,7 +92,19 @@ pub(crate) fn learn_grids(at: &Setting<'_>, what: &GridModel<'_>) -> Result<Lear
         Fit::Interpolate => String::new(),
         Fit::LeastSquares(k) => format!("/ls{k}"),
     };
-    let mut sim = match at.noise {
+    let mut sim = simulated(at, grids, &suffix)?;
+    let mut rng = task_rng(at.seed, &format!("{id}/learn{suffix}"), 0);
+    let model = learn(&mut sim, &specs, &LearnOptions::new(blocks), &mut rng)
+        .map_err(|e| learning_error(id, e))?;
+    let samples = model.samples();
+    Ok((model, samples))
+}
+
+/// A fresh simulated copy of the robot, with the setting's observation noise seeded from the
+/// master seed, the grids and `suffix` (the fit).
+fn simulated(at: &Setting<'_>, grids: &[Grid], suffix: &str) -> Result<SimulatedRobot, Error> {
+    let id = at.id;
+    Ok(match at.noise {
         None => SimulatedRobot::new(at.robot.clone()),
         Some(n) => {
             let label: Vec<String> = grids.iter().map(Grid::to_string).collect();
@@ -115,12 +123,44 @@ pub(crate) fn learn_grids(at: &Setting<'_>, what: &GridModel<'_>) -> Result<Lear
             )
             .map_err(|e| learning_error(id, e))?
         }
-    };
-    let mut rng = task_rng(at.seed, &format!("{id}/learn{suffix}"), 0);
+    })
+}
+
+/// Learns a local PSOM — the equidistant grids' nodes (the same movements as the PSOM on them),
+/// evaluated on `window` nodes per axis — and scores it on `test`.
+pub(crate) fn learn_local_point(
+    at: &Setting<'_>,
+    grids: &[Grid],
+    window: usize,
+    test: &TestSet,
+) -> Result<GridPoint, Error> {
+    let id = at.id;
+    let sizes: Vec<usize> = grids.iter().map(Grid::dof).collect();
+    let blocks = Blocks::from_sizes(&sizes).map_err(|e| learning_error(id, e))?;
+    let specs = grids
+        .iter()
+        .map(|g| LocalPsomSpec::new(grid_spec(GridBasis::Equidistant, g), window))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| learning_error(id, e))?;
+    let mut sim = simulated(at, grids, "")?;
+    let mut rng = task_rng(at.seed, &format!("{id}/learn"), 0);
     let model = learn(&mut sim, &specs, &LearnOptions::new(blocks), &mut rng)
         .map_err(|e| learning_error(id, e))?;
-    let samples = model.samples();
-    Ok((model, samples))
+    Ok(GridPoint {
+        label: point_label(grids),
+        grids: grids.to_vec(),
+        samples: model.samples(),
+        stats: test.evaluate(id, &model)?,
+    })
+}
+
+/// `5⁵·4³` for a single grid, `4⁴+4⁴` for block grids.
+fn point_label(grids: &[Grid]) -> String {
+    if grids.len() == 1 {
+        grids[0].label()
+    } else {
+        blocks_label(grids)
+    }
 }
 
 /// Rough cost of learning and testing a model, for progress and scheduling.
@@ -147,6 +187,8 @@ enum Series {
     Exact,
     LeastSquaresSingle(usize),
     LeastSquaresDecomposed(usize),
+    /// Variant `v` of the study (C-PSOM, local PSOM), single map or decomposition.
+    Variant(usize, Method),
 }
 
 impl Series {
@@ -198,6 +240,20 @@ pub fn run(
             );
         }
     }
+    for (v, variant) in study.variants.iter().enumerate() {
+        jobs.extend(
+            variant
+                .single
+                .iter()
+                .map(|g| (Series::Variant(v, Method::Single), vec![g.clone()])),
+        );
+        jobs.extend(
+            variant
+                .decomposed
+                .iter()
+                .map(|gs| (Series::Variant(v, Method::Decomposition), gs.clone())),
+        );
+    }
     let costs: Vec<u64> = jobs
         .iter()
         .map(|(s, g)| cost(g, study.test_points, s.fit()))
@@ -212,6 +268,11 @@ pub fn run(
             let (series, grids) = &jobs[i];
             let basis = match series {
                 Series::Exact => GridBasis::Trigonometric,
+                Series::Variant(v, _)
+                    if study.variants[*v].learner == VariantLearner::Chebyshev =>
+                {
+                    GridBasis::Chebyshev
+                }
                 _ => study.basis,
             };
             let at = Setting {
@@ -225,7 +286,15 @@ pub fn run(
                 grids,
                 fit: series.fit(),
             };
-            let point = learn_point(&at, &what, &test)?;
+            let point = match series {
+                Series::Variant(v, _) => match study.variants[*v].learner {
+                    VariantLearner::Local { window } => {
+                        learn_local_point(&at, grids, window, &test)?
+                    }
+                    VariantLearner::Chebyshev => learn_point(&at, &what, &test)?,
+                },
+                _ => learn_point(&at, &what, &test)?,
+            };
             let fit = match series.fit() {
                 Fit::Interpolate => String::new(),
                 Fit::LeastSquares(k) => format!(", least squares ×{k}"),
@@ -245,8 +314,24 @@ pub fn run(
     done.sort_by_key(|(i, _)| *i);
     let (mut single, mut decomposed, mut exact) = (Vec::new(), Vec::new(), Vec::new());
     let mut least_squares: Vec<LsSeries> = Vec::new();
+    let mut variants: Vec<VariantSeries> = Vec::new();
     for (i, p) in done {
         let (method, k) = match jobs[i].0 {
+            Series::Variant(v, method) => {
+                let learner = study.variants[v].learner;
+                match variants
+                    .iter_mut()
+                    .find(|s| s.learner == learner && s.method == method)
+                {
+                    Some(s) => s.points.push(p),
+                    None => variants.push(VariantSeries {
+                        learner,
+                        method,
+                        points: vec![p],
+                    }),
+                }
+                continue;
+            }
             Series::Single => {
                 single.push(p);
                 continue;
@@ -320,5 +405,70 @@ pub fn run(
         matched,
         exact,
         least_squares,
+        variants,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{GridVariant, RobotSpec};
+    use crate::progress::ProgressMode;
+
+    fn grids(g: &str) -> Vec<Grid> {
+        vec![g.parse().expect("grid"), g.parse().expect("grid")]
+    }
+
+    #[test]
+    fn variants_are_learned_on_the_same_grids_beside_the_psom() {
+        // 4 DOF paper arm, 2+2 blocks: C-PSOM and two local PSOMs on the PSOM's grids. A window
+        // covering the 5-node axes is the full PSOM; a window of 2 is multilinear and coarser.
+        let variant = |learner| GridVariant {
+            learner,
+            single: Vec::new(),
+            decomposed: vec![grids("5^2")],
+        };
+        let study = GridStudy {
+            robot: RobotSpec::PaperArm { dof: 4 },
+            basis: GridBasis::Equidistant,
+            test_points: 200,
+            single: Vec::new(),
+            decomposed: vec![grids("3^2"), grids("5^2")],
+            hypothesis: None,
+            noise: None,
+            least_squares: None,
+            exact: Vec::new(),
+            variants: vec![
+                variant(VariantLearner::Chebyshev),
+                variant(VariantLearner::Local { window: 6 }),
+                variant(VariantLearner::Local { window: 2 }),
+            ],
+        };
+        study.validate().expect("valid");
+        let robot = kinedec_dh::presets::paper_arm(4).expect("preset");
+        let r = run("T", &study, &robot, 9, |n| {
+            Task::new(ProgressMode::Silent, "T", n)
+        })
+        .expect("runs");
+        let psom = &r.decomposed[1];
+        assert_eq!(r.variants.len(), 3);
+        let [cheb, wide, bilinear] = [0, 1, 2].map(|i| &r.variants[i].points[0]);
+        for v in &r.variants {
+            assert_eq!(v.method, Method::Decomposition);
+            let p = &v.points[0];
+            assert_eq!(p.grids, psom.grids);
+            assert!(
+                p.samples.abs_diff(psom.samples) <= 2,
+                "{} vs {}",
+                p.samples,
+                psom.samples
+            );
+        }
+        assert_eq!(wide.samples, psom.samples);
+        let rel = (wide.stats.position_mean - psom.stats.position_mean).abs();
+        assert!(rel < 1e-9 * psom.stats.position_mean, "{rel}");
+        assert!(bilinear.stats.position_mean > 2.0 * psom.stats.position_mean);
+        // Chebyshev nodes: the smaller interpolation error at the same node count.
+        assert!(cheb.stats.position_mean < psom.stats.position_mean);
+    }
 }

@@ -93,6 +93,20 @@ pub struct GridStudyResult {
     /// Least-squares series: one per method and movements-per-node count.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub least_squares: Vec<LsSeries>,
+    /// The other grid learners (C-PSOM, local PSOM): one series per learner and method.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub variants: Vec<VariantSeries>,
+}
+
+/// Models of another grid learner on grids of the study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VariantSeries {
+    /// The learner.
+    pub learner: crate::config::VariantLearner,
+    /// Single map or decomposition.
+    pub method: Method,
+    /// The models, in config order.
+    pub points: Vec<GridPoint>,
 }
 
 /// Least-squares models fitted from `per_node` random movements per node.
@@ -405,6 +419,11 @@ impl ResultFile {
                     .least_squares
                     .iter()
                     .map(|l| (format!("{} LS x{}", l.method, l.per_node), &l.points))
+                    .chain(
+                        r.variants
+                            .iter()
+                            .map(|v| (format!("{} {}", v.method, v.learner.label()), &v.points)),
+                    )
                     .collect();
                 let all = [
                     ("single".to_owned(), &r.single),

@@ -36,6 +36,10 @@ fn shrink(e: &mut Experiment) {
                 h.min_rows = 1;
             }
             s.exact.truncate(1);
+            for v in &mut s.variants {
+                v.single.retain(|g| g.size() <= 1296);
+                v.decomposed.truncate(1);
+            }
             if let Some(ls) = &mut s.least_squares {
                 ls.per_node = vec![4];
                 ls.single.retain(|g| g.size() <= 256);
@@ -228,7 +232,8 @@ fn results_are_byte_identical_run_to_run_and_for_one_and_two_threads_and_report_
         "Least squares from more movements than nodes",
         "No single map",
         "Exact trigonometric basis",
-        "IK mean mm",
+        "IK median mm",
+        "other grid learners at equal samples",
         "samples for 1 mm",
         "(T6_ur5e.svg)",
     ] {

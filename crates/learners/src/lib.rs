@@ -10,6 +10,8 @@
 //!   revolute joint, 2 per prismatic, docs/THEORY.md §8); Jacobians and online NLMS updates included.
 //!   Trained by one sample per node (the paper's) or, with [`PsomFit::LeastSquares`], by least
 //!   squares from more (random) samples than nodes, which averages observation noise out.
+//! - [`LocalPsomSpec`] / [`LocalPsomModel`]: the same grid and movements as a [`PsomSpec`],
+//!   evaluated on a window of the `m` nearest nodes per axis (L-PSOM, docs/THEORY.md §5).
 //! - [`GmmSpec`] / [`GmmModel`]: a Gaussian mixture over `(joints, pose entries)` regressed by
 //!   conditioning on the joints (GMR), from grid or random samples, with a fixed or selected
 //!   number of components; offline only.
@@ -66,6 +68,7 @@ mod any;
 mod choice;
 mod error;
 mod gmm;
+mod local;
 mod psom;
 mod size;
 
@@ -73,6 +76,7 @@ pub use any::{AnyModel, AnySpec};
 pub use choice::{LEARNER_HINT, LearnerChoice, LearnerKind, OptionNames, SpecOptions, block_specs};
 pub use error::LearnerError;
 pub use gmm::{GmmComponents, GmmInputs, GmmModel, GmmSpec};
+pub use local::{LocalPsomModel, LocalPsomSpec};
 pub use psom::{DEFAULT_RIDGE, PsomFit, PsomModel, PsomSamples, PsomSpec};
 
 /// Axis kind of a PSOM grid (equidistant, Chebyshev, trigonometric), the type of

@@ -36,6 +36,47 @@ pub struct GridStudy {
     /// the study's own basis (block grids, normally 3 nodes per revolute joint).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub exact: Vec<Vec<Grid>>,
+    /// The paper's other grid learners (C-PSOM, local PSOM) on grids of the study, at equal
+    /// samples: each a series beside the study's own basis.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub variants: Vec<GridVariant>,
+}
+
+/// Another grid learner on the same grids as the study's own basis, so at the same samples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridVariant {
+    /// The learner.
+    pub learner: VariantLearner,
+    /// Single grids (each over all joints).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub single: Vec<Grid>,
+    /// Decompositions (block grids).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub decomposed: Vec<Vec<Grid>>,
+}
+
+/// The grid learners a [`GridVariant`] can be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VariantLearner {
+    /// C-PSOM: Lagrange polynomials on Chebyshev zeros (same node counts).
+    Chebyshev,
+    /// Local PSOM: the equidistant grid evaluated on the `window` nearest nodes per axis.
+    Local {
+        /// Nodes per axis of the window (even, at least 2: a continuous map).
+        window: usize,
+    },
+}
+
+impl VariantLearner {
+    /// A label for reports, e.g. `C-PSOM` or `local PSOM (m = 4)`.
+    pub fn label(&self) -> String {
+        match self {
+            VariantLearner::Chebyshev => GridBasis::Chebyshev.label().to_owned(),
+            VariantLearner::Local { window } => format!("local PSOM (m = {window})"),
+        }
+    }
 }
 
 /// Settings of the hypothesis check (docs/THEORY.md §7).
@@ -88,6 +129,29 @@ impl GridStudy {
         }
         for (i, gs) in self.exact.iter().enumerate() {
             check_blocks(format!("exact[{i}]"), gs, n)?;
+        }
+        for (v, variant) in self.variants.iter().enumerate() {
+            let field = format!("variants[{v}]");
+            if let VariantLearner::Local { window } = variant.learner
+                && (window < 2 || !window.is_multiple_of(2))
+            {
+                return Err(ConfigError::new(
+                    format!("{field}.learner.local.window"),
+                    format!("{window} must be even and at least 2 (a continuous map)"),
+                ));
+            }
+            if variant.single.is_empty() && variant.decomposed.is_empty() {
+                return Err(ConfigError::new(
+                    format!("{field}.decomposed"),
+                    "the variant has no model: give single or decomposed grids",
+                ));
+            }
+            for (i, g) in variant.single.iter().enumerate() {
+                check_single(format!("{field}.single[{i}]"), g, n)?;
+            }
+            for (i, gs) in variant.decomposed.iter().enumerate() {
+                check_blocks(format!("{field}.decomposed[{i}]"), gs, n)?;
+            }
         }
         if let Some(h) = &self.hypothesis {
             let [lo, hi] = h.band;

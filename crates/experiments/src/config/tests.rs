@@ -54,6 +54,19 @@ fn e1_full_has_the_papers_grids() {
         .filter(|r| r.source == "paper, Table I")
         .count();
     assert_eq!(table_i, 13);
+    // The paper's other grid learners beside the PSOM, on grids the PSOM also has.
+    let learners: Vec<VariantLearner> = e1.variants.iter().map(|v| v.learner).collect();
+    assert_eq!(
+        learners,
+        [
+            VariantLearner::Chebyshev,
+            VariantLearner::Local { window: 4 }
+        ]
+    );
+    for v in &e1.variants {
+        assert!(v.single.iter().all(|g| e1.single.contains(g)));
+        assert!(v.decomposed.iter().all(|g| e1.decomposed.contains(g)));
+    }
 }
 
 #[test]
@@ -166,6 +179,26 @@ fn each_study_names_the_bad_field_and_the_experiment() {
             }),
             "kind.grid_study.single[2]",
             "7 joints",
+        ),
+        (
+            "E1",
+            Box::new(|k| {
+                if let ExperimentKind::GridStudy(s) = k {
+                    s.variants[1].learner = VariantLearner::Local { window: 3 };
+                }
+            }),
+            "kind.grid_study.variants[1].learner.local.window",
+            "even",
+        ),
+        (
+            "E1",
+            Box::new(|k| {
+                if let ExperimentKind::GridStudy(s) = k {
+                    s.variants[0].decomposed[0].pop();
+                }
+            }),
+            "kind.grid_study.variants[0].decomposed[0]",
+            "cover 4 joints",
         ),
         (
             "T5",

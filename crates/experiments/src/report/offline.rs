@@ -10,7 +10,7 @@ use crate::config::{ExperimentKind, GridStudy, Method};
 use crate::grid::Grid;
 use crate::hypothesis::Matched;
 use crate::plot::{self, Series};
-use crate::results::{GridPoint, GridStudyResult, ResultFile};
+use crate::results::{GridPoint, GridStudyResult, ResultFile, VariantSeries};
 
 /// Below this mean error (mm) a model is exact to rounding.
 const ROUNDING_MM: f64 = 1e-6;
@@ -111,7 +111,110 @@ fn named_series(study: &GridStudy, r: &GridStudyResult) -> Vec<(String, Vec<Grid
             push(format!("{what}, least squares ×{}", l.per_node), p);
         }
     }
+    for v in &r.variants {
+        for p in &v.points {
+            let name = match v.method {
+                Method::Single => format!("single {}", v.learner.label()),
+                Method::Decomposition => {
+                    format!("{} decomposition, {}", split_name(p), v.learner.label())
+                }
+            };
+            push(name, p);
+        }
+    }
     named
+}
+
+/// For one variant series: its mean error over the study's own basis's on the same grids (so
+/// at equal samples), as `(label, ratio)` per shared grid.
+fn variant_ratios<'a>(r: &'a GridStudyResult, v: &'a VariantSeries) -> Vec<(&'a str, f64)> {
+    let own = match v.method {
+        Method::Single => &r.single,
+        Method::Decomposition => &r.decomposed,
+    };
+    v.points
+        .iter()
+        .filter_map(|p| {
+            let base = own.iter().find(|b| b.grids == p.grids)?;
+            let ratio = p.stats.position_mean / base.stats.position_mean;
+            ratio.is_finite().then_some((p.label.as_str(), ratio))
+        })
+        .collect()
+}
+
+/// The variants' tables and, per series, how its error compares with the study's own basis
+/// at equal samples. Returns the verdicts for the summary line.
+fn variants_section(md: &mut String, study: &GridStudy, r: &GridStudyResult) -> Vec<String> {
+    let _ = writeln!(
+        md,
+        "### The paper's other grid learners at equal samples\n\nEach model below is learned \
+         on the same grid as a {} model above, so from the same movements (give or take a \
+         reference movement, where a node lies on the reference only to rounding): C-PSOM \
+         puts the nodes on Chebyshev zeros, the local PSOM keeps the equidistant nodes and \
+         evaluates each point on a window of the `m` nearest per joint (docs/THEORY.md §5). \
+         \"× {}\" is the mean error over the {} model's on the same grid.\n",
+        study.basis.label(),
+        study.basis.label(),
+        study.basis.label()
+    );
+    let mut verdicts = Vec::new();
+    for v in &r.variants {
+        let ratios = variant_ratios(r, v);
+        let _ = writeln!(md, "#### {}, {}\n", v.learner.label(), v.method);
+        let mut t = Table::new(&[
+            ("grid", Align::Left),
+            ("samples", Align::Right),
+            ("mean mm", Align::Right),
+            ("95 % mm", Align::Right),
+            (&format!("× {}", study.basis.label()), Align::Right),
+        ]);
+        for p in &v.points {
+            let ratio = ratios.iter().find(|(l, _)| *l == p.label).map(|x| x.1);
+            t.row(vec![
+                p.label.clone(),
+                p.samples.to_string(),
+                mm(p.stats.position_mean_mm()),
+                mm(p.stats.position_q95_mm()),
+                ratio.map_or("—".to_owned(), significant),
+            ]);
+        }
+        md.push_str(&t.render());
+        if ratios.is_empty() {
+            continue;
+        }
+        let better = ratios.iter().filter(|(_, q)| *q < 1.0).count();
+        let mut sorted: Vec<f64> = ratios.iter().map(|x| x.1).collect();
+        sorted.sort_by(f64::total_cmp);
+        let median = kinedec_core::quantile(&sorted, 0.5);
+        let (lo, hi) = (sorted[0], sorted[sorted.len() - 1]);
+        let (best_label, best) = ratios
+            .iter()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .copied()
+            .unwrap_or(("", f64::NAN));
+        let verdict = format!(
+            "{} {} at equal samples: mean error {}–{} times the {}'s (median {}), lower on \
+             {better} of {} grids{}",
+            v.learner.label(),
+            match v.method {
+                Method::Single => "as the single map",
+                Method::Decomposition => "in the decompositions",
+            },
+            significant(lo),
+            significant(hi),
+            study.basis.label(),
+            significant(median),
+            ratios.len(),
+            if best < 1.0 {
+                format!(", most at {best_label} (× {})", significant(best))
+            } else {
+                String::new()
+            }
+        );
+        let _ = writeln!(md, "\n{}.\n", capital(&verdict));
+        verdicts.push(verdict);
+    }
+    verdicts
 }
 
 /// Writes the section of a grid study.
@@ -311,6 +414,9 @@ pub fn section(f: &ResultFile, r: &GridStudyResult, page: &mut Page<'_>) -> Resu
                 n.position_mm
             );
         }
+    }
+    if !r.variants.is_empty() {
+        extra.extend(variants_section(md, study, r));
     }
     let ours: Vec<Ours<'_>> = r
         .single
