@@ -13,9 +13,9 @@ mod arms;
 mod common;
 mod gmm;
 mod ik;
+mod noise;
 mod nonrigid;
 mod offline;
-mod noise;
 mod online;
 
 use serde::{Deserialize, Serialize};
@@ -25,13 +25,13 @@ pub use arms::{ArmSpec, ArmsStudy, BasisSweep, MAX_ARM_SAMPLES};
 pub use common::{ConfigError, GridBasis, Method, NoiseSpec, Reference, RobotSpec};
 pub use gmm::{Arrangement, EmSettings, GmmStudy};
 pub use ik::{IkModel, IkRobot, IkRobotSpec, IkStudy, IkSuccess};
-pub use offline::{
-    GridStudy, GridVariant, HypothesisSpec, LeastSquaresSpec, MAX_LEAST_SQUARES_NODES,
-    VariantLearner,
-};
 pub use noise::{NoiseFloorStudy, NoiseGoal, NoiseLearner, NoiseLevel, NoiseMethod};
 pub use nonrigid::{
     ArmSource, LearnedMethod, MAX_NONRIGID_SAMPLES, NonRigidArm, NonRigidStudy, Variant,
+};
+pub use offline::{
+    GridStudy, GridVariant, HypothesisSpec, LeastSquaresSpec, MAX_LEAST_SQUARES_NODES,
+    VariantLearner,
 };
 pub use online::{Deformation, OnlineStudy};
 
