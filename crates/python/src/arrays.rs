@@ -71,6 +71,22 @@ pub struct Joints<'py> {
 
 /// Reads `q` as joint vectors of `dof` joints (see [`Joints`]), finite.
 pub fn joints<'py>(q: &Bound<'py, PyAny>, dof: usize, what: &str) -> PyResult<Joints<'py>> {
+    let j = joints_unchecked(q, dof, what)?;
+    {
+        let view = j.array.readonly();
+        check_finite(view.as_slice()?, j.array.shape(), what)?;
+    }
+    Ok(j)
+}
+
+/// [`joints`] without the finiteness check, for callers whose Rust code checks every value
+/// itself (batch FK does, in parallel) and who name the entry with [`check_finite`] only when
+/// that fails.
+pub fn joints_unchecked<'py>(
+    q: &Bound<'py, PyAny>,
+    dof: usize,
+    what: &str,
+) -> PyResult<Joints<'py>> {
     let array = float_array(q, what)?;
     let shape = array.shape().to_vec();
     let (count, batched) = match shape.as_slice() {
@@ -86,10 +102,6 @@ pub fn joints<'py>(q: &Bound<'py, PyAny>, dof: usize, what: &str) -> PyResult<Jo
         return Err(PyValueError::new_err(format!(
             "{what}: {count} joint vectors are more than this package handles in one call"
         )));
-    }
-    {
-        let view = array.readonly();
-        check_finite(view.as_slice()?, &shape, what)?;
     }
     Ok(Joints {
         array,

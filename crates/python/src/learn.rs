@@ -10,6 +10,7 @@ use kinedec_core::{
     PrefixMode, evaluate as evaluate_model, evaluate_robot, learn as learn_model, seeded_rng,
     uniform_configs_within,
 };
+use kinedec_dh::DhRobot;
 use kinedec_driver::{Observation, ObservationRobot, Observations, PlanRecorder};
 use kinedec_learners::{AnySpec, LearnerChoice, OptionNames, SpecOptions, block_specs};
 use kinedec_robot::Robot;
@@ -92,6 +93,21 @@ pub fn memory_budget(max_memory: Option<u64>) -> PyResult<MemoryBudget> {
     }
 }
 
+/// Errors for a joint value beyond ±[`DhRobot::MAX_MAGNITUDE`] (what every robot description
+/// and the command line's joint options allow).
+fn check_magnitude(values: impl IntoIterator<Item = f64>, what: &str) -> PyResult<()> {
+    match values
+        .into_iter()
+        .find(|v| v.abs() > DhRobot::MAX_MAGNITUDE)
+    {
+        None => Ok(()),
+        Some(v) => Err(PyValueError::new_err(format!(
+            "{what}: {v:e} is not a joint value (finite, within ±{:e} rad or m)",
+            DhRobot::MAX_MAGNITUDE
+        ))),
+    }
+}
+
 /// `nodes`: an int for every joint or a sequence of one per joint.
 fn nodes_arg(nodes: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<usize>>> {
     let Some(nodes) = nodes.filter(|n| !n.is_none()) else {
@@ -106,45 +122,48 @@ fn nodes_arg(nodes: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<usize>>> {
         .map_err(|_| PyTypeError::new_err("nodes must be a non-negative int or a sequence of them"))
 }
 
-/// The learning options every entry point takes (the command line's `learn` options).
+/// The learning options every entry point takes (the command line's `learn` options), as the
+/// keyword arguments gave them.
+pub struct Options<'a, 'py> {
+    learner: &'a str,
+    nodes: Option<&'a Bound<'py, PyAny>>,
+    blocks: Option<Vec<usize>>,
+    chains: Option<usize>,
+    ranges: Option<&'a Bound<'py, PyAny>>,
+    reference: Option<&'a Bound<'py, PyAny>>,
+    prefix: Option<&'a Bound<'py, PyAny>>,
+    projection: &'a str,
+    per_sample_prefix: bool,
+    alternative: bool,
+    gmm_samples: Option<usize>,
+    samples: Option<usize>,
+    max_memory: Option<u64>,
+}
+
+/// What learning needs besides the robot: the split, the per-block learners and the options.
 pub struct Setup {
     blocks: Blocks,
     specs: Vec<AnySpec>,
     options: LearnOptions,
 }
 
-/// Builds the split, the per-block learner specs and the options for `rotary.len()` joints.
-#[allow(clippy::too_many_arguments)]
-fn setup(
-    rotary: &[bool],
-    learner: &str,
-    nodes: Option<&Bound<'_, PyAny>>,
-    blocks: Option<Vec<usize>>,
-    chains: Option<usize>,
-    ranges: Option<&Bound<'_, PyAny>>,
-    reference: Option<&Bound<'_, PyAny>>,
-    prefix: Option<&Bound<'_, PyAny>>,
-    projection: &str,
-    per_sample_prefix: bool,
-    alternative: bool,
-    gmm_samples: Option<usize>,
-    samples: Option<usize>,
-    max_memory: Option<u64>,
-) -> PyResult<Setup> {
+/// Builds the [`Setup`] of `o` for `rotary.len()` joints.
+fn setup(rotary: &[bool], o: &Options<'_, '_>) -> PyResult<Setup> {
     let n = rotary.len();
-    let choice: LearnerChoice = learner
+    let choice: LearnerChoice = o
+        .learner
         .parse()
         .map_err(|e| value_error(format!("learner: {e}")))?;
-    let blocks = Blocks::requested(blocks.as_deref(), chains, n).map_err(value_error)?;
-    let nodes = nodes_arg(nodes)?;
+    let blocks = Blocks::requested(o.blocks.as_deref(), o.chains, n).map_err(value_error)?;
+    let nodes = nodes_arg(o.nodes)?;
     let spec_options = SpecOptions {
         nodes: nodes.as_deref(),
-        samples,
-        gmm_samples,
+        samples: o.samples,
+        gmm_samples: o.gmm_samples,
     };
     let specs =
         block_specs(&choice, &spec_options, rotary, &blocks, &OPTION_NAMES).map_err(value_error)?;
-    let projection = match projection {
+    let projection = match o.projection {
         "gram-schmidt" => OutputProjection::GramSchmidt,
         "polar" => OutputProjection::Polar,
         "none" => OutputProjection::None,
@@ -154,22 +173,27 @@ fn setup(
             )));
         }
     };
-    if per_sample_prefix && prefix.is_some_and(|p| !p.is_none()) {
+    if o.per_sample_prefix && o.prefix.is_some_and(|p| !p.is_none()) {
         return Err(PyValueError::new_err(
             "per_sample_prefix draws a prefix per sample; it cannot be combined with prefix",
         ));
     }
     let mut options = LearnOptions::new(blocks.clone())
         .projection(projection)
-        .max_memory(memory_budget(max_memory)?);
-    if let Some(r) = reference.filter(|r| !r.is_none()) {
-        options = options.reference(arrays::joint_vector(r, n, "reference")?);
+        .max_memory(memory_budget(o.max_memory)?);
+    if let Some(r) = o.reference.filter(|r| !r.is_none()) {
+        let r = arrays::joint_vector(r, n, "reference")?;
+        check_magnitude(r.iter().copied(), "reference")?;
+        options = options.reference(r);
     }
-    if let Some(p) = prefix.filter(|p| !p.is_none()) {
-        options = options.prefix(arrays::joint_vector(p, n, "prefix")?);
+    if let Some(p) = o.prefix.filter(|p| !p.is_none()) {
+        let p = arrays::joint_vector(p, n, "prefix")?;
+        check_magnitude(p.iter().copied(), "prefix")?;
+        options = options.prefix(p);
     }
-    if let Some(r) = ranges.filter(|r| !r.is_none()) {
+    if let Some(r) = o.ranges.filter(|r| !r.is_none()) {
         let r = arrays::limits(r, "ranges")?;
+        check_magnitude(r.iter().flat_map(|&(lo, hi)| [lo, hi]), "ranges")?;
         if r.len() != n {
             return Err(PyValueError::new_err(format!(
                 "ranges: {} rows for a robot with {n} joints",
@@ -178,10 +202,10 @@ fn setup(
         }
         options = options.ranges(r);
     }
-    if alternative {
+    if o.alternative {
         options = options.decomposition(DecompositionKind::Alternative);
     }
-    if per_sample_prefix {
+    if o.per_sample_prefix {
         options = options.prefix_mode(PrefixMode::PerSample);
     }
     Ok(Setup {
@@ -244,8 +268,7 @@ pub fn learn(
         ObservationNoise::stream_seed(seed),
         stash.clone(),
     )?;
-    let setup = setup(
-        &robot.rotary(),
+    let options = Options {
         learner,
         nodes,
         blocks,
@@ -259,7 +282,8 @@ pub fn learn(
         gmm_samples,
         samples,
         max_memory,
-    )?;
+    };
+    let setup = setup(&robot.rotary(), &options)?;
     let model = py
         .detach(|| {
             learn_model(
@@ -301,25 +325,22 @@ pub fn plan<'py>(
     max_memory: Option<u64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let rotary = rotary_arg(rotary, dof)?;
-    let limits = arrays::limits(ranges, "ranges")?;
-    let movements = plan_movements(
-        py,
-        &rotary,
-        &limits,
-        ranges,
+    let options = Options {
         learner,
         nodes,
         blocks,
         chains,
+        ranges: Some(ranges),
         reference,
-        seed,
         prefix,
+        projection: "gram-schmidt",
         per_sample_prefix,
         alternative,
         gmm_samples,
         samples,
         max_memory,
-    )?;
+    };
+    let movements = plan_movements(py, &rotary, &options, seed)?;
     let m = movements.len();
     Ok(arrays::matrix(py, m, dof, movements.concat())?.into_any())
 }
@@ -339,27 +360,18 @@ fn rotary_arg(rotary: Option<Vec<bool>>, dof: usize) -> PyResult<Vec<bool>> {
     }
 }
 
-/// The movements learning makes within `limits`: learning on a robot that only writes the
-/// requests down ([`PlanRecorder`]), as `kinedec plan` does.
-#[allow(clippy::too_many_arguments)]
+/// The movements learning with `options` makes within its ranges: learning on a robot that
+/// only writes the requests down ([`PlanRecorder`]), as `kinedec plan` does.
 fn plan_movements(
     py: Python<'_>,
     rotary: &[bool],
-    limits: &[(f64, f64)],
-    ranges: &Bound<'_, PyAny>,
-    learner: &str,
-    nodes: Option<&Bound<'_, PyAny>>,
-    blocks: Option<Vec<usize>>,
-    chains: Option<usize>,
-    reference: Option<&Bound<'_, PyAny>>,
+    options: &Options<'_, '_>,
     seed: u64,
-    prefix: Option<&Bound<'_, PyAny>>,
-    per_sample_prefix: bool,
-    alternative: bool,
-    gmm_samples: Option<usize>,
-    samples: Option<usize>,
-    max_memory: Option<u64>,
 ) -> PyResult<Vec<Vec<f64>>> {
+    let Some(ranges) = options.ranges else {
+        return Err(PyValueError::new_err("ranges are needed to plan movements"));
+    };
+    let limits = arrays::limits(ranges, "ranges")?;
     if limits.len() != rotary.len() {
         return Err(PyValueError::new_err(format!(
             "ranges: {} rows for {} joints",
@@ -367,23 +379,8 @@ fn plan_movements(
             rotary.len()
         )));
     }
-    let setup = setup(
-        rotary,
-        learner,
-        nodes,
-        blocks,
-        chains,
-        Some(ranges),
-        reference,
-        prefix,
-        "gram-schmidt",
-        per_sample_prefix,
-        alternative,
-        gmm_samples,
-        samples,
-        max_memory,
-    )?;
-    let mut planner = PlanRecorder::new(limits.to_vec()).map_err(value_error)?;
+    let setup = setup(rotary, options)?;
+    let mut planner = PlanRecorder::new(limits).map_err(value_error)?;
     py.detach(|| {
         learn_model(
             &mut planner,
@@ -443,25 +440,23 @@ pub fn learn_from_observations(
         )));
     }
     let rotary = rotary_arg(rotary, n)?;
-    let limits = arrays::limits(ranges, "ranges")?;
-    let plan = plan_movements(
-        py,
-        &rotary,
-        &limits,
-        ranges,
+    let options = Options {
         learner,
         nodes,
-        blocks.clone(),
+        blocks,
         chains,
+        ranges: Some(ranges),
         reference,
-        seed,
         prefix,
+        projection,
         per_sample_prefix,
         alternative,
         gmm_samples,
         samples,
         max_memory,
-    )?;
+    };
+    let plan = plan_movements(py, &rotary, &options, seed)?;
+    let limits = arrays::limits(ranges, "ranges")?;
     let observations = Observations::from_rows(
         "<observations>",
         rows.into_iter()
@@ -471,22 +466,7 @@ pub fn learn_from_observations(
     )
     .map_err(value_error)?;
     observations.check_plan(&plan).map_err(value_error)?;
-    let setup = setup(
-        &rotary,
-        learner,
-        nodes,
-        blocks,
-        chains,
-        Some(ranges),
-        reference,
-        prefix,
-        projection,
-        per_sample_prefix,
-        alternative,
-        gmm_samples,
-        samples,
-        max_memory,
-    )?;
+    let setup = setup(&rotary, &options)?;
     let mut robot = ObservationRobot::new(observations, Some(limits)).map_err(value_error)?;
     let model = py
         .detach(|| {

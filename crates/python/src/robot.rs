@@ -7,12 +7,12 @@ use kinedec_chain::{ObservationNoise, SerialChain, Simulated};
 use kinedec_dh::{DhRobot, presets};
 use kinedec_lie::Se3;
 use kinedec_robot::RobotError;
-use numpy::{PyArray3, PyArrayMethods};
-use pyo3::exceptions::PyTypeError;
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
-use crate::arrays::{self, joints};
+use crate::arrays;
 use crate::errors::value_error;
 
 /// The true kinematics: a DH robot or a URDF chain.
@@ -91,9 +91,10 @@ pub struct PyRobot {
     pub kinematics: Kinematics,
 }
 
-/// Chunk of configurations converted per task in batch FK (a multiple of the kinematics
-/// crates' parallel task size, so their parallel batch driver sees full tasks).
-const FK_CHUNK: usize = 16_384;
+/// Configurations per parallel task of batch FK: computed into a per-thread buffer of poses
+/// (192 KiB, cache-resident) and converted to rows while still in cache. Below the kinematics
+/// crates' own parallel threshold (4096), so their batch driver runs each task serially.
+const FK_CHUNK: usize = 2048;
 
 #[pymethods]
 impl PyRobot {
@@ -182,26 +183,54 @@ impl PyRobot {
 
     /// Forward kinematics: ``q`` of shape ``(n,)`` gives one ``(4, 4)`` pose, ``(N, n)``
     /// gives ``(N, 4, 4)``. Limits are not checked (any finite joint values); NaN or infinite
-    /// values raise ``ValueError``. The GIL is released while the poses are computed (in
-    /// parallel).
-    fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    /// values raise ``ValueError``. ``out``: a C-contiguous, writeable float64 array of the
+    /// result's shape to write the poses into (and return), instead of a new array — for
+    /// repeated large batches, whose fresh output memory costs about as much as the FK itself.
+    /// The GIL is released while the poses are computed (in parallel).
+    #[pyo3(signature = (q, out=None))]
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let dof = self.kinematics.dof();
-        let input = joints(q, dof, "fk: q")?;
+        let input = arrays::joints_unchecked(q, dof, "fk: q")?;
         let view = input.array.readonly();
         let qs = view.as_slice()?;
-        let out = PyArray3::<f64>::zeros(py, [input.count, 4, 4], false);
+        let shape: Vec<usize> = if input.batched {
+            vec![input.count, 4, 4]
+        } else {
+            vec![4, 4]
+        };
+        let out = match out {
+            Some(out) => {
+                let array = out
+                    .cast::<PyArrayDyn<f64>>()
+                    .map_err(|_| PyTypeError::new_err("fk: out must be a float64 numpy array"))?;
+                if array.shape() != shape.as_slice() || !array.is_c_contiguous() {
+                    return Err(PyValueError::new_err(format!(
+                        "fk: out has shape {:?}; expected a C-contiguous array of shape {shape:?}",
+                        array.shape()
+                    )));
+                }
+                array.clone()
+            }
+            None => PyArrayDyn::<f64>::zeros(py, shape.as_slice(), false),
+        };
         {
-            let mut out_view = out.readwrite();
+            let mut out_view = out
+                .try_readwrite()
+                .map_err(|e| PyValueError::new_err(format!("fk: out is not writeable ({e})")))?;
             let data = out_view.as_slice_mut()?;
             let kinematics = &self.kinematics;
-            py.detach(|| fk_into(kinematics, qs, dof, data))
-                .map_err(value_error)?;
+            if let Err(e) = py.detach(|| fk_into(kinematics, qs, dof, data)) {
+                // the kinematics refused a value: name its entry, as every other input check does
+                arrays::check_finite(qs, input.array.shape(), "fk: q")?;
+                return Err(value_error(e));
+            }
         }
-        if input.batched {
-            Ok(out.into_any())
-        } else {
-            Ok(out.reshape([4, 4])?.into_any())
-        }
+        Ok(out.into_any())
     }
 
     /// The geometric Jacobian at ``q`` (shape ``(n,)``) as a ``(6, n)`` array, rows
@@ -229,20 +258,29 @@ impl PyRobot {
 }
 
 /// Batch FK of `qs` (row-major, `dof` per row) into `out` (16 row-major entries per pose),
-/// in chunks of [`FK_CHUNK`] configurations on rayon's pool.
+/// in tasks of [`FK_CHUNK`] configurations on rayon's pool. A pose that is not finite (joint
+/// values too large to compute with) is an error naming its configuration.
 fn fk_into(kinematics: &Kinematics, qs: &[f64], dof: usize, out: &mut [f64]) -> Result<(), String> {
     use rayon::prelude::*;
     out.par_chunks_mut(16 * FK_CHUNK)
         .zip(qs.par_chunks(dof * FK_CHUNK))
+        .enumerate()
         .try_for_each_init(
             || vec![Se3::identity(); FK_CHUNK],
-            |poses, (out, qs)| {
+            |poses, (task, (out, qs))| {
                 let count = qs.len() / dof;
                 kinematics.fk_batch(qs, &mut poses[..count])?;
                 for (pose, chunk) in poses[..count].iter().zip(out.chunks_mut(16)) {
                     arrays::write_pose(pose, chunk);
                 }
-                Ok(())
+                match out.iter().position(|v| !v.is_finite()) {
+                    None => Ok(()),
+                    Some(k) => Err(format!(
+                        "the pose of configuration {} is not finite (its joint values are too \
+                         large to compute with)",
+                        task * FK_CHUNK + k / 16
+                    )),
+                }
             },
         )
 }

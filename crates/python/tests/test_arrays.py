@@ -81,3 +81,28 @@ def test_dh_and_urdf_of_the_ur5e_agree_where_their_frames_do(ur5e):
     da = np.linalg.norm(a[1:, :3, 3] - a[:-1, :3, 3], axis=1)
     db = np.linalg.norm(b[1:, :3, 3] - b[:-1, :3, 3], axis=1)
     np.testing.assert_allclose(da, db, atol=1e-9)
+
+
+def test_fk_into_a_kept_buffer(ur5e):
+    q = np.random.default_rng(4).uniform(-1, 1, (100, 6))
+    out = np.empty((100, 4, 4))
+    returned = ur5e.fk(q, out=out)
+    assert returned is out
+    np.testing.assert_array_equal(out, ur5e.fk(q))
+    single = np.empty((4, 4))
+    assert ur5e.fk(q[0], out=single) is single
+    np.testing.assert_array_equal(single, ur5e.fk(q[0]))
+    with pytest.raises(ValueError, match=r"out has shape \[99, 4, 4\]"):
+        ur5e.fk(q, out=np.empty((99, 4, 4)))
+    with pytest.raises(ValueError, match="C-contiguous"):
+        ur5e.fk(q, out=np.empty((100, 4, 4), order="F"))
+    with pytest.raises(TypeError, match="float64"):
+        ur5e.fk(q, out=np.empty((100, 4, 4), dtype=np.float32))
+    frozen = np.empty((100, 4, 4))
+    frozen.flags.writeable = False
+    with pytest.raises(ValueError, match="not writeable"):
+        ur5e.fk(q, out=frozen)
+    with pytest.raises(ValueError, match=r"entry \[3, 2\] is NaN"):
+        bad = q.copy()
+        bad[3, 2] = np.nan
+        ur5e.fk(bad, out=out)

@@ -160,3 +160,17 @@ def test_plan_and_observation_inputs_are_checked():
         kinedec.learn_from_observations(
             np.zeros((1, 2)), np.eye(4)[None], [[-1, 1]] * 2, learner="psom-trig"
         )
+
+
+def test_overflowing_poses_and_joint_values_are_refused(ur5e):
+    slide = {"type": "prismatic", "a": 0.0, "alpha": 0.0, "theta": 0.0, "limits": [-1.0, 1.0]}
+    two_slides = kinedec.Robot.from_dh({"name": "slides", "convention": "standard", "joints": [slide, slide]})
+    np.testing.assert_allclose(two_slides.fk([0.25, 0.5])[2, 3], 0.75)
+    q = np.zeros((5000, 2))
+    q[4321] = [1.7e308, 1.7e308]  # finite joints whose pose overflows
+    with pytest.raises(ValueError, match="the pose of configuration 4321 is not finite"):
+        two_slides.fk(q)
+    with pytest.raises(ValueError, match="ranges: -1e300 is not a joint value"):
+        kinedec.learn(ur5e, ranges=[[-1e300, 1e300]] * 6)
+    with pytest.raises(ValueError, match="reference: 2e9 is not a joint value"):
+        kinedec.learn(ur5e, ranges=RANGES, reference=[2e9] * 6)
