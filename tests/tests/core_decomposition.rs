@@ -3,7 +3,7 @@
 //! both decompositions and the per-sample-prefix variant; the composed Jacobian against finite
 //! differences; the core only ever moves the robot within limits and observes the end effector.
 
-mod core_common;
+use crate::core_common;
 
 use core_common::*;
 use kinedec_core::{

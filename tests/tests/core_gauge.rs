@@ -8,7 +8,7 @@
 //! - `update_towards` with rates summing to `s` leaves the pose error `(1 − s)·e` to first
 //!   order: the remainder is second order (it shrinks ≥ 30× when the perturbation shrinks 10×).
 
-mod core_common;
+use crate::core_common;
 
 use core_common::*;
 use kinedec_core::{

@@ -2,7 +2,7 @@
 //! identity (docs/THEORY.md §9), the exact trigonometric learner, the paper arm's numbers, composed
 //! Jacobian against finite differences, IK on a learned 8-DOF model, and saving/loading.
 
-mod core_common;
+use crate::core_common;
 
 use core_common::*;
 use kinedec_core::{

@@ -2,7 +2,7 @@
 //! Jacobians to 1e-12 on random configurations, for the presets and for random DH tables
 //! (standard and modified, revolute and prismatic, offsets, limits, base and tool).
 
-mod common;
+use crate::common;
 
 use common::{position_error, rotation_error};
 use kinedec_dh::{Convention, DhRobot, Joint, presets};

@@ -3,7 +3,7 @@
 //! batch kernel (bit-identical to single calls, also when split across threads), the
 //! deformations, the JSON form and the simulated robot.
 
-mod common;
+use crate::common;
 
 use common::{position_error, repo_root, rotation_error};
 use kinedec_chain::{

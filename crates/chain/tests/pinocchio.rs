@@ -7,7 +7,7 @@
 //! negative, slanted and non-unit axes, rpy origins, a missing axis and origin, a floating
 //! joint above the base, and base links that are not the root.
 
-mod common;
+use crate::common;
 
 use common::{position_error, repo_root, rotation_error};
 use kinedec_chain::SerialChain;

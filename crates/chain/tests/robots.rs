@@ -2,7 +2,7 @@
 //! tables (the presets of kinedec-dh, the DH JSON files beside the URDFs) on random
 //! configurations, and the manufacturers' zero-pose flange positions.
 
-mod common;
+use crate::common;
 
 use common::{position_error, repo_root, rotation_error};
 use kinedec_chain::{ChainError, JointType, SerialChain};

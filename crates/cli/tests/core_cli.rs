@@ -2,7 +2,7 @@
 //! zero-error model, IK reaches the target on the true robot, adaptation learns a longer tool;
 //! bad input exits with status 2 and exactly one `kinedec: error:` line.
 
-mod common;
+use crate::common;
 
 use common::{run_bad, run_ok};
 use std::path::{Path, PathBuf};

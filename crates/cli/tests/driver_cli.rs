@@ -2,7 +2,7 @@
 //! TCP, `--record`/`--resume` after a driver dies mid-run, and plan → record →
 //! `learn --observations` (JSON lines and CSV).
 
-mod common;
+use crate::common;
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;

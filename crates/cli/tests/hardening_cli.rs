@@ -3,7 +3,7 @@
 //! overflowed is an error, never a `null` with status 0; and smaller inconsistencies (`--starts
 //! 0`, `--only 2,2`, a failing `learn` that printed a progress line first).
 
-mod common;
+use crate::common;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

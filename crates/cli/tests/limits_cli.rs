@@ -2,7 +2,7 @@
 //! budget are refused before anything is allocated or moved, and an observation far from the
 //! model is skipped and counted instead of being learned.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

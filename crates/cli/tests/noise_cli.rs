@@ -3,7 +3,7 @@
 //! robot; noise-free least squares with the exact basis is exact; runs are reproducible; bad
 //! values exit with status 2 and one `kinedec: error:` line.
 
-mod common;
+use crate::common;
 
 use common::{run_bad, run_ok};
 use std::path::Path;

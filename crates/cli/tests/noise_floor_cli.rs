@@ -3,7 +3,7 @@
 //! claimed mean error when run and measured with `kinedec eval`; and `--refine`'s bad values
 //! exit with status 2 and one line.
 
-mod common;
+use crate::common;
 
 use common::{run_bad, run_ok};
 use kinedec_experiments::config::{Builtin, ExperimentKind, Plan};

@@ -2,7 +2,7 @@
 //! URDF and observation files are one-line errors (status 2) naming the file, and singular or
 //! unreachable IK targets give finite answers.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

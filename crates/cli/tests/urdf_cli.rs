@@ -2,7 +2,7 @@
 //! `kinedec chain` prints the extracted chain, a model learned from a URDF evaluates against
 //! it, and every kind of bad file exits 2 with one line naming the joint or link.
 
-mod common;
+use crate::common;
 
 use assert_cmd::cargo::cargo_bin_cmd;
 use common::{run_bad, run_ok};

@@ -1,7 +1,7 @@
 //! `PlanRecorder` lists exactly the movements a real learning run makes, in the same order,
 //! for the learners and learning variants whose movements do not depend on the poses seen.
 
-mod common;
+use crate::common;
 
 use common::Log;
 use kinedec_core::{Blocks, DecompositionKind, LearnOptions, LearnerSpec, PrefixMode, learn};

@@ -3,7 +3,7 @@
 //! writes the same record file byte for byte and learns the same model as an uninterrupted
 //! run.
 
-mod common;
+use crate::common;
 
 use common::{KillAfter, temp_path};
 use kinedec_core::{Blocks, LearnOptions, learn};

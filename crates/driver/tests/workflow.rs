@@ -3,8 +3,6 @@
 //! for bit from the record format, to rounding from CSV with quaternions. Also: a recorder
 //! that cannot write fails the movement, and a TCP driver that hangs up is reported.
 
-mod common;
-
 use std::fmt::Write as _;
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpListener;
