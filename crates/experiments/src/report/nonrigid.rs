@@ -256,9 +256,15 @@ fn floor(c: &Condition) -> Option<(f64, usize, bool)> {
     let n = c.calibration.len();
     let last = c.calibration.last()?;
     // Averaging noise alone would scale the error by √(n_prev / n_last); a calibration that
-    // improves by less than half of that between its last two counts sits on a floor.
+    // improves by less than half of that sits on a floor. The comparison is with the last
+    // count of at most a quarter of the poses (each count is an independent run, so two
+    // neighbouring counts differ by chance as much as by the law), else the previous one.
     let stalled = n >= 2 && {
-        let prev = &c.calibration[n - 2];
+        let prev = c.calibration[..n - 1]
+            .iter()
+            .rev()
+            .find(|p| 4 * p.poses <= last.poses)
+            .unwrap_or(&c.calibration[n - 2]);
         let noise_law = (prev.poses as f64 / last.poses as f64).sqrt();
         last.stats.position_mean > 0.5 * (1.0 + noise_law) * prev.stats.position_mean
     };
