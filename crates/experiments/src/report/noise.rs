@@ -263,6 +263,36 @@ pub fn section(f: &ResultFile, r: &NoiseFloorResult, page: &mut Page<'_>) -> Res
             "the error does not fall like `σ/√movements`"
         }
     );
+    // Against σ_pos at a fixed σ_rot (the headline method, largest budget): proportional to σ?
+    let mut rots: Vec<f64> = s.levels.iter().map(|l| l.noise.orientation_deg).collect();
+    rots.sort_by(f64::total_cmp);
+    rots.dedup();
+    let in_sigma: Vec<String> = rots
+        .iter()
+        .filter_map(|&rot| {
+            let pts: Vec<(f64, f64)> = (0..s.levels.len())
+                .filter(|&l| {
+                    s.levels[l].noise.orientation_deg == rot && s.levels[l].methods.contains(&gm)
+                })
+                .filter_map(|l| {
+                    curve(r, l, gm)
+                        .last()
+                        .map(|p| (s.levels[l].noise.position_mm, p.1))
+                })
+                .collect();
+            let b = loglog_slope(&pts)?;
+            Some(format!("{b:.2} at {rot}° ({} levels)", pts.len()))
+        })
+        .collect();
+    if !in_sigma.is_empty() {
+        let _ = writeln!(
+            md,
+            "Against the position noise at a fixed orientation noise (largest budget), the \
+             error of {} grows with exponent {} (1: in proportion to σ).\n",
+            s.methods[gm].label,
+            in_sigma.join(", ")
+        );
+    }
     // Per method at the headline level, the largest budget: who wins and by how much.
     let largest = budgets.last().copied().unwrap_or(0);
     let mut at_largest: Vec<(usize, f64)> = s.levels[gl]
