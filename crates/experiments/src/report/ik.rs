@@ -14,6 +14,10 @@ use crate::results::{IkPoint, IkResult, IkRobotResult, ResultFile};
 /// Share of a model's targets that must be solved for it to count as dependable.
 const DEPENDABLE: f64 = 0.99;
 
+/// Below this mean forward error (mm) a model is exact to rounding: its IK-to-model error
+/// ratio says nothing.
+const ROUNDING_MM: f64 = 1e-6;
+
 /// The method paragraph, from the study's configuration.
 fn method(md: &mut String, s: &IkStudy) {
     let robots: Vec<String> = s
@@ -66,7 +70,7 @@ fn method(md: &mut String, s: &IkStudy) {
 /// A share in percent with sensible digits.
 fn percent(part: usize, whole: usize) -> String {
     let p = 100.0 * part as f64 / whole.max(1) as f64;
-    if p == 100.0 || p == 0.0 || p >= 10.0 {
+    if p == 100.0 || p == 0.0 || (10.0..90.0).contains(&p) {
         format!("{p:.0} %")
     } else {
         format!("{p:.1} %")
@@ -166,21 +170,42 @@ fn robot_verdicts(r: &IkRobotResult) -> Vec<String> {
             b.samples
         ));
     }
-    let cheapest = r
-        .points
+    // Per learner and method (in the order the study lists them): the cheapest dependable model.
+    let mut families: Vec<(String, Option<&IkPoint>)> = Vec::new();
+    for p in &r.points {
+        let name = format!("{} {}", p.learner, p.method);
+        let ok = (solved_share(p) >= DEPENDABLE).then_some(p);
+        match families.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, best)) => {
+                if ok.is_some_and(|p| best.is_none_or(|b| p.samples < b.samples)) {
+                    *best = ok;
+                }
+            }
+            None => families.push((name, ok)),
+        }
+    }
+    let reached: Vec<String> = families
         .iter()
-        .filter(|p| solved_share(p) >= DEPENDABLE)
-        .min_by_key(|p| p.samples);
-    v.push(match cheapest {
-        Some(c) => format!(
-            "the fewest samples for at least {:.0} % solved: {} with {} (median error {} mm on \
-             the true robot)",
+        .filter_map(|(_, b)| b.map(|b| format!("{} ({} samples)", b.label, b.samples)))
+        .collect();
+    let missed: Vec<&str> = families
+        .iter()
+        .filter(|(_, b)| b.is_none())
+        .map(|(n, _)| n.as_str())
+        .collect();
+    v.push(match (reached.is_empty(), missed.is_empty()) {
+        (true, _) => format!("no model solves {:.0} % of the targets", DEPENDABLE * 100.0),
+        (false, true) => format!(
+            "at least {:.0} % solved, from the fewest samples per learner: {}",
             DEPENDABLE * 100.0,
-            c.samples,
-            c.label,
-            mm(c.position_mm.q50)
+            reached.join(", ")
         ),
-        None => format!("no model solves {:.0} % of the targets", DEPENDABLE * 100.0),
+        (false, false) => format!(
+            "at least {:.0} % solved, from the fewest samples per learner: {}; by no {} model",
+            DEPENDABLE * 100.0,
+            reached.join(", "),
+            missed.join(" or ")
+        ),
     });
     let none: Vec<&str> = r
         .points
@@ -247,12 +272,13 @@ pub fn section(f: &ResultFile, r: &IkResult, page: &mut Page<'_>) -> Result<(), 
         );
         let v = robot_verdicts(rb);
         let _ = writeln!(page.md, "{}.\n", capitalised(&v.join("; ")));
-        summary.push(v[0].clone());
+        summary.push(format!("{}; {}", v[0], v[1]));
     }
     let ratios: Vec<f64> = r
         .robots
         .iter()
         .flat_map(|rb| &rb.points)
+        .filter(|p| p.model.position_mean_mm() >= ROUNDING_MM)
         .map(|p| p.true_robot.position_mean / p.model.position_mean)
         .filter(|q| q.is_finite())
         .collect();
@@ -262,7 +288,7 @@ pub fn section(f: &ResultFile, r: &IkResult, page: &mut Page<'_>) -> Result<(), 
         let _ = writeln!(
             page.md,
             "The mean IK error on the true robot is {}–{} times the model's mean forward error \
-             ({}).\n",
+             ({}; models exact to rounding, below {ROUNDING_MM:.0e} mm, left out).\n",
             significant(lo),
             significant(hi),
             if hi <= 1.0 {
@@ -330,8 +356,15 @@ mod tests {
             v[0].contains("through b: 100 of 100 (100 %) from 2000"),
             "{v:?}"
         );
-        assert!(v[1].contains("1000 with c"), "{v:?}");
+        assert!(v[1].ends_with("per learner: c (1000 samples)"), "{v:?}");
         assert!(v[2].starts_with("a solves no target"), "{v:?}");
+        let mut mixed = r.clone();
+        mixed.points[0].learner = "GMM".into();
+        let v = robot_verdicts(&mixed);
+        assert!(
+            v[1].ends_with("c (1000 samples); by no GMM decomposition model"),
+            "{v:?}"
+        );
         let mut worse = r.clone();
         worse.points[1].successes = 50;
         worse.points[2].successes = 98;
@@ -341,6 +374,6 @@ mod tests {
         assert!(solver_verdict(&all).contains("not the solver"));
         let mut stalls = all.clone();
         stalls.robots[0].points[0].converged = 90;
-        assert!(solver_verdict(&stalls).contains("below 99 % for a (90 %)"));
+        assert!(solver_verdict(&stalls).contains("below 99 % for a (90.0 %)"));
     }
 }
