@@ -8,9 +8,12 @@ use super::arms::slug;
 use super::{Align, Page, Table, mm};
 use crate::Error;
 use crate::config::{ExperimentKind, NonRigidStudy};
-use crate::nonrigid_study::{Condition, NonRigidArmResult, NonRigidResult};
+use crate::nonrigid_study::{
+    Condition, MethodCurve, MethodPoint, NonRigidArmResult, NonRigidResult,
+};
 use crate::plot::{Series, precision_figure};
 use crate::results::ResultFile;
+use kinedec_core::ErrorStats;
 
 /// One way to model a condition's arm, for the recommendation.
 struct Choice {
@@ -183,6 +186,9 @@ fn same_observations_table(r: &NonRigidResult) -> (String, usize, usize) {
     let (mut learned_better, mut total) = (0, 0);
     for a in &r.arms {
         for c in &a.conditions {
+            // Every method's last model with a calibration counts; the table shows the most
+            // precise learned one of the condition.
+            let mut best: Option<(&MethodCurve, &MethodPoint, &ErrorStats)> = None;
             for m in &c.methods {
                 let Some((p, cal)) = m
                     .points
@@ -196,6 +202,11 @@ fn same_observations_table(r: &NonRigidResult) -> (String, usize, usize) {
                 if p.stats.position_mean < cal.position_mean {
                     learned_better += 1;
                 }
+                if best.is_none_or(|(_, b, _)| p.stats.position_mean < b.stats.position_mean) {
+                    best = Some((m, p, cal));
+                }
+            }
+            if let Some((m, p, cal)) = best {
                 t.row(vec![
                     a.name.clone(),
                     c.label(),
@@ -328,8 +339,9 @@ pub fn section(f: &ResultFile, r: &NonRigidResult, page: &mut Page<'_>) -> Resul
     if total > 0 {
         let _ = writeln!(
             md,
-            "On the same observations (each learned method's last model with at most {} \
-             movements, calibrated as well):\n",
+            "On the same observations: each learned method's last model with at most {} \
+             movements is calibrated from exactly its observations; per condition, the most \
+             precise such learned model:\n",
             s.max_calibration_poses
         );
         md.push_str(&table);
