@@ -209,6 +209,18 @@ fn calibration_is_a_learner_behind_the_core_seam() {
             );
         }
     }
+    // The fitted model and its spec are JSON data: read back, they predict the same.
+    let text = serde_json::to_string(m).expect("json");
+    let back: kinedec_calib::CalibModel = serde_json::from_str(&text).expect("read back");
+    assert_eq!(
+        back.predict_raw(&q).expect("p"),
+        m.predict_raw(&q).expect("p")
+    );
+    let spec_text = serde_json::to_string(&spec).expect("json");
+    assert_eq!(
+        serde_json::from_str::<CalibSpec>(&spec_text).expect("spec"),
+        spec
+    );
     // A block of fewer joints is refused, naming both sizes.
     let err = learn(
         &mut Simulated::new(truth),
