@@ -495,6 +495,25 @@ pub fn section(f: &ResultFile, r: &NonRigidResult, page: &mut Page<'_>) -> Resul
         rigid.len(),
         bent.len()
     );
+    // How much of the effect calibration leaves: its floor over the mean tool displacement.
+    let shares: Vec<f64> = bent
+        .iter()
+        .filter_map(|c| floor(c).map(|(f, _, _)| f / c.deflection_mean_mm))
+        .filter(|r| r.is_finite())
+        .collect();
+    if !shares.is_empty() {
+        let lo = shares.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = shares.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let _ = writeln!(
+            md,
+            "As a rule of thumb from these arms: calibration stopped at {:.0}–{:.0} % of the mean \
+             tool displacement of the non-rigid effects, so on an arm whose gravity sag or \
+             coupling moves the tool by `d`, expect calibration to leave an error of that share \
+             of `d`, and learn when that is more than the task allows.\n",
+            100.0 * lo,
+            100.0 * hi
+        );
+    }
     page.line(id, summary.join("; "));
     Ok(())
 }
