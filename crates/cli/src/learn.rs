@@ -148,6 +148,17 @@ pub struct LearnArgs {
     #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = parse_samples)]
     samples: Option<usize>,
 
+    /// Algorithm 2's fixed prefix: observe each reference movement K times and average the poses
+    /// on SE(3) (default 1).
+    #[arg(
+        long,
+        value_name = "K",
+        conflicts_with = "per_sample_prefix",
+        allow_hyphen_values = true,
+        value_parser = parse_repeats
+    )]
+    reference_observations: Option<usize>,
+
     /// After the block-wise fit, refine all blocks jointly by least squares over every movement
     /// made, SWEEPS times (PSOM learners; docs/THEORY.md §11).
     #[arg(long, value_name = "SWEEPS", allow_hyphen_values = true, value_parser = parse_sweeps)]
@@ -254,6 +265,17 @@ fn parse_sweeps(text: &str) -> Result<usize, String> {
     }
 }
 
+/// Parses `--reference-observations K` (1 to 10000).
+fn parse_repeats(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if (1..=10_000).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "{:?} is not an observation count (a whole number from 1 to 10000)",
+            text.trim()
+        )),
+    }
+}
+
 /// Parses `--refine-weight M_PER_RAD` (finite, > 0).
 fn parse_weight(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
@@ -350,6 +372,9 @@ fn setup(args: &LearnArgs, rotary: &[bool]) -> Result<Setup> {
     }
     if args.per_sample_prefix {
         options = options.prefix_mode(PrefixMode::PerSample);
+    }
+    if let Some(k) = args.reference_observations {
+        options = options.reference_observations(k);
     }
     if let Some(sweeps) = args.refine {
         if !matches!(specs.first(), Some(AnySpec::Psom(_))) {

@@ -88,6 +88,14 @@ fn bad_refine_values_are_one_line_errors() {
     bad(&["--refine", "2", "--refine-weight", "0"], "not a weight");
     bad(&["--refine", "2", "--refine-weight", "inf"], "not a weight");
     bad(&["--refine-weight", "0.5"], "--refine");
+    bad(
+        &["--reference-observations", "0"],
+        "not an observation count",
+    );
+    bad(
+        &["--reference-observations", "4", "--per-sample-prefix"],
+        "cannot be used with",
+    );
     let mut gmm = base.to_vec();
     gmm[4] = "gmm:2";
     gmm.extend_from_slice(&["--gmm-samples", "20", "--refine", "2"]);

@@ -25,8 +25,10 @@ pub struct Observer<'a, R: Robot + ?Sized> {
     robot: &'a mut R,
     /// Joint-vector bits → index into `seen`.
     cache: HashMap<Vec<u64>, usize>,
-    /// Every distinct movement and its observation, in the order they were made.
+    /// Every movement and its observation, in the order they were made (repeats included).
     seen: Vec<(Vec<f64>, Se3)>,
+    /// Joint-vector bits → every observation made there (for [`Observer::observe_mean`]).
+    repeats: HashMap<Vec<u64>, Vec<Se3>>,
     start: usize,
 }
 
@@ -38,6 +40,7 @@ impl<'a, R: Robot + ?Sized> Observer<'a, R> {
             robot,
             cache: HashMap::new(),
             seen: Vec::new(),
+            repeats: HashMap::new(),
             start,
         }
     }
@@ -54,8 +57,29 @@ impl<'a, R: Robot + ?Sized> Observer<'a, R> {
         Ok(pose)
     }
 
-    /// Every distinct joint vector visited and the pose observed there, in movement order
-    /// (the data of [`crate::refine`]).
+    /// The mean on SE(3) ([`Se3::mean`]) of `count` observations at `q`: the first is
+    /// [`Observer::observe`]'s, the robot moves to `q` again for the others unless earlier calls
+    /// made them. Averaging `count` noisy observations divides their noise by `√count`.
+    pub fn observe_mean(&mut self, q: &[f64], count: usize) -> Result<Se3> {
+        let first = self.observe(q)?;
+        if count <= 1 {
+            return Ok(first);
+        }
+        let key: Vec<u64> = q.iter().map(|v| v.to_bits()).collect();
+        let mut have = self.repeats.get(&key).map_or(0, Vec::len);
+        while 1 + have < count {
+            let pose = self.robot.move_and_observe(q)?;
+            self.seen.push((q.to_vec(), pose));
+            self.repeats.entry(key.clone()).or_default().push(pose);
+            have += 1;
+        }
+        let mut poses = vec![first];
+        poses.extend_from_slice(&self.repeats[&key][..count - 1]);
+        Ok(Se3::mean(&poses)?)
+    }
+
+    /// Every joint vector visited and the pose observed there, in movement order, repeated
+    /// observations included (the data of [`crate::refine`]).
     pub fn observations(&self) -> &[(Vec<f64>, Se3)] {
         &self.seen
     }
@@ -116,6 +140,9 @@ pub struct LearnOptions {
     /// After the block-wise fit, refine all blocks jointly over every movement
     /// ([`crate::refine`], docs/THEORY.md §11); `None` (the default): no refinement.
     pub refine: Option<RefineOptions>,
+    /// With [`PrefixMode::Fixed`]: observations averaged on SE(3) for each reference movement
+    /// (default 1, Algorithm 2's single one; docs/THEORY.md §11).
+    pub reference_observations: usize,
 }
 
 impl LearnOptions {
@@ -132,7 +159,13 @@ impl LearnOptions {
             prefix_mode: PrefixMode::Fixed,
             memory: MemoryBudget::available(),
             refine: None,
+            reference_observations: 1,
         }
+    }
+    /// Averages `count` observations for each reference movement of the fixed prefix.
+    pub fn reference_observations(mut self, count: usize) -> Self {
+        self.reference_observations = count;
+        self
     }
     /// Refines the learned blocks jointly over all movements ([`crate::refine`]).
     pub fn refine(mut self, refine: RefineOptions) -> Self {
@@ -333,6 +366,11 @@ pub fn learn_with<S: LearnerSpec, R: Robot + ?Sized>(
         DecompositionKind::Forward => (0..d).collect(),
         DecompositionKind::Alternative => (0..d).rev().collect(),
     };
+    if options.reference_observations == 0 {
+        return Err(CoreError::InvalidParameter(
+            "reference observations: give at least 1 per reference movement".into(),
+        ));
+    }
     check_memory(specs, &s.ranges, blocks, &options.memory)?;
     let mut models: Vec<Option<S::Model>> = (0..d).map(|_| None).collect();
     for (step, &j) in order.iter().enumerate() {
@@ -376,7 +414,10 @@ pub fn learn_with<S: LearnerSpec, R: Robot + ?Sized>(
             (DecompositionKind::Forward, false, PrefixMode::Fixed) => {
                 let mut base = s.reference.clone();
                 base[..r.start].copy_from_slice(&s.prefix[..r.start]);
-                let a = obs.observe(&base).map_err(|e| e.in_block(j))?.inverse();
+                let a = obs
+                    .observe_mean(&base, options.reference_observations)
+                    .map_err(|e| e.in_block(j))?
+                    .inverse();
                 let mut q = base.clone();
                 for (i, x) in inputs.iter().enumerate() {
                     q[r.clone()].copy_from_slice(x);
@@ -387,7 +428,10 @@ pub fn learn_with<S: LearnerSpec, R: Robot + ?Sized>(
             (DecompositionKind::Alternative, false, PrefixMode::Fixed) => {
                 let mut base = s.reference.clone();
                 base[r.end..].copy_from_slice(&s.prefix[r.end..]);
-                let a = obs.observe(&base).map_err(|e| e.in_block(j))?.inverse();
+                let a = obs
+                    .observe_mean(&base, options.reference_observations)
+                    .map_err(|e| e.in_block(j))?
+                    .inverse();
                 let mut q = base.clone();
                 for (i, x) in inputs.iter().enumerate() {
                     q[r.clone()].copy_from_slice(x);

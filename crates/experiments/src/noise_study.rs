@@ -138,6 +138,9 @@ pub fn learn_run(
     if method.per_sample_prefix {
         options = options.prefix_mode(PrefixMode::PerSample);
     }
+    if let Some(k) = method.reference_observations {
+        options = options.reference_observations(k);
+    }
     if let Some(sweeps) = method.refine {
         options = options.refine(RefineOptions::new(sweeps, rotation_weight(noise)));
     }
@@ -183,6 +186,9 @@ pub fn command(
     .collect();
     if method.per_sample_prefix {
         c.push("--per-sample-prefix".into());
+    }
+    if let Some(k) = method.reference_observations {
+        c.extend(["--reference-observations".into(), k.to_string()]);
     }
     if let Some(sweeps) = method.refine {
         c.extend([

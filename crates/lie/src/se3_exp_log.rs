@@ -8,7 +8,7 @@
 
 use nalgebra::{Matrix3, Matrix4, Matrix6, Vector3, Vector6};
 
-use crate::{Se3, so3};
+use crate::{LieError, Se3, so3};
 
 /// A twist `[ω; v]` from its rotational part `ω` and its linear part `v`.
 ///
@@ -150,5 +150,99 @@ impl Se3 {
     /// ```
     pub fn error_tangent(&self, target: &Se3) -> Vector6<f64> {
         (self.inverse() * target).log()
+    }
+
+    /// The mean of `poses` on the group (the Karcher mean for right perturbations): the pose
+    /// `m` with `Σ log(m⁻¹·p_i) = 0`, found by the fixed-point iteration
+    /// `m ← m·exp(mean_i log(m⁻¹·p_i))` from the first pose. Repeated noisy observations of
+    /// one pose average to it with the noise divided by `√n`, in rotation as in translation
+    /// (an average of the 12 raw entries would leave the rotation group).
+    ///
+    /// Stops when the step's norm is below `1e-15` or after 100 steps (poses within a quarter
+    /// turn of each other converge in a few). Errors: no poses (`WrongLength`), a non-finite
+    /// result.
+    ///
+    /// ```
+    /// use kinedec_lie::{Se3, Vector3};
+    /// let a = Se3::from_rotation_z(0.2) * Se3::from_translation(Vector3::new(1.0, 0.0, 0.0));
+    /// let b = Se3::from_rotation_z(0.4) * Se3::from_translation(Vector3::new(1.0, 0.2, 0.0));
+    /// let m = Se3::mean(&[a, b])?;
+    /// assert!((m.to_homogeneous() - a.interpolate(&b, 0.5).to_homogeneous()).norm() < 1e-12);
+    /// # Ok::<(), kinedec_lie::LieError>(())
+    /// ```
+    pub fn mean(poses: &[Se3]) -> Result<Se3, LieError> {
+        let Some(first) = poses.first() else {
+            return Err(LieError::WrongLength {
+                expected: 1,
+                got: 0,
+            });
+        };
+        let n = poses.len() as f64;
+        let mut m = *first;
+        for _ in 0..100 {
+            let step = poses
+                .iter()
+                .fold(Vector6::zeros(), |acc, p| acc + m.error_tangent(p))
+                / n;
+            m = m * Se3::exp(&step);
+            if step.norm() < 1e-15 {
+                break;
+            }
+        }
+        if !m.is_finite() {
+            return Err(LieError::NonFinite {
+                value: f64::NAN,
+                location: "mean of poses".into(),
+            });
+        }
+        Ok(m)
+    }
+}
+
+#[cfg(test)]
+mod mean_tests {
+    use super::*;
+
+    fn pose(i: usize) -> Se3 {
+        let t = i as f64;
+        Se3::exp(&Vector6::new(
+            0.3 * (t * 1.7).sin(),
+            0.2 * (t * 0.9).cos(),
+            0.25 * (t * 2.3).sin(),
+            0.5 * (t * 0.4).cos(),
+            -0.3 * (t * 1.1).sin(),
+            0.1 * t.cos(),
+        ))
+    }
+
+    #[test]
+    fn the_mean_zeroes_the_summed_log_and_is_left_invariant() {
+        let poses: Vec<Se3> = (0..9).map(pose).collect();
+        let m = Se3::mean(&poses).unwrap();
+        let residual = poses
+            .iter()
+            .fold(Vector6::zeros(), |acc, p| acc + m.error_tangent(p));
+        assert!(residual.norm() < 1e-12, "{residual}");
+        let g = Se3::from_rotation_x(1.1) * Se3::from_translation(Vector3::new(3.0, -2.0, 0.5));
+        let moved: Vec<Se3> = poses.iter().map(|p| g * p).collect();
+        let gm = Se3::mean(&moved).unwrap();
+        assert!(((g * m).to_homogeneous() - gm.to_homogeneous()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn symmetric_perturbations_average_to_the_centre_and_one_pose_to_itself() {
+        let c = pose(4);
+        let d = Vector6::new(0.01, -0.02, 0.015, 0.003, 0.001, -0.002);
+        let pair = [c * Se3::exp(&d), c * Se3::exp(&-d)];
+        let m = Se3::mean(&pair).unwrap();
+        assert!((m.to_homogeneous() - c.to_homogeneous()).norm() < 1e-12);
+        assert_eq!(Se3::mean(&[c]).unwrap(), c);
+        assert!(matches!(
+            Se3::mean(&[]),
+            Err(LieError::WrongLength {
+                expected: 1,
+                got: 0
+            })
+        ));
     }
 }

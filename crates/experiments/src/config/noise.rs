@@ -41,6 +41,10 @@ pub struct NoiseMethod {
     pub blocks: Vec<usize>,
     /// A random prefix per sample (`--per-sample-prefix`) instead of Algorithm 2's fixed one.
     pub per_sample_prefix: bool,
+    /// With the fixed prefix: observations averaged on SE(3) per reference movement
+    /// (`--reference-observations`), one when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_observations: Option<usize>,
     /// Joint refinement sweeps over all movements (`--refine`), none when absent; the rotation
     /// weight is the level's `σ_position / σ_orientation`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -138,6 +142,14 @@ impl NoiseFloorStudy {
                         "{:?} must be positive sizes covering the robot's {n} joints",
                         method.blocks
                     ),
+                ));
+            }
+            if method.reference_observations == Some(0)
+                || (method.per_sample_prefix && method.reference_observations.is_some())
+            {
+                return Err(ConfigError::new(
+                    format!("{field}.reference_observations"),
+                    "at least 1, and only with the fixed prefix",
                 ));
             }
             if method.refine == Some(0) {

@@ -109,7 +109,10 @@ fn method_text(md: &mut String, s: &NoiseFloorStudy) {
                 m.refine
                     .map(|k| format!("; joint refinement, {k} sweeps"))
                     .unwrap_or_default()
-            )
+            ) + &m
+                .reference_observations
+                .map(|k| format!(" with {k} reference observations averaged on SE(3)"))
+                .unwrap_or_default()
         })
         .collect();
     let _ = writeln!(
