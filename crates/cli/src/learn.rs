@@ -429,7 +429,7 @@ pub fn plan(args: LearnArgs) -> Result<()> {
     if args.noise.is_some() {
         bail!("--noise is for learning on a simulated robot; a plan has no observations");
     }
-    let (limits, rotary) = match (args.source.model()?, args.source.dof) {
+    let (limits, rotary) = match (args.source.model.load()?, args.source.dof) {
         (Some(model), _) => (model.limits(), model.rotary()),
         (None, Some(dof)) => {
             if dof == 0 {

@@ -122,13 +122,21 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// The model given, if any.
     pub fn load(&self) -> Result<Option<Model>> {
-        load_model_source(
-            self.robot.as_deref(),
-            self.preset.as_deref(),
-            self.urdf.as_deref(),
-            self.base.as_deref(),
-            self.tip.as_deref(),
-        )
+        if self.urdf.is_none()
+            && let Some(link) = self.base.as_ref().or(self.tip.as_ref())
+        {
+            bail!("--base and --tip choose the chain of a URDF file; {link:?} needs --urdf FILE");
+        }
+        Ok(match (&self.robot, &self.preset, &self.urdf) {
+            (Some(path), _, _) => Some(Model::Dh(load_robot_file(path)?)),
+            (None, Some(name), _) => Some(Model::Dh(presets::by_name(name)?)),
+            (None, None, Some(path)) => Some(Model::Chain(load_urdf(
+                path,
+                self.base.as_deref(),
+                self.tip.as_deref(),
+            )?)),
+            (None, None, None) => None,
+        })
     }
 
     /// The model given; an error naming the options when there is none.
@@ -138,61 +146,26 @@ impl ModelArgs {
     }
 }
 
-fn load_model_source(
-    robot: Option<&Path>,
-    preset: Option<&str>,
-    urdf: Option<&Path>,
-    base: Option<&str>,
-    tip: Option<&str>,
-) -> Result<Option<Model>> {
-    if urdf.is_none()
-        && let Some(link) = base.or(tip)
-    {
-        bail!("--base and --tip choose the chain of a URDF file; {link:?} needs --urdf FILE");
-    }
-    Ok(match (robot, preset, urdf) {
-        (Some(path), _, _) => Some(Model::Dh(load_robot_file(path)?)),
-        (None, Some(name), _) => Some(Model::Dh(presets::by_name(name)?)),
-        (None, None, Some(path)) => Some(Model::Chain(load_urdf(path, base, tip)?)),
-        (None, None, None) => None,
-    })
-}
-
 /// The robot of `learn`, `eval`, `adapt` and `plan`: exactly one of a simulated model, a
 /// driver, recorded observations (learn, adapt) or a bare joint count (plan).
 #[derive(Debug, Clone, Args)]
 #[group(skip)]
-#[command(group(clap::ArgGroup::new("robot-source").multiple(false)))]
+#[command(group(clap::ArgGroup::new("robot-source")
+    .multiple(false)
+    .args(["robot", "preset", "urdf", "driver", "observations"])))]
 pub struct SourceArgs {
-    /// Robot description (JSON, docs/THEORY.md §10: standard/modified DH, SI units).
-    #[arg(long, value_name = "FILE", group = "robot-source")]
-    pub robot: Option<PathBuf>,
-
-    /// A built-in robot instead of a file: paper-arm-N, paper-gmm-arm-N, puma560,
-    /// puma560-akb, ur5, ur10, stanford, panda, kr5, irb140.
-    #[arg(long, value_name = "NAME", group = "robot-source")]
-    pub preset: Option<String>,
-
-    /// A URDF file: the serial chain from --base to --tip (joints in order along the chain).
-    #[arg(long, value_name = "FILE", group = "robot-source")]
-    pub urdf: Option<PathBuf>,
-
-    /// URDF only: the base link (default: the root link).
-    #[arg(long, value_name = "LINK")]
-    pub base: Option<String>,
-
-    /// URDF only: the tip link (default: the only leaf below the base).
-    #[arg(long, value_name = "LINK")]
-    pub tip: Option<String>,
+    /// The simulated model (`--robot`, `--preset`, `--urdf` with `--base`/`--tip`).
+    #[command(flatten)]
+    pub model: ModelArgs,
 
     /// A robot driver (docs/DRIVER.md): a command line, split like a shell would and run
     /// without a shell, or tcp://HOST:PORT.
-    #[arg(long, value_name = "CMD|tcp://HOST:PORT", group = "robot-source")]
+    #[arg(long, value_name = "CMD|tcp://HOST:PORT")]
     pub driver: Option<String>,
 
     /// learn, adapt and eval: recorded observations (the --record format, or CSV with a header
     /// q1..qn then x,y,z,qw,qx,qy,qz or r11..r33,x,y,z).
-    #[arg(long, value_name = "FILE", group = "robot-source")]
+    #[arg(long, value_name = "FILE")]
     pub observations: Option<PathBuf>,
 
     /// Number of joints of a robot given by --observations (a check) or, for plan, of a
@@ -348,21 +321,10 @@ pub struct Opened {
 }
 
 impl SourceArgs {
-    /// The simulated model given, if any (`--robot`, `--preset`, `--urdf`).
-    pub fn model(&self) -> Result<Option<Model>> {
-        load_model_source(
-            self.robot.as_deref(),
-            self.preset.as_deref(),
-            self.urdf.as_deref(),
-            self.base.as_deref(),
-            self.tip.as_deref(),
-        )
-    }
-
     /// Opens the robot to move: the simulated model (with `noise` seeded by `noise_seed`) or
     /// the driver, wrapped by `--record` / `--resume`. `--observations` is not a live robot.
     pub fn open(&self, noise: Option<ObservationNoise>, noise_seed: u64) -> Result<Opened> {
-        let (model, base, name) = match (self.model()?, &self.driver) {
+        let (model, base, name) = match (self.model.load()?, &self.driver) {
             (Some(model), _) => {
                 let sim = model.simulate(noise, noise_seed)?;
                 let name = model.name().to_owned();
