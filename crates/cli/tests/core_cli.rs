@@ -4,18 +4,11 @@
 
 use crate::common;
 
-use common::{run_bad, run_ok};
-use std::path::{Path, PathBuf};
+use common::{run_bad, run_ok, write};
 
 use kinedec_dh::presets;
 use kinedec_lie::{Se3, Vector3};
 use serde_json::Value;
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
 
 fn f(v: &Value) -> f64 {
     v.as_f64().unwrap()

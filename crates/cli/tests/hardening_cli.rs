@@ -6,43 +6,13 @@
 use crate::common;
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-use common::{run_bad, run_ok};
+use common::{paper_arm_workspace as workspace, run_bad, run_ok, write};
 use kinedec_dh::presets;
 
 const KINEDEC: &str = env!("CARGO_BIN_EXE_kinedec");
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-/// A directory with `arm.json` (the 5-joint paper arm) and a learned `m.json` in it.
-fn workspace() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    write(
-        d,
-        "arm.json",
-        &presets::paper_arm(5).unwrap().to_json_string(),
-    );
-    run_ok(
-        &[
-            "learn",
-            "--robot",
-            "arm.json",
-            "--learner",
-            "psom-trig",
-            "--out",
-            "m.json",
-        ],
-        d,
-    );
-    dir
-}
 
 /// Runs `kinedec ARGS` in `dir` through `sh` with a file-size limit of `blocks` (512 or 1024
 /// bytes each, depending on the shell); with `ignore_signal`, SIGXFSZ is ignored so that the

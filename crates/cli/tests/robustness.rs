@@ -4,39 +4,9 @@
 
 use crate::common;
 
-use std::path::Path;
-
-use common::{run_bad, run_ok};
+use common::{paper_arm_workspace as workspace, run_bad, run_ok, write};
 use kinedec_dh::presets;
 use serde_json::Value;
-
-fn write(dir: &Path, name: &str, text: &str) {
-    std::fs::write(dir.join(name), text).unwrap();
-}
-
-/// A directory with `arm.json` (the 5-joint paper arm) and `m.json`, a PSOM model of it.
-fn workspace() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    write(
-        d,
-        "arm.json",
-        &presets::paper_arm(5).unwrap().to_json_string(),
-    );
-    run_ok(
-        &[
-            "learn",
-            "--robot",
-            "arm.json",
-            "--learner",
-            "psom-trig",
-            "--out",
-            "m.json",
-        ],
-        d,
-    );
-    dir
-}
 
 #[test]
 fn damaged_model_files_are_one_line_errors_naming_the_file() {

@@ -1,9 +1,10 @@
 //! Helpers shared by the end-to-end tests of the `kinedec` subcommands: run the binary and
 //! check either its JSON output or its one-line error.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use assert_cmd::cargo::cargo_bin_cmd;
+use kinedec_dh::presets;
 use serde_json::Value;
 
 /// Runs `kinedec ARGS` in `dir`, asserts success and returns stdout parsed as JSON.
@@ -38,4 +39,35 @@ pub fn run_bad(args: &[&str], dir: &Path, needle: &str) {
     assert_eq!(errors.len(), 1, "{stderr}");
     assert!(errors[0].contains(needle), "{args:?}: {stderr}");
     assert!(out.stdout.is_empty());
+}
+
+/// Writes `text` to `dir/name` and returns the path.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// A directory with `arm.json` (the 5-joint paper arm) and `m.json`, a psom-trig model of it.
+pub fn paper_arm_workspace() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write(
+        d,
+        "arm.json",
+        &presets::paper_arm(5).unwrap().to_json_string(),
+    );
+    run_ok(
+        &[
+            "learn",
+            "--robot",
+            "arm.json",
+            "--learner",
+            "psom-trig",
+            "--out",
+            "m.json",
+        ],
+        d,
+    );
+    dir
 }
