@@ -1,41 +1,162 @@
-"""scikit-learn GaussianMixture on the data and initialisation written by
-`cargo run --release -p kinedec-gmm --example paper_arm -- export DIR`.
+"""scikit-learn's GaussianMixture against kinedec's EM from the same start, on the same data.
 
-Usage: python3 sklearn_compare.py DIR
+The Rust example `em_bench` (crates/gmm/examples/em_bench.rs) draws the paper arm's samples,
+computes kinedec's k-means++ start, writes both (`DIR/data.json`, `DIR/start.json`) and times
+kinedec's EM from that start. This script starts scikit-learn from the same weights, means and
+precisions (`weights_init`, `means_init`, `precisions_init`, `tol=0`, the same `max_iter` and
+`reg_covar`), so both run exactly the same number of E- and M-steps, and compares the final
+mean log-likelihoods (relative difference) and the times.
+
+Command line (stdout is one JSON object; progress lines go to stderr):
+
+    python sklearn_compare.py sklearn DIR
+        scikit-learn once on DIR/data.json and DIR/start.json.
+
+    python sklearn_compare.py compare EM_BENCH DIR [--rounds R] [-- EM_BENCH_OPTIONS...]
+        EM_BENCH is the built example (target/release/examples/em_bench). Writes the problem to
+        DIR, then runs kinedec, scikit-learn, kinedec, ... (R scikit-learn runs, R + 1 kinedec
+        runs, interleaved so that both see the same machine load) and reports every time, the
+        medians, the ratio scikit-learn / kinedec of the medians and the relative difference of
+        the final mean log-likelihoods. Options after `--` go to em_bench (e.g. `--n 1024`).
+
+For a caller such as bench/peers/side_by_side.py: `compare(em_bench, directory, rounds,
+em_bench_args)` returns the same dictionary the `compare` command prints, and
+`fit_sklearn(x, start)` / `run_kinedec(em_bench, args)` time one run each.
+
+Requirements: numpy and scikit-learn (bench/peers/requirements.txt pins the versions measured
+with). scikit-learn uses the BLAS threads numpy was built with; kinedec uses rayon's default
+(all cores); the JSON records both.
 """
 import json
+import os
+import statistics
+import subprocess
 import sys
 import time
+import warnings
 
-import numpy as np
-from sklearn.mixture import GaussianMixture
 
-d = sys.argv[1] if len(sys.argv) > 1 else "/tmp/kinedec_gmm_bench"
-X = np.array(json.load(open(f"{d}/data.json")))
-init = json.load(open(f"{d}/init.json"))
-print("data", X.shape)
-for run in range(1):
+def load_problem(directory):
+    """The samples (n x d numpy array) and the start (dict) em_bench wrote to `directory`."""
+    import numpy as np
+
+    with open(os.path.join(directory, "data.json")) as f:
+        x = np.array(json.load(f), dtype=np.float64)
+    with open(os.path.join(directory, "start.json")) as f:
+        start = json.load(f)
+    return x, start
+
+
+def fit_sklearn(x, start):
+    """Fits scikit-learn's GaussianMixture from `start`; returns the wall and CPU seconds of
+    `fit`, the final mean log-likelihood (`score`) and the iterations run."""
+    import numpy as np
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.mixture import GaussianMixture
+
+    weights = np.array(start["weights"])
     gm = GaussianMixture(
-        n_components=64,
-        covariance_type="full",
+        n_components=len(weights),
+        covariance_type={"full": "full", "diagonal": "diag"}[start["covariance_type"]],
         tol=0.0,
-        max_iter=100,
-        reg_covar=1e-6,
+        max_iter=int(start["max_iter"]),
+        reg_covar=float(start["reg_covar"]),
+        # Ignored for the parameters (all three are given); the cheapest to compute.
         init_params="random_from_data",
-        weights_init=np.array(init["weights"]),
-        means_init=np.array(init["means"]),
-        precisions_init=np.array(init["precisions"]),
+        weights_init=weights,
+        means_init=np.array(start["means"]),
+        precisions_init=_precisions(start),
         random_state=0,
     )
-    t, c = time.perf_counter(), time.process_time()
-    gm.fit(X)
-    secs, cpu = time.perf_counter() - t, time.process_time() - c
-    print(f"run {run}: sklearn EM 100 iterations from the shared init: {secs:.3f} s wall, {cpu:.3f} s CPU, "
-          f"final mean log-likelihood {gm.score(X):.6f} (lower_bound_ {gm.lower_bound_:.6f}, n_iter {gm.n_iter_})")
-gm = GaussianMixture(n_components=64, covariance_type="full", tol=0.0, max_iter=100,
-                     reg_covar=1e-6, random_state=0)
-t, c = time.perf_counter(), time.process_time()
-gm.fit(X)
-print(f"sklearn own kmeans init + 100 iterations: {time.perf_counter() - t:.3f} s wall, "
-      f"{time.process_time() - c:.3f} s CPU, "
-      f"final mean log-likelihood {gm.score(X):.6f}")
+    with warnings.catch_warnings():
+        # tol = 0 never converges by design.
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        wall, cpu = time.perf_counter(), time.process_time()
+        gm.fit(x)
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    return {
+        "implementation": "scikit-learn",
+        "seconds": wall,
+        "cpu_seconds": cpu,
+        "iterations": int(gm.n_iter_),
+        "final_mean_log_likelihood": float(gm.score(x)),
+    }
+
+
+def _precisions(start):
+    """`precisions_init` in scikit-learn's shape for the covariance type."""
+    import numpy as np
+
+    p = np.array(start["precisions"])
+    if start["covariance_type"] == "diagonal":
+        return np.array([np.diag(m) for m in p])
+    return p
+
+
+def run_kinedec(em_bench, args):
+    """Runs the em_bench example once with `args`; returns its JSON output."""
+    out = subprocess.run([em_bench, *args], check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)
+
+
+def compare(em_bench, directory, rounds=1, em_bench_args=()):
+    """kinedec, scikit-learn, kinedec, ... interleaved (`rounds` scikit-learn runs) on the problem
+    em_bench writes to `directory`; returns times, medians, their ratio and the final
+    mean log-likelihoods with their relative difference."""
+    args = list(em_bench_args)
+    ours = [run_kinedec(em_bench, [*args, "--write", directory])]
+    x, start = load_problem(directory)
+    theirs = []
+    for r in range(rounds):
+        print(f"round {r + 1}/{rounds}: scikit-learn", file=sys.stderr, flush=True)
+        theirs.append(fit_sklearn(x, start))
+        print(f"round {r + 1}/{rounds}: kinedec", file=sys.stderr, flush=True)
+        ours.append(run_kinedec(em_bench, args))
+    ours_s = [o["seconds"][0] for o in ours]
+    theirs_s = [t["seconds"] for t in theirs]
+    ll_ours = ours[-1]["final_mean_log_likelihood"]
+    ll_theirs = theirs[-1]["final_mean_log_likelihood"]
+    return {
+        "problem": {k: ours[0][k] for k in ("n", "d", "k", "covariance_type", "iterations")},
+        "kinedec_threads": ours[0]["threads"],
+        "kinedec_seconds": ours_s,
+        "sklearn_seconds": theirs_s,
+        "sklearn_cpu_seconds": [t["cpu_seconds"] for t in theirs],
+        "sklearn_iterations": theirs[-1]["iterations"],
+        "kinedec_median_seconds": statistics.median(ours_s),
+        "sklearn_median_seconds": statistics.median(theirs_s),
+        "ratio_sklearn_over_kinedec": statistics.median(theirs_s) / statistics.median(ours_s),
+        "kinedec_final_mean_log_likelihood": ll_ours,
+        "sklearn_final_mean_log_likelihood": ll_theirs,
+        "log_likelihood_relative_difference": abs(ll_ours - ll_theirs) / abs(ll_theirs),
+    }
+
+
+def main(argv):
+    usage = (
+        "usage: sklearn_compare.py sklearn DIR\n"
+        "       sklearn_compare.py compare EM_BENCH DIR [--rounds R] [-- EM_BENCH_OPTIONS...]"
+    )
+    if len(argv) >= 2 and argv[0] == "sklearn":
+        x, start = load_problem(argv[1])
+        print(json.dumps(fit_sklearn(x, start)))
+        return 0
+    if len(argv) >= 3 and argv[0] == "compare":
+        rest, extra = argv[3:], []
+        if "--" in rest:
+            i = rest.index("--")
+            rest, extra = rest[:i], rest[i + 1:]
+        rounds = 1
+        if rest[:1] == ["--rounds"] and len(rest) == 2 and rest[1].isdigit() and int(rest[1]) > 0:
+            rounds = int(rest[1])
+        elif rest:
+            print(f"sklearn_compare.py: unexpected arguments {rest}\n{usage}", file=sys.stderr)
+            return 2
+        print(json.dumps(compare(argv[1], argv[2], rounds, extra), indent=1))
+        return 0
+    print(usage, file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,14 +1,22 @@
-//! The EM kernels: batched log densities (E-step) and weighted moment updates (M-step).
+//! The EM kernels: the E-step (log densities and log-sum-exp, fused per block of samples) and
+//! the M-step (weighted moments per component).
 //!
-//! Both steps work one component at a time with matrix-level operations on the whole data
-//! set (a `n × d` by `d × d` GEMM against the precision factor, a `dᵀ·d` GEMM of the weighted,
-//! centred data), run in parallel over components with rayon. Each component's work is
-//! sequential and every reduction over samples or components runs in a fixed order, so the
-//! results are bit-identical whatever the number of threads.
+//! The E-step walks the data in blocks of [`CHUNK`] samples, in parallel; within a block, a
+//! tile of 16 samples is scored against every component's precision factor `Pₖ` with the
+//! running sums `(xᵀPₖ)ⱼ` kept in registers (the triangular `x·Pₖ` product of scikit-learn's
+//! formula, without writing the `n × d` product out), then normalised over the components
+//! with one `exp` per entry. The M-step runs the components in parallel; a component's
+//! covariance is the blocked product `DᵀD` of its weighted, centred samples, 2 × 4 entries
+//! at a time. Both kernels are entered through `pulp`'s runtime dispatch, so their loops are
+//! compiled for AVX2 + FMA and chosen when the CPU has them; they use only correctly rounded
+//! operations (`mul_add`, `+`, `×`), so the fallback path gives the same bits.
+//!
+//! Every sample's arithmetic is the same whatever block, tile or lane it falls in, and every
+//! sum over samples or components runs in a fixed order, so the results are bit-identical
+//! whatever the number of threads.
 
 use faer::linalg::matmul::matmul;
-use faer::linalg::matmul::triangular::{self, BlockStructure};
-use faer::{Accum, MatMut, MatRef, Par};
+use faer::{Accum, MatRef, Par};
 use rayon::prelude::*;
 
 use crate::linalg::{LN_2PI, Samples, precision_cholesky};
@@ -21,16 +29,13 @@ pub(crate) const EMPTY_RESPONSIBILITY: f64 = 1e-6;
 /// scikit-learn's guard against division by zero in `N_k`.
 const NK_FLOOR: f64 = 10.0 * f64::EPSILON;
 
-/// Rows per task in the per-sample reductions.
-const ROW_CHUNK: usize = 512;
-
 /// Relative weights below `exp(−500) ≈ 7e-218` are taken as exactly 0. Each is at most
 /// 1e-200 of the largest term of its row, so no sum changes, and libm's slow paths for
 /// `|t| > 512` (subnormal or underflowing results) are never taken.
 const EXP_CUTOFF: f64 = -500.0;
 
 /// `exp(t)` for `t ≤ 0`, or 0 below [`EXP_CUTOFF`].
-#[inline]
+#[inline(always)]
 pub(crate) fn exp_or_zero(t: f64) -> f64 {
     if t < EXP_CUTOFF { 0.0 } else { exp_moderate(t) }
 }
@@ -40,15 +45,18 @@ pub(crate) fn exp_or_zero(t: f64) -> f64 {
 /// paper benchmark (262 144 calls per E-step); this is several times faster.
 ///
 /// Cody–Waite reduction `t = k ln 2 + r`, `|r| ≤ ln2/2`, then a degree-13 Taylor polynomial
-/// (truncation error below 5e-18 relative) and `2ᵏ` assembled from its exponent bits.
-#[inline]
+/// (truncation error below 5e-18 relative) and `2ᵏ` assembled from its exponent bits. `k` is
+/// read from the low bits of the rounded `t·log₂e + 1.5·2⁵²` rather than converted from a
+/// float, so the whole function vectorises on AVX2, which has no packed `f64 → i64`.
+#[inline(always)]
 pub(crate) fn exp_moderate(t: f64) -> f64 {
     const LOG2E: f64 = std::f64::consts::LOG2_E;
     const LN2_HI: f64 = 6.931_471_803_691_238e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     // Round-to-nearest by the 1.5·2⁵² trick (exact for |k| < 2⁵¹).
     const SHIFT: f64 = 6_755_399_441_055_744.0;
-    let kf = (t * LOG2E + SHIFT) - SHIFT;
+    let shifted = t * LOG2E + SHIFT;
+    let kf = shifted - SHIFT;
     let r = (t - kf * LN2_HI) - kf * LN2_LO;
     // 1/j! for j = 13 down to 2.
     const C: [f64; 12] = [
@@ -71,166 +79,293 @@ pub(crate) fn exp_moderate(t: f64) -> f64 {
         p = p * r + c;
     }
     let p = (p * r + 1.0) * r + 1.0;
-    let scale = f64::from_bits(((kf as i64 + 1023) as u64) << 52);
+    // `shifted` lies in [2⁵², 2⁵³), so its mantissa bits minus SHIFT's are k (two's complement).
+    let k = shifted.to_bits().wrapping_sub(SHIFT.to_bits());
+    let scale = f64::from_bits(k.wrapping_add(1023) << 52);
     p * scale
 }
 
-/// `out[k·n + i] = ln πₖ + ln N(xᵢ; µₖ, Σₖ)` (column-major `n × K`).
-pub(crate) fn weighted_log_prob(gmm: &Gmm, s: &Samples, out: &mut [f64]) {
-    let (n, d) = (s.n, s.d);
-    debug_assert_eq!(out.len(), n * gmm.n_components());
-    let x = s.view();
-    let half_d_ln2pi = 0.5 * d as f64 * LN_2PI;
-    out.par_chunks_mut(n).enumerate().for_each_init(
-        || (vec![0.0; n * d], vec![0.0; n]),
-        |(scratch, acc), (k, col)| {
-            let mean = gmm.mean_unchecked(k);
-            let p = gmm.prec_chol_unchecked(k);
-            acc.iter_mut().for_each(|a| *a = 0.0);
-            match gmm.covariance_type() {
-                CovarianceType::Full => {
-                    let pm = MatRef::from_column_major_slice(p, d, d);
-                    let mut y = MatMut::from_column_major_slice_mut(scratch, n, d);
-                    triangular::matmul(
-                        y.as_mut(),
-                        BlockStructure::Rectangular,
-                        Accum::Replace,
-                        x,
-                        BlockStructure::Rectangular,
-                        pm,
-                        BlockStructure::TriangularUpper,
-                        1.0,
-                        Par::Seq,
-                    );
-                    for j in 0..d {
-                        // c_j = (µᵀ P)_j; P is upper triangular.
-                        let cj: f64 = (0..=j).map(|a| mean[a] * p[j * d + a]).sum();
-                        let yj = &scratch[j * n..(j + 1) * n];
-                        for (a, &v) in acc.iter_mut().zip(yj) {
-                            let t = v - cj;
-                            *a += t * t;
-                        }
-                    }
-                }
-                CovarianceType::Diagonal => {
-                    for j in 0..d {
-                        let (mj, pj) = (mean[j], p[j * d + j]);
-                        for (a, &v) in acc.iter_mut().zip(s.col(j)) {
-                            let t = (v - mj) * pj;
-                            *a += t * t;
-                        }
-                    }
-                }
-            }
-            let c = gmm.weights()[k].ln() + gmm.log_det_prec_unchecked(k) - half_d_ln2pi;
-            for (o, &a) in col.iter_mut().zip(acc.iter()) {
-                *o = c - 0.5 * a;
-            }
-        },
-    );
+/// Points per vector tile of the E-step: one tile's partial products stay in registers while
+/// the kernel walks a component's precision factor.
+const TILE: usize = 16;
+
+/// Points per parallel task and per block of the [`Responsibilities`] layout (a whole number
+/// of tiles, and of [`LANES`]).
+pub(crate) const CHUNK: usize = 128;
+
+/// Points per step of the M-step's covariance kernel (one 256-bit vector).
+const LANES: usize = 4;
+
+/// Responsibilities `r_ik` in blocks of [`CHUNK`] points, so that the E-step can write them
+/// block by block in parallel and the M-step can read one component's values as contiguous
+/// runs: block `c` starts at `c·K·CHUNK` and holds, for each component `k` in turn, the
+/// responsibilities of its `len_c` points (`len_c = CHUNK` except in the last block).
+#[derive(Debug, Clone)]
+pub(crate) struct Responsibilities {
+    n: usize,
+    k: usize,
+    data: Vec<f64>,
 }
 
-/// Rows per cache tile when gathering rows out of a column-major matrix.
-const TILE_ROWS: usize = 64;
+impl Responsibilities {
+    fn zeros(n: usize, k: usize) -> Self {
+        Self {
+            n,
+            k,
+            data: vec![0.0; n * k],
+        }
+    }
 
-/// Normalises each row of the column-major `n × K` matrix `wlp` with log-sum-exp: writes the
-/// row-major responsibilities into `rm` and returns the per-sample `ln p(xᵢ)`.
-///
-/// One `exp` per entry. Rows are gathered in tiles of [`TILE_ROWS`] (the columns are `8n`
-/// bytes apart, a power of two for the usual `n`, so row-wise reads would thrash the cache).
-/// Rows are independent, so the chunking cannot change the result.
-fn normalise_rows(wlp: &[f64], n: usize, k: usize, rm: &mut [f64]) -> Vec<f64> {
-    let mut lse = vec![0.0; n];
-    rm.par_chunks_mut(ROW_CHUNK * k)
-        .zip(lse.par_chunks_mut(ROW_CHUNK))
-        .enumerate()
-        .for_each(|(c, (rows, l))| {
-            let start = c * ROW_CHUNK;
-            for (t, (tile, lt)) in rows
-                .chunks_mut(TILE_ROWS * k)
-                .zip(l.chunks_mut(TILE_ROWS))
-                .enumerate()
-            {
-                let i0 = start + t * TILE_ROWS;
-                let len = lt.len();
-                for comp in 0..k {
-                    let col = &wlp[comp * n + i0..comp * n + i0 + len];
-                    for (r, &v) in col.iter().enumerate() {
-                        tile[r * k + comp] = v;
-                    }
-                }
-                for (row, li) in tile.chunks_exact_mut(k).zip(lt.iter_mut()) {
-                    let m = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                    if m == f64::NEG_INFINITY {
-                        // Zero density under every component: no information, share equally.
-                        row.iter_mut().for_each(|o| *o = 1.0 / k as f64);
-                        *li = m;
-                        continue;
-                    }
-                    let mut sum = 0.0;
-                    for o in row.iter_mut() {
-                        *o = exp_or_zero(*o - m);
-                        sum += *o;
-                    }
-                    let inv = 1.0 / sum;
-                    row.iter_mut().for_each(|o| *o *= inv);
-                    *li = m + sum.ln();
+    /// From a column-major `n × K` matrix.
+    pub fn from_column_major(n: usize, k: usize, resp: &[f64]) -> Self {
+        let mut out = Self::zeros(n, k);
+        for (c, block) in out.data.chunks_mut(k * CHUNK).enumerate() {
+            let (i0, len) = (c * CHUNK, block.len() / k);
+            for (comp, run) in block.chunks_exact_mut(len).enumerate() {
+                run.copy_from_slice(&resp[comp * n + i0..comp * n + i0 + len]);
+            }
+        }
+        out
+    }
+
+    /// The responsibilities as a row-major `n × K` matrix (row `i` sums to 1).
+    pub fn to_row_major(&self) -> Vec<f64> {
+        let (n, k) = (self.n, self.k);
+        let mut out = vec![0.0; n * k];
+        for (c, block) in self.data.chunks(k * CHUNK).enumerate() {
+            let len = block.len() / k;
+            for (comp, run) in block.chunks_exact(len).enumerate() {
+                for (l, &v) in run.iter().enumerate() {
+                    out[(c * CHUNK + l) * k + comp] = v;
                 }
             }
-        });
-    lse
+        }
+        out
+    }
+
+    /// Component `comp`'s responsibilities, block by block in point order: `(first point, run)`.
+    fn component(&self, comp: usize) -> impl Iterator<Item = (usize, &[f64])> + '_ {
+        self.data
+            .chunks(self.k * CHUNK)
+            .enumerate()
+            .map(move |(c, block)| {
+                let len = block.len() / self.k;
+                (c * CHUNK, &block[comp * len..(comp + 1) * len])
+            })
+    }
 }
 
-/// Components per task when transposing responsibilities (8 doubles = one cache line).
-const COMP_GROUP: usize = 8;
-
-/// Per-sample log-likelihoods `ln p(xᵢ)`.
-pub(crate) fn log_likelihoods(gmm: &Gmm, s: &Samples) -> Vec<f64> {
-    let k = gmm.n_components();
-    let mut wlp = vec![0.0; s.n * k];
-    let mut rm = vec![0.0; s.n * k];
-    weighted_log_prob(gmm, s, &mut wlp);
-    normalise_rows(&wlp, s.n, k, &mut rm)
-}
-
-/// Scratch buffers of the E-step (each `n × K`).
+/// Buffers of the E-step, allocated once per fit.
 pub(crate) struct EStepBuffers {
-    wlp: Vec<f64>,
-    rm: Vec<f64>,
-    /// The responsibilities, column-major `n × K` (valid after [`e_step`]).
-    pub resp: Vec<f64>,
+    /// The responsibilities (valid after [`e_step`]).
+    pub resp: Responsibilities,
+    /// Per-sample `ln p(xᵢ)` (valid after [`e_step`]).
+    pub lse: Vec<f64>,
+    /// Per task: one tile of samples (`d × TILE`) and of weighted log densities (`K × TILE`).
+    tiles: Vec<f64>,
+    /// Per component: `(µₖᵀ Pₖ)_j` for `j < d`, then `ln πₖ + ln|Pₖ| − ½ d ln 2π`.
+    consts: Vec<f64>,
 }
 
 impl EStepBuffers {
-    pub fn new(n: usize, k: usize) -> Self {
+    pub fn new(n: usize, d: usize, k: usize) -> Self {
         Self {
-            wlp: vec![0.0; n * k],
-            rm: vec![0.0; n * k],
-            resp: vec![0.0; n * k],
+            resp: Responsibilities::zeros(n, k),
+            lse: vec![0.0; n],
+            tiles: vec![0.0; n.div_ceil(CHUNK) * (d + k) * TILE],
+            consts: vec![0.0; k * (d + 1)],
         }
     }
 }
 
-/// E-step: fills `buf.resp` with the responsibilities (column-major `n × K`) and returns the
-/// per-sample log-likelihoods.
-pub(crate) fn e_step(gmm: &Gmm, s: &Samples, buf: &mut EStepBuffers) -> Vec<f64> {
-    let (n, k) = (s.n, gmm.n_components());
-    weighted_log_prob(gmm, s, &mut buf.wlp);
-    let lse = normalise_rows(&buf.wlp, n, k, &mut buf.rm);
-    let rm = &buf.rm;
-    buf.resp
-        .par_chunks_mut(COMP_GROUP * n)
-        .enumerate()
-        .for_each(|(g, cols)| {
-            let c0 = g * COMP_GROUP;
-            let width = cols.len() / n;
-            for (i, row) in rm.chunks_exact(k).enumerate() {
-                for (j, &v) in row[c0..c0 + width].iter().enumerate() {
-                    cols[j * n + i] = v;
+/// Squared Mahalanobis distances `‖(x − µ)ᵀ P‖²` of one tile of samples (`x[a][l]`:
+/// coordinate `a` of sample `l`) under an upper triangular precision factor `P` (column-major)
+/// with `c = µᵀ P`, formed as `Σⱼ ((xᵀ P)ⱼ − cⱼ)²`: scikit-learn's formula, two columns of
+/// `P` at a time so that the 2 × 4 running sums of 4 lanes hide the FMA latency.
+#[inline(always)]
+fn mahalanobis_full(x: &[[f64; TILE]], p: &[f64], c: &[f64], d: usize) -> [f64; TILE] {
+    let mut ss = [0.0; TILE];
+    let mut j = 0;
+    while j < d {
+        let pair = j + 1 < d;
+        let (mut y0, mut y1) = ([0.0; TILE], [0.0; TILE]);
+        let p0 = &p[j * d..j * d + j + 1];
+        if pair {
+            let p1 = &p[(j + 1) * d..(j + 1) * d + j + 2];
+            for (xa, (&u, &v)) in x.iter().zip(p0.iter().zip(p1)) {
+                for l in 0..TILE {
+                    y0[l] = xa[l].mul_add(u, y0[l]);
+                    y1[l] = xa[l].mul_add(v, y1[l]);
                 }
             }
+            let (xa, v) = (&x[j + 1], p1[j + 1]);
+            for l in 0..TILE {
+                y1[l] = xa[l].mul_add(v, y1[l]);
+            }
+        } else {
+            for (xa, &u) in x.iter().zip(p0) {
+                for l in 0..TILE {
+                    y0[l] = xa[l].mul_add(u, y0[l]);
+                }
+            }
+        }
+        for l in 0..TILE {
+            let t = y0[l] - c[j];
+            ss[l] = t.mul_add(t, ss[l]);
+        }
+        if pair {
+            for l in 0..TILE {
+                let t = y1[l] - c[j + 1];
+                ss[l] = t.mul_add(t, ss[l]);
+            }
+        }
+        j += if pair { 2 } else { 1 };
+    }
+    ss
+}
+
+/// Squared Mahalanobis distances of one tile under a diagonal precision factor.
+#[inline(always)]
+fn mahalanobis_diagonal(x: &[[f64; TILE]], p: &[f64], mean: &[f64], d: usize) -> [f64; TILE] {
+    let mut ss = [0.0; TILE];
+    for (j, xj) in x.iter().enumerate().take(d) {
+        let (mj, pj) = (mean[j], p[j * d + j]);
+        for l in 0..TILE {
+            let t = (xj[l] - mj) * pj;
+            ss[l] = t.mul_add(t, ss[l]);
+        }
+    }
+    ss
+}
+
+/// The E-step of one block of samples: weighted log densities tile by tile, then log-sum-exp
+/// over the components for each sample (one `exp` per entry), written as responsibilities.
+struct EStepBlock<'a> {
+    gmm: &'a Gmm,
+    s: &'a Samples,
+    consts: &'a [f64],
+    /// First sample of the block.
+    i0: usize,
+    scratch: &'a mut [f64],
+    lse: &'a mut [f64],
+    /// The block of [`Responsibilities`]: `K` runs of `lse.len()` values.
+    resp: &'a mut [f64],
+}
+
+impl pulp::WithSimd for EStepBlock<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Self {
+            gmm,
+            s,
+            consts,
+            i0,
+            scratch,
+            lse,
+            resp,
+        } = self;
+        let (d, k, len) = (s.d, gmm.n_components(), lse.len());
+        let (xt, wt) = scratch.split_at_mut(d * TILE);
+        for l0 in (0..len).step_by(TILE) {
+            let tl = TILE.min(len - l0);
+            for (a, row) in xt.chunks_exact_mut(TILE).enumerate() {
+                row[..tl].copy_from_slice(&s.col(a)[i0 + l0..i0 + l0 + tl]);
+                row[tl..].fill(0.0);
+            }
+            let x = xt.as_chunks::<TILE>().0;
+            let w = wt.as_chunks_mut::<TILE>().0;
+            for (comp, (wk, ck)) in w.iter_mut().zip(consts.chunks_exact(d + 1)).enumerate() {
+                let p = gmm.prec_chol_unchecked(comp);
+                let ss = match gmm.covariance_type() {
+                    CovarianceType::Full => mahalanobis_full(x, p, &ck[..d], d),
+                    CovarianceType::Diagonal => {
+                        mahalanobis_diagonal(x, p, gmm.mean_unchecked(comp), d)
+                    }
+                };
+                let c = ck[d];
+                for l in 0..TILE {
+                    wk[l] = c - 0.5 * ss[l];
+                }
+            }
+            let mut m = [f64::NEG_INFINITY; TILE];
+            for wk in w.iter() {
+                for l in 0..TILE {
+                    m[l] = m[l].max(wk[l]);
+                }
+            }
+            let mut sum = [0.0; TILE];
+            for wk in w.iter_mut() {
+                for l in 0..TILE {
+                    wk[l] = exp_or_zero(wk[l] - m[l]);
+                    sum[l] += wk[l];
+                }
+            }
+            let mut inv = [0.0; TILE];
+            for l in 0..TILE {
+                inv[l] = 1.0 / sum[l];
+            }
+            for (wk, run) in w.iter().zip(resp.chunks_exact_mut(len)) {
+                for ((o, &e), &iv) in run[l0..l0 + tl].iter_mut().zip(wk).zip(&inv) {
+                    *o = e * iv;
+                }
+            }
+            for l in 0..tl {
+                if m[l] == f64::NEG_INFINITY {
+                    // Zero density under every component: no information, share equally.
+                    for run in resp.chunks_exact_mut(len) {
+                        run[l0 + l] = 1.0 / k as f64;
+                    }
+                    lse[l0 + l] = f64::NEG_INFINITY;
+                } else {
+                    lse[l0 + l] = m[l] + sum[l].ln();
+                }
+            }
+        }
+    }
+}
+
+/// E-step: fills `buf.resp` with the responsibilities and `buf.lse` with the per-sample
+/// log-likelihoods `ln p(xᵢ)`.
+///
+/// Blocks of [`CHUNK`] samples run in parallel; every sample's arithmetic is the same whatever
+/// block or lane it falls in, so the result does not depend on the number of threads.
+pub(crate) fn e_step(gmm: &Gmm, s: &Samples, buf: &mut EStepBuffers) {
+    let (n, d, k) = (s.n, s.d, gmm.n_components());
+    debug_assert_eq!(buf.lse.len(), n);
+    let half_d_ln2pi = 0.5 * d as f64 * LN_2PI;
+    for (comp, ck) in buf.consts.chunks_exact_mut(d + 1).enumerate() {
+        let (mean, p) = (gmm.mean_unchecked(comp), gmm.prec_chol_unchecked(comp));
+        for (j, cj) in ck[..d].iter_mut().enumerate() {
+            *cj = (0..=j).map(|a| mean[a] * p[j * d + a]).sum();
+        }
+        ck[d] = gmm.weights()[comp].ln() + gmm.log_det_prec_unchecked(comp) - half_d_ln2pi;
+    }
+    let consts = &buf.consts;
+    buf.tiles
+        .par_chunks_mut((d + k) * TILE)
+        .zip(buf.lse.par_chunks_mut(CHUNK))
+        .zip(buf.resp.data.par_chunks_mut(k * CHUNK))
+        .enumerate()
+        .for_each(|(c, ((scratch, lse), resp))| {
+            pulp::Arch::new().dispatch(EStepBlock {
+                gmm,
+                s,
+                consts,
+                i0: c * CHUNK,
+                scratch,
+                lse,
+                resp,
+            });
         });
-    lse
+}
+
+/// Per-sample log-likelihoods `ln p(xᵢ)`.
+pub(crate) fn log_likelihoods(gmm: &Gmm, s: &Samples) -> Vec<f64> {
+    let mut buf = EStepBuffers::new(s.n, s.d, gmm.n_components());
+    e_step(gmm, s, &mut buf);
+    buf.lse
 }
 
 /// Mean of a slice, summed in order.
@@ -238,12 +373,275 @@ pub(crate) fn mean_in_order(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
 }
 
-/// Result of the per-component part of the M-step.
-struct ComponentMoments {
-    nk: f64,
-    mean: Vec<f64>,
-    /// Row-major `d × d` (empty for an empty component).
-    cov: Vec<f64>,
+/// Running sums of the M-step: 16 of them, fed lane by lane, so that the additions of a long
+/// sum are independent; the lane a sample falls in depends only on its place in its block.
+type Acc16 = [f64; 16];
+
+/// `acc[q] += u·v` over a run, lane `q` taking every 16th sample.
+#[inline(always)]
+fn dot_acc(acc: &mut Acc16, u: &[f64], v: &[f64]) {
+    let (uc, ut) = u.as_chunks::<16>();
+    let (vc, vt) = v[..u.len()].as_chunks::<16>();
+    for (a, b) in uc.iter().zip(vc) {
+        for q in 0..16 {
+            acc[q] = a[q].mul_add(b[q], acc[q]);
+        }
+    }
+    for (q, (a, b)) in ut.iter().zip(vt).enumerate() {
+        acc[q] = a.mul_add(*b, acc[q]);
+    }
+}
+
+/// `acc[q] += u` over a run.
+#[inline(always)]
+fn sum_acc(acc: &mut Acc16, u: &[f64]) {
+    let (uc, ut) = u.as_chunks::<16>();
+    for a in uc {
+        for q in 0..16 {
+            acc[q] += a[q];
+        }
+    }
+    for (q, a) in ut.iter().enumerate() {
+        acc[q] += a;
+    }
+}
+
+/// `acc[q] += r·(x − m)²` over a run.
+#[inline(always)]
+fn centred_square_acc(acc: &mut Acc16, r: &[f64], x: &[f64], m: f64) {
+    let (rc, rt) = r.as_chunks::<16>();
+    let (xc, xt) = x[..r.len()].as_chunks::<16>();
+    for (a, b) in rc.iter().zip(xc) {
+        for q in 0..16 {
+            let t = b[q] - m;
+            acc[q] = (a[q] * t).mul_add(t, acc[q]);
+        }
+    }
+    for (q, (a, b)) in rt.iter().zip(xt).enumerate() {
+        let t = b - m;
+        acc[q] = (a * t).mul_add(t, acc[q]);
+    }
+}
+
+/// The total of 16 running sums, added pairwise in a fixed order.
+#[inline(always)]
+fn reduce16(mut acc: Acc16) -> f64 {
+    let mut w = 16;
+    while w > 1 {
+        w /= 2;
+        for i in 0..w {
+            acc[i] += acc[i + w];
+        }
+    }
+    acc[0]
+}
+
+/// Rows of the weighted, centred data of one block, padded to a multiple of 4 (zero rows).
+fn padded_dim(d: usize) -> usize {
+    d.div_ceil(4) * 4
+}
+
+/// Buffers of the M-step, allocated once per fit.
+pub(crate) struct MStepBuffers {
+    /// Per component: `Nₖ` (with scikit-learn's floor; the raw sum if empty), the mean (`d`), the row-major covariance (`d × d`).
+    moments: Vec<f64>,
+    /// Per component: a block of weighted, centred samples (`dₚ × CHUNK`, rows `≥ d` stay 0),
+    /// the square roots of its responsibilities (`CHUNK`) and the covariance sums (`dₚ × dₚ`),
+    /// `dₚ` = [`padded_dim`].
+    scratch: Vec<f64>,
+}
+
+impl MStepBuffers {
+    pub fn new(d: usize, k: usize) -> Self {
+        let dp = padded_dim(d);
+        Self {
+            moments: vec![0.0; k * (1 + d + d * d)],
+            scratch: vec![0.0; k * ((dp + 1) * CHUNK + dp * dp)],
+        }
+    }
+}
+
+/// One component's M-step: `Nₖ`, the mean, and the covariance `(Rₖ ∘ D)ᵀ D / Nₖ + reg·I` of the
+/// centred data `D`, a blocked `DᵀD` over [`CHUNK`] samples at a time with 2 × 4 tiles of
+/// 4-lane sums. An empty component gets `Nₖ` only (its mean and covariance are left as they
+/// are and replaced by the re-seed).
+struct ComponentMStep<'a> {
+    s: &'a Samples,
+    resp: &'a Responsibilities,
+    comp: usize,
+    cov_type: CovarianceType,
+    reg_covar: f64,
+    moments: &'a mut [f64],
+    scratch: &'a mut [f64],
+}
+
+/// A [`ComponentMStep`] with the [`Fma4`] its covariance kernel uses.
+struct WithFma<'a, F>(ComponentMStep<'a>, F);
+
+impl<F: Fma4> pulp::WithSimd for WithFma<'_, F> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        self.0.run(self.1);
+    }
+}
+
+impl ComponentMStep<'_> {
+    /// Runs on AVX2 + FMA when the CPU has them, lane by lane otherwise (same bits).
+    fn dispatch(self) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = pulp::x86::V3::try_new() {
+            return pulp::Simd::vectorize(v3, WithFma(self, v3));
+        }
+        pulp::Simd::vectorize(pulp::Scalar, WithFma(self, PortableFma));
+    }
+
+    #[inline(always)]
+    fn run(self, fma: impl Fma4) {
+        let Self {
+            s,
+            resp,
+            comp,
+            cov_type,
+            reg_covar,
+            moments,
+            scratch,
+        } = self;
+        let (d, dp) = (s.d, padded_dim(s.d));
+        let runs = || resp.component(comp);
+        let mut acc = [0.0; 16];
+        for (_, r) in runs() {
+            sum_acc(&mut acc, r);
+        }
+        let nk_raw = reduce16(acc);
+        if is_empty(nk_raw) {
+            moments[0] = nk_raw;
+            return;
+        }
+        let nk = nk_raw + NK_FLOOR;
+        moments[0] = nk;
+        let (mean, cov) = moments[1..].split_at_mut(d);
+        for (j, mj) in mean.iter_mut().enumerate() {
+            let (col, mut acc) = (s.col(j), [0.0; 16]);
+            for (i0, r) in runs() {
+                dot_acc(&mut acc, r, &col[i0..]);
+            }
+            *mj = reduce16(acc) / nk;
+        }
+        let (dm, rest) = scratch.split_at_mut(dp * CHUNK);
+        let (sq, sums) = rest.split_at_mut(CHUNK);
+        sums.fill(0.0);
+        match cov_type {
+            CovarianceType::Full => {
+                for (i0, r) in runs() {
+                    let len = r.len();
+                    let steps = len.div_ceil(LANES);
+                    for (o, &w) in sq.iter_mut().zip(r) {
+                        *o = w.sqrt();
+                    }
+                    for (j, row) in dm.chunks_exact_mut(CHUNK).take(d).enumerate() {
+                        let (xj, mj) = (&s.col(j)[i0..i0 + len], mean[j]);
+                        for ((o, &xv), &w) in row.iter_mut().zip(xj).zip(sq.iter()) {
+                            *o = w * (xv - mj);
+                        }
+                        row[len..steps * LANES].fill(0.0);
+                    }
+                    let rows = dm.as_chunks::<LANES>().0;
+                    for a0 in (0..d).step_by(2) {
+                        for b0 in (0..=a0 + 1).step_by(4) {
+                            let acc = tile_2x4(fma, rows, a0, b0, steps);
+                            for (t, v) in acc.iter().enumerate() {
+                                sums[(a0 + t / 4) * dp + b0 + t % 4] +=
+                                    (v[0] + v[1]) + (v[2] + v[3]);
+                            }
+                        }
+                    }
+                }
+                let inv = 1.0 / nk;
+                for a in 0..d {
+                    for b in 0..=a {
+                        let v = sums[a * dp + b] * inv;
+                        cov[a * d + b] = v;
+                        cov[b * d + a] = v;
+                    }
+                    cov[a * d + a] += reg_covar;
+                }
+            }
+            CovarianceType::Diagonal => {
+                cov.fill(0.0);
+                for j in 0..d {
+                    let (col, mut acc) = (s.col(j), [0.0; 16]);
+                    for (i0, r) in runs() {
+                        centred_square_acc(&mut acc, r, &col[i0..], mean[j]);
+                    }
+                    cov[j * d + j] = reduce16(acc) / nk + reg_covar;
+                }
+            }
+        }
+    }
+}
+
+/// A fused multiply-add `a·b + c` on 4 lanes, rounded once: the operation of the covariance
+/// kernel, spelled out for AVX2 because the compiler does not find the vector form of
+/// [`tile_2x4`] on its own (measured: it vectorised across the tile instead of the lanes).
+trait Fma4: Copy {
+    fn fma(self, a: [f64; LANES], b: [f64; LANES], c: [f64; LANES]) -> [f64; LANES];
+}
+
+/// [`Fma4`] lane by lane (`f64::mul_add`): the same bits as the AVX2 instruction.
+#[derive(Clone, Copy)]
+struct PortableFma;
+
+impl Fma4 for PortableFma {
+    #[inline(always)]
+    fn fma(self, a: [f64; LANES], b: [f64; LANES], c: [f64; LANES]) -> [f64; LANES] {
+        std::array::from_fn(|q| a[q].mul_add(b[q], c[q]))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Fma4 for pulp::x86::V3 {
+    #[inline(always)]
+    fn fma(self, a: [f64; LANES], b: [f64; LANES], c: [f64; LANES]) -> [f64; LANES] {
+        pulp::cast(self.mul_add_f64x4(pulp::cast(a), pulp::cast(b), pulp::cast(c)))
+    }
+}
+
+/// The 2 × 4 block of `DᵀD` at rows `a0, a0 + 1` and columns `b0 .. b0 + 4` over the first
+/// `steps` vectors of one block of `D` (row `r` of `D` is `rows[r·CHUNK/LANES ..]`), as 8
+/// running sums of [`LANES`] lanes.
+#[inline(always)]
+fn tile_2x4(
+    f: impl Fma4,
+    rows: &[[f64; LANES]],
+    a0: usize,
+    b0: usize,
+    steps: usize,
+) -> [[f64; LANES]; 8] {
+    const STRIDE: usize = CHUNK / LANES;
+    let row = |r: usize| &rows[r * STRIDE..r * STRIDE + steps];
+    let (xa0, xa1) = (row(a0), row(a0 + 1));
+    let (xb0, xb1, xb2, xb3) = (row(b0), row(b0 + 1), row(b0 + 2), row(b0 + 3));
+    let mut acc = [[0.0; LANES]; 8];
+    for t in 0..steps {
+        let (a0v, a1v) = (xa0[t], xa1[t]);
+        let (b0v, b1v, b2v, b3v) = (xb0[t], xb1[t], xb2[t], xb3[t]);
+        acc[0] = f.fma(a0v, b0v, acc[0]);
+        acc[1] = f.fma(a0v, b1v, acc[1]);
+        acc[2] = f.fma(a0v, b2v, acc[2]);
+        acc[3] = f.fma(a0v, b3v, acc[3]);
+        acc[4] = f.fma(a1v, b0v, acc[4]);
+        acc[5] = f.fma(a1v, b1v, acc[5]);
+        acc[6] = f.fma(a1v, b2v, acc[6]);
+        acc[7] = f.fma(a1v, b3v, acc[7]);
+    }
+    acc
+}
+
+/// Whether a component with total responsibility `nk` is empty (NaN counts as empty).
+fn is_empty(nk: f64) -> bool {
+    nk.partial_cmp(&EMPTY_RESPONSIBILITY) != Some(std::cmp::Ordering::Greater)
 }
 
 /// Everything the M-step needs besides the data and the responsibilities.
@@ -257,94 +655,40 @@ pub(crate) struct MStepConfig<'a> {
     pub reseed_cov: &'a [f64],
 }
 
-/// M-step: new weights, means and (regularised) covariances from responsibilities
-/// (column-major `n × K`). Returns the model and how many components were re-seeded.
+/// M-step: new weights, means and (regularised) covariances from responsibilities. Returns
+/// the model and how many components were re-seeded.
+///
+/// Components run in parallel; each one's sums run in a fixed order, so the result does not
+/// depend on the number of threads.
 pub(crate) fn m_step(
     s: &Samples,
-    resp: &[f64],
-    k: usize,
+    resp: &Responsibilities,
     cfg: &MStepConfig<'_>,
+    buf: &mut MStepBuffers,
 ) -> Result<(Gmm, usize), GmmError> {
-    let (n, d) = (s.n, s.d);
-    let mut moments: Vec<ComponentMoments> = resp
-        .par_chunks(n)
-        .map_init(
-            || vec![0.0; n * d],
-            |scratch, r| {
-                let nk_raw: f64 = r.iter().sum();
-                if nk_raw.partial_cmp(&EMPTY_RESPONSIBILITY) != Some(std::cmp::Ordering::Greater) {
-                    return ComponentMoments {
-                        nk: nk_raw,
-                        mean: Vec::new(),
-                        cov: Vec::new(),
-                    };
-                }
-                let nk = nk_raw + NK_FLOOR;
-                let mut mean = vec![0.0; d];
-                matmul(
-                    MatMut::from_column_major_slice_mut(&mut mean, d, 1),
-                    Accum::Replace,
-                    s.view().transpose(),
-                    MatRef::from_column_major_slice(r, n, 1),
-                    1.0 / nk,
-                    Par::Seq,
-                );
-                let mut cov = vec![0.0; d * d];
-                match cfg.cov_type {
-                    CovarianceType::Full => {
-                        let sq: Vec<f64> = r.iter().map(|v| v.sqrt()).collect();
-                        for j in 0..d {
-                            let dst = &mut scratch[j * n..(j + 1) * n];
-                            for ((o, &xv), &w) in dst.iter_mut().zip(s.col(j)).zip(&sq) {
-                                *o = w * (xv - mean[j]);
-                            }
-                        }
-                        let dm = MatRef::from_column_major_slice(scratch, n, d);
-                        // Only the lower triangle of the symmetric DᵀD is computed.
-                        let mut sm = faer::Mat::<f64>::zeros(d, d);
-                        triangular::matmul(
-                            sm.as_mut(),
-                            BlockStructure::TriangularLower,
-                            Accum::Replace,
-                            dm.transpose(),
-                            BlockStructure::Rectangular,
-                            dm,
-                            BlockStructure::Rectangular,
-                            1.0 / nk,
-                            Par::Seq,
-                        );
-                        for a in 0..d {
-                            for b in 0..=a {
-                                cov[a * d + b] = sm[(a, b)];
-                                cov[b * d + a] = sm[(a, b)];
-                            }
-                            cov[a * d + a] += cfg.reg_covar;
-                        }
-                    }
-                    CovarianceType::Diagonal => {
-                        for j in 0..d {
-                            let v: f64 = s
-                                .col(j)
-                                .iter()
-                                .zip(r)
-                                .map(|(&xv, &rv)| {
-                                    let t = xv - mean[j];
-                                    rv * t * t
-                                })
-                                .sum::<f64>()
-                                / nk;
-                            cov[j * d + j] = v + cfg.reg_covar;
-                        }
-                    }
-                }
-                ComponentMoments { nk, mean, cov }
-            },
-        )
-        .collect();
+    let (n, d, k) = (s.n, s.d, resp.k);
+    let dp = padded_dim(d);
+    let per = 1 + d + d * d;
+    buf.moments
+        .par_chunks_mut(per)
+        .zip(buf.scratch.par_chunks_mut((dp + 1) * CHUNK + dp * dp))
+        .enumerate()
+        .for_each(|(comp, (moments, scratch))| {
+            ComponentMStep {
+                s,
+                resp,
+                comp,
+                cov_type: cfg.cov_type,
+                reg_covar: cfg.reg_covar,
+                moments,
+                scratch,
+            }
+            .dispatch();
+        });
 
-    // Re-seed empty components, in component order, at the worst-explained samples.
-    let empty: Vec<usize> = (0..k).filter(|&c| moments[c].cov.is_empty()).collect();
+    let empty: Vec<usize> = (0..k).filter(|&c| is_empty(buf.moments[c * per])).collect();
     if !empty.is_empty() {
+        // Re-seed empty components, in component order, at the worst-explained samples.
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&a, &b| {
             cfg.badness[b]
@@ -353,24 +697,20 @@ pub(crate) fn m_step(
                 .then(a.cmp(&b))
         });
         for (slot, &c) in empty.iter().enumerate() {
-            let i = order[slot % n];
-            let mut mean = vec![0.0; d];
-            s.row_into(i, &mut mean);
-            moments[c] = ComponentMoments {
-                nk: 1.0,
-                mean,
-                cov: cfg.reseed_cov.to_vec(),
-            };
+            let m = &mut buf.moments[c * per..(c + 1) * per];
+            m[0] = 1.0;
+            s.row_into(order[slot % n], &mut m[1..1 + d]);
+            m[1 + d..].copy_from_slice(cfg.reseed_cov);
         }
     }
-
-    let total: f64 = moments.iter().map(|m| m.nk).sum();
-    let weights: Vec<f64> = moments.iter().map(|m| m.nk / total).collect();
+    let nk = |c: usize| buf.moments[c * per];
+    let total: f64 = (0..k).map(nk).sum();
+    let weights: Vec<f64> = (0..k).map(|c| nk(c) / total).collect();
     let mut means = Vec::with_capacity(k * d);
     let mut covs = Vec::with_capacity(k * d * d);
-    for m in &moments {
-        means.extend_from_slice(&m.mean);
-        covs.extend_from_slice(&m.cov);
+    for m in buf.moments.chunks_exact(per) {
+        means.extend_from_slice(&m[1..1 + d]);
+        covs.extend_from_slice(&m[1 + d..]);
     }
     let precs: Vec<Option<(Vec<f64>, f64)>> = covs
         .par_chunks(d * d)

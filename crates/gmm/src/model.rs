@@ -312,15 +312,9 @@ impl Gmm {
     pub fn predict_proba(&self, data: &[f64]) -> Result<Vec<f64>, GmmError> {
         let s = self.samples(data)?;
         let k = self.n_components();
-        let mut buf = em::EStepBuffers::new(s.n, k);
+        let mut buf = em::EStepBuffers::new(s.n, s.d, k);
         em::e_step(self, &s, &mut buf);
-        let mut out = vec![0.0; s.n * k];
-        for c in 0..k {
-            for i in 0..s.n {
-                out[i * k + c] = buf.resp[c * s.n + i];
-            }
-        }
-        Ok(out)
+        Ok(buf.resp.to_row_major())
     }
 
     /// Most probable component of each row (ties to the lower index).

@@ -337,26 +337,32 @@ impl<'a> FitContext<'a> {
     fn initialize<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<(Gmm, usize), GmmError> {
         let k = self.params.n_components;
         let (resp, dist) = initial_responsibilities(self.s, k, self.params.init, rng);
-        em::m_step(self.s, &resp, k, &self.config(&dist))
+        let resp = em::Responsibilities::from_column_major(self.s.n, k, &resp);
+        let mut buf = em::MStepBuffers::new(self.s.d, k);
+        em::m_step(self.s, &resp, &self.config(&dist), &mut buf)
     }
 
     fn run(&self, mut gmm: Gmm) -> Result<(Gmm, RestartReport), GmmError> {
-        let (n, k) = (self.s.n, gmm.n_components());
-        let mut buf = em::EStepBuffers::new(n, k);
+        let (n, d, k) = (self.s.n, self.s.d, gmm.n_components());
+        let mut buf = em::EStepBuffers::new(n, d, k);
+        let mut m_buf = em::MStepBuffers::new(d, k);
+        let mut badness = vec![0.0; n];
         let mut history = Vec::with_capacity(self.params.max_iter + 1);
         let mut converged = false;
         let mut reseeded = 0;
         let mut iterations = 0;
-        let mut lse = em::e_step(&gmm, self.s, &mut buf);
-        history.push(em::mean_in_order(&lse));
+        em::e_step(&gmm, self.s, &mut buf);
+        history.push(em::mean_in_order(&buf.lse));
         while iterations < self.params.max_iter {
-            let badness: Vec<f64> = lse.iter().map(|v| -v).collect();
-            let (next, re) = em::m_step(self.s, &buf.resp, k, &self.config(&badness))?;
+            for (b, &l) in badness.iter_mut().zip(&buf.lse) {
+                *b = -l;
+            }
+            let (next, re) = em::m_step(self.s, &buf.resp, &self.config(&badness), &mut m_buf)?;
             gmm = next;
             reseeded += re;
             iterations += 1;
-            lse = em::e_step(&gmm, self.s, &mut buf);
-            let lb = em::mean_in_order(&lse);
+            em::e_step(&gmm, self.s, &mut buf);
+            let lb = em::mean_in_order(&buf.lse);
             let prev = history[history.len() - 1];
             history.push(lb);
             if !lb.is_finite() {

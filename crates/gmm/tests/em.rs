@@ -9,6 +9,16 @@ fn rng(seed: u64) -> Xoshiro256PlusPlus {
     Xoshiro256PlusPlus::seed_from_u64(seed)
 }
 
+/// The bits of a model's weights, means and covariances.
+fn bits(g: &Gmm) -> Vec<u64> {
+    g.weights()
+        .iter()
+        .chain(g.means())
+        .chain(g.covariances())
+        .map(|v| v.to_bits())
+        .collect()
+}
+
 /// A known 3-component mixture in 2-D with distinct weights and correlated covariances.
 fn truth() -> Gmm {
     Gmm::from_parts(
@@ -136,14 +146,6 @@ fn same_seed_same_fit_bit_for_bit_on_any_thread_count() {
     assert_eq!(a, c);
     assert_eq!(ra, rb);
     assert_eq!(ra, rc);
-    let bits = |g: &Gmm| -> Vec<u64> {
-        g.weights()
-            .iter()
-            .chain(g.means())
-            .chain(g.covariances())
-            .map(|v| v.to_bits())
-            .collect()
-    };
     assert_eq!(bits(&a), bits(&b));
     // A different seed gives a different fit.
     let (other, _) = params.fit(&data, 2, &mut rng(6)).expect("fit");
@@ -213,4 +215,137 @@ fn diagonal_fit_keeps_covariances_diagonal() {
         assert!(c[0] > 0.0 && c[3] > 0.0);
     }
     assert_eq!(gmm.n_parameters(), 3 * 2 + 2 + 3 * 2);
+}
+
+#[path = "../examples/paper_arm_data/mod.rs"]
+mod paper_arm;
+
+/// The stored per-iteration mean log-likelihoods of the EM kernels before they were tiled
+/// (`tests/data/em_reference_history.json`, written by `examples/em_bench.rs` at the commit it
+/// names): 2003 paper-arm samples (20-D; not a whole number of tiles or blocks), K = 24,
+/// 40 iterations from the k-means++ start of seed 1.
+#[test]
+fn history_matches_the_untiled_kernels_within_1e_9() {
+    let reference: serde_json::Value =
+        serde_json::from_str(include_str!("data/em_reference_history.json")).expect("json");
+    let n = reference["n"].as_u64().expect("n") as usize;
+    let k = reference["k"].as_u64().expect("k") as usize;
+    let iters = reference["iterations"].as_u64().expect("iterations") as usize;
+    let data =
+        paper_arm::random_samples(n, &mut rng(reference["data_seed"].as_u64().expect("seed")));
+    for (cov, key) in [
+        (CovarianceType::Full, "full"),
+        (CovarianceType::Diagonal, "diagonal"),
+    ] {
+        let params = GmmParams::new(k)
+            .covariance(cov)
+            .reg_covar(reference["reg_covar"].as_f64().expect("reg"))
+            .tol(0.0)
+            .max_iter(iters);
+        let seed = reference["init_seed"].as_u64().expect("seed");
+        let init = params
+            .initialize(&data, paper_arm::DIM, &mut rng(seed))
+            .expect("init");
+        let (_, report) = params.fit_from(&data, &init).expect("fit");
+        let want: Vec<f64> = reference[key]
+            .as_array()
+            .expect("history")
+            .iter()
+            .map(|v| v.as_f64().expect("number"))
+            .collect();
+        assert_eq!(report.history.len(), want.len(), "{key}");
+        for (i, (got, want)) in report.history.iter().zip(&want).enumerate() {
+            let rel = ((got - want) / want).abs();
+            assert!(
+                rel <= 1e-9,
+                "{key} iteration {i}: {got} against {want} (relative {rel:e})"
+            );
+        }
+    }
+}
+
+#[test]
+fn paper_arm_fit_is_bit_identical_on_any_thread_count() {
+    let data = paper_arm::random_samples(2003, &mut rng(14));
+    let params = GmmParams::new(24).tol(0.0).max_iter(4);
+    let fit_with = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool")
+            .install(|| {
+                params
+                    .fit(&data, paper_arm::DIM, &mut rng(15))
+                    .expect("fit")
+            })
+    };
+    let (a, ra) = fit_with(1);
+    for threads in [2, 3] {
+        let (b, rb) = fit_with(threads);
+        assert_eq!(ra, rb, "{threads} threads");
+        assert_eq!(bits(&a), bits(&b), "{threads} threads");
+    }
+}
+
+/// One M-step against the weighted moments written out directly, in an odd dimension (padded
+/// kernel rows) with a sample count that leaves partial blocks and tiles.
+#[test]
+fn one_m_step_equals_the_weighted_moments() {
+    let (n, d, k, reg) = (301, 5, 4, 1e-6);
+    let truth = truth();
+    // 5-D data: the 2-D mixture's samples and three functions of them.
+    let data: Vec<f64> = truth
+        .sample(n, &mut rng(16))
+        .chunks_exact(2)
+        .flat_map(|p| [p[0], p[1], p[0] * p[1], p[0].sin(), 0.3 * p[1] - p[0]])
+        .collect();
+    for cov in [CovarianceType::Full, CovarianceType::Diagonal] {
+        let params = GmmParams::new(k)
+            .covariance(cov)
+            .reg_covar(reg)
+            .tol(0.0)
+            .max_iter(1);
+        let init = params.initialize(&data, d, &mut rng(17)).expect("init");
+        let (next, report) = params.fit_from(&data, &init).expect("fit");
+        assert_eq!(report.reseeded, 0);
+        let resp = init.predict_proba(&data).expect("resp");
+        let nk: Vec<f64> = (0..k)
+            .map(|c| (0..n).map(|i| resp[i * k + c]).sum::<f64>() + 10.0 * f64::EPSILON)
+            .collect();
+        let total: f64 = nk.iter().sum();
+        for c in 0..k {
+            assert_abs_diff_eq!(next.weights()[c], nk[c] / total, epsilon = 1e-13);
+            let mean: Vec<f64> = (0..d)
+                .map(|a| {
+                    (0..n)
+                        .map(|i| resp[i * k + c] * data[i * d + a])
+                        .sum::<f64>()
+                        / nk[c]
+                })
+                .collect();
+            let got_mean = next.mean(c).expect("mean");
+            for a in 0..d {
+                assert_abs_diff_eq!(got_mean[a], mean[a], epsilon = 1e-12);
+            }
+            let got_cov = next.covariance(c).expect("cov");
+            for a in 0..d {
+                for b in 0..d {
+                    let want = if cov == CovarianceType::Diagonal && a != b {
+                        0.0
+                    } else {
+                        (0..n)
+                            .map(|i| {
+                                resp[i * k + c]
+                                    * (data[i * d + a] - mean[a])
+                                    * (data[i * d + b] - mean[b])
+                            })
+                            .sum::<f64>()
+                            / nk[c]
+                            + if a == b { reg } else { 0.0 }
+                    };
+                    assert_abs_diff_eq!(got_cov[a * d + b], want, epsilon = 1e-11);
+                }
+            }
+        }
+    }
 }
