@@ -109,7 +109,8 @@ class Chain:
     both a DH table and a URDF chain reduce to. `steps` holds ("fixed", 4×4), ("rz", joint,
     offset) and ("tz", joint, offset), with consecutive fixed transforms multiplied out."""
 
-    def __init__(self, steps, dof):
+    def __init__(self, steps, dof, joint_names=None):
+        self.joint_names = joint_names or [f"joint{i + 1}" for i in range(dof)]
         merged = []
         for step in steps:
             if step[0] == "fixed" and merged and merged[-1][0] == "fixed":
@@ -142,14 +143,14 @@ class Chain:
     @classmethod
     def from_urdf(cls, path, base, tip):
         """The joints from link `base` to link `tip` of a URDF file."""
-        joints = {j.find("child").get("link"): j for j in ET.parse(path).getroot().iter("joint")}
+        joints = {j.find("child").get("link"): j for j in ET.parse(path).getroot().findall("joint")}
         path_joints, link = [], tip
         while link != base:
             if link not in joints:
                 sys.exit(f"{path}: no chain from {base} to {tip} (link {link} has no parent joint)")
             path_joints.append(joints[link])
             link = joints[link].find("parent").get("link")
-        steps, dof = [], 0
+        steps, dof, names = [], 0, []
         for j in reversed(path_joints):
             origin = j.find("origin")
             xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
@@ -165,7 +166,8 @@ class Chain:
             steps += [("fixed", frame), ("tz" if kind == "prismatic" else "rz", dof, 0.0),
                       ("fixed", frame.T)]
             dof += 1
-        return cls(steps, dof)
+            names.append(j.get("name"))
+        return cls(steps, dof, names)
 
 
 def combine(terms):
@@ -295,10 +297,18 @@ def pin_from_chain(chain):
     return model, frame
 
 
-def pin_from_urdf(path, tip):
+def pin_from_urdf(path, chain, tip):
+    """Pinocchio's model of the URDF file, reduced to the chain's joints (the others, such as
+    a gripper's, locked at their neutral value) so that it takes the same joint vector."""
     import pinocchio as pin
 
     model = pin.buildModelFromUrdf(str(path))
+    lock = [i for i in range(1, model.njoints) if model.names[i] not in chain.joint_names]
+    if lock:
+        model = pin.buildReducedModel(model, lock, pin.neutral(model))
+    if list(model.names)[1:] != chain.joint_names or model.nq != chain.dof:
+        sys.exit(f"{path}: Pinocchio's joints {list(model.names)[1:]} (nq {model.nq}) are not the "
+                 f"chain's {chain.joint_names} (continuous joints have nq 2 in Pinocchio)")
     return model, model.getFrameId(tip)
 
 
@@ -747,6 +757,10 @@ def main():
     parser.add_argument("--peers-bin", help="kinedec's `peers` binary (default: built with cargo)")
     parser.add_argument("--out", default=str(REPO / "target" / "peers" / "side_by_side.json"),
                         help="the JSON file of every figure (default target/peers/side_by_side.json)")
+    parser.add_argument("--urdf", nargs=3, metavar=("FILE", "BASE", "TIP"),
+                        default=[str(p) for p in URDF_ARM],
+                        help="the URDF arm (default robots/ur5e.urdf base_link tool0); its chain's "
+                             "joints must be revolute or prismatic")
     parser.add_argument("--data", help="keep the data files in this directory (default: a temporary one)")
     args = parser.parse_args()
     size = {key: v[1] if args.quick else v[0] for key, v in SIZES.items()}
@@ -780,13 +794,14 @@ def main():
                       rtb_dh(paper), pin_from_chain(paper_chain),
                       kd_python_module.Robot.preset(PAPER_ARM) if kd_python_module else None, figures, agreement)
 
-        urdf, base, tip = URDF_ARM
-        kd("urdf", "ur5e", urdf, base, tip)
-        ur_chain = Chain.from_urdf(urdf, base, tip)
-        ur_limits = np.array([[float(j.find("limit").get("lower")), float(j.find("limit").get("upper"))]
-                              for j in ET.parse(urdf).getroot().iter("joint") if j.get("type") == "revolute"])
-        fk_comparison(kd, data_dir, size, rng, (f"{urdf.name} {base} → {tip} (URDF)", "ur5e", ur_limits), ur_chain,
-                      rtb_urdf(urdf, base, tip), pin_from_urdf(urdf, tip),
+        urdf, base, tip = pathlib.Path(args.urdf[0]), args.urdf[1], args.urdf[2]
+        kd("urdf", "urdf_arm", urdf, base, tip)
+        urdf_chain = Chain.from_urdf(urdf, base, tip)
+        limits = {j.get("name"): j.find("limit") for j in ET.parse(urdf).getroot().findall("joint")}
+        urdf_limits = np.array([[float(limits[n].get("lower")), float(limits[n].get("upper"))]
+                              for n in urdf_chain.joint_names])
+        fk_comparison(kd, data_dir, size, rng, (f"{urdf.name} {base} → {tip} (URDF)", "urdf_arm", urdf_limits), urdf_chain,
+                      rtb_urdf(urdf, base, tip), pin_from_urdf(urdf, urdf_chain, tip),
                       kd_python_module.Robot.from_urdf(urdf, base=base, tip=tip) if kd_python_module else None,
                       figures, agreement)
 
