@@ -659,10 +659,19 @@ def psom_comparison(kd, data_dir, size, rng, peak, figures, agreement):
     })
 
 
-def em_comparison(kd, data_dir, size, rng, figures, agreement):
-    from sklearn.exceptions import ConvergenceWarning
-    from sklearn.mixture import GaussianMixture
+def sklearn_peer():
+    """crates/gmm/examples/sklearn_compare.py, which owns how scikit-learn is started from a
+    given start (its `fit_sklearn`)."""
+    import importlib.util
 
+    path = REPO / "crates" / "gmm" / "examples" / "sklearn_compare.py"
+    spec = importlib.util.spec_from_file_location("sklearn_compare", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def em_comparison(kd, data_dir, size, rng, figures, agreement):
     robot = kd("preset", "gmm_arm", GMM_ARM)["robot"]
     chain = Chain.from_dh(robot)
     limits = np.array([j["limits"] for j in robot["joints"]])
@@ -671,42 +680,45 @@ def em_comparison(kd, data_dir, size, rng, figures, agreement):
     x = np.hstack([q, poses[:, :3, :3].reshape(-1, 9), poses[:, :3, 3]])
     d, k, iters = x.shape[1], size["em_components"], size["em_iterations"]
     write(data_dir, kd, "em_data", x)
-    start = data_dir / "em_start"
-    kd("gmm_init", d, k, 1, "em_data", start)
-    weights = np.fromfile(f"{start}.weights", dtype="<f8")
-    means = np.fromfile(f"{start}.means", dtype="<f8").reshape(k, d)
-    precisions = np.linalg.inv(np.fromfile(f"{start}.covariances", dtype="<f8").reshape(k, d, d))
-    precisions = (precisions + precisions.transpose(0, 2, 1)) / 2
-
+    start_files = data_dir / "em_start"
+    kd("gmm_init", d, k, 1, "em_data", start_files)
+    covariances = np.fromfile(f"{start_files}.covariances", dtype="<f8").reshape(k, d, d)
+    precisions = np.linalg.inv(covariances)
+    start = {
+        "weights": np.fromfile(f"{start_files}.weights", dtype="<f8").tolist(),
+        "means": np.fromfile(f"{start_files}.means", dtype="<f8").reshape(k, d).tolist(),
+        "precisions": ((precisions + precisions.transpose(0, 2, 1)) / 2).tolist(),
+        "covariance_type": "full",
+        "max_iter": iters,
+        "reg_covar": 1e-6,  # GmmParams' default, which the peers binary fits with
+    }
+    sklearn = sklearn_peer()
     fitted = {}
 
     def sklearn_fit():
-        gm = GaussianMixture(n_components=k, covariance_type="full", tol=0.0, max_iter=iters,
-                             reg_covar=1e-6, weights_init=weights, means_init=means,
-                             precisions_init=precisions)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            gm.fit(x)
-        fitted["sklearn"] = gm
+        fitted["scikit-learn"] = sklearn.fit_sklearn(x, start)
+        return fitted["scikit-learn"]["seconds"]
 
     def kinedec_fit():
-        answer = kd("em", d, iters, "em_data", start)
-        fitted["kinedec"] = answer
-        return answer["seconds"]
+        fitted["kinedec"] = kd("em", d, iters, "em_data", start_files)
+        return fitted["kinedec"]["seconds"]
 
     progress(f"timing EM {size['em_samples']} x {d}, K = {k}, {iters} iterations ...")
     # no warm-up: one scikit-learn fit of the full size takes half a minute
-    median, runs = interleaved({"kinedec": kinedec_fit, "scikit-learn": timer(sklearn_fit)}, size["em_reps"],
+    median, runs = interleaved({"kinedec": kinedec_fit, "scikit-learn": sklearn_fit}, size["em_reps"],
                                warm_up=False)
-    ll = {"kinedec": fitted["kinedec"]["mean_log_likelihood"], "scikit-learn": float(fitted["sklearn"].score(x))}
+    ll = {"kinedec": fitted["kinedec"]["mean_log_likelihood"],
+          "scikit-learn": fitted["scikit-learn"]["final_mean_log_likelihood"]}
     agreement["em_mean_log_likelihood"] = ll
-    progress(f"EM mean log-likelihood: kinedec {ll['kinedec']:.6f}, scikit-learn {ll['scikit-learn']:.6f}")
+    progress(f"EM mean log-likelihood: kinedec {ll['kinedec']:.9f}, scikit-learn {ll['scikit-learn']:.9f}")
     figures.append({
         "work": f"GMM EM {size['em_samples']} x {d}, K = {k}, {iters} it, same start", "peer": "scikit-learn",
         "peer_api": "GaussianMixture(full, tol=0).fit", "unit": "s",
         "kinedec": median["kinedec"], "peer_value": median["scikit-learn"],
         "ratio": median["scikit-learn"] / median["kinedec"],
-        "mean_log_likelihood": ll, "kinedec_reseeded": fitted["kinedec"]["reseeded"], "runs": runs,
+        "mean_log_likelihood": ll, "kinedec_iterations": fitted["kinedec"]["iterations"],
+        "sklearn_iterations": fitted["scikit-learn"]["iterations"],
+        "kinedec_reseeded": fitted["kinedec"]["reseeded"], "runs": runs,
     })
 
 
