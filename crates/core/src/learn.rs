@@ -1,7 +1,7 @@
 //! Offline learning: Algorithms 1 and 2 generalised to `d` blocks (docs/THEORY.md §2, §4), the
 //! per-sample-prefix variant for constrained workspaces, and the alternative decomposition.
 
-use std::collections::HashMap;
+use fnv::FnvHashMap;
 
 use kinedec_lie::{Se3, Vec12};
 use kinedec_robot::Robot;
@@ -23,12 +23,14 @@ use crate::{Blocks, CoreError, Decomposed, MemoryBudget, Result};
 /// delta — is the number of real samples spent.
 pub struct Observer<'a, R: Robot + ?Sized> {
     robot: &'a mut R,
-    /// Joint-vector bits → index into `seen`.
-    cache: HashMap<Vec<u64>, usize>,
+    /// Joint-vector bits → index into `seen`. FNV, not std's SipHash: the keys are our own
+    /// joint vectors (no untrusted input to defend against), and SipHash took about 3 % of the
+    /// CPU of the larger studies of a full reproduce (perf).
+    cache: FnvHashMap<Vec<u64>, usize>,
     /// Every movement and its observation, in the order they were made (repeats included).
     seen: Vec<(Vec<f64>, Se3)>,
     /// Joint-vector bits → every observation made there (for [`Observer::observe_mean`]).
-    repeats: HashMap<Vec<u64>, Vec<Se3>>,
+    repeats: FnvHashMap<Vec<u64>, Vec<Se3>>,
     start: usize,
 }
 
@@ -38,9 +40,9 @@ impl<'a, R: Robot + ?Sized> Observer<'a, R> {
         let start = robot.movements();
         Self {
             robot,
-            cache: HashMap::new(),
+            cache: FnvHashMap::default(),
             seen: Vec::new(),
-            repeats: HashMap::new(),
+            repeats: FnvHashMap::default(),
             start,
         }
     }
