@@ -1,4 +1,4 @@
-//! Batched evaluation as one dense matrix product (faer GEMM) plus a small per-query remainder.
+//! Batched evaluation as dense matrix products (faer GEMM) plus a small per-query remainder.
 //!
 //! With the weights viewed as a matrix `W` of shape `A × R` — `A = Π_{j<k} qⱼ` (the first `k`
 //! dimensions), `R = Π_{j≥k} qⱼ · m` — the contraction over the first `k` dimensions for a batch
@@ -6,6 +6,35 @@
 //! basis vectors (cheap: `A` multiplies). The remaining `n − k` dimensions are contracted per
 //! query on its row of `T` (`≈ R` multiply-adds), in place. `k` is chosen to minimise the
 //! non-GEMM work `A + R`, so almost all multiply-adds run inside the GEMM.
+//!
+//! # Threads
+//!
+//! The queries of a round are split into one contiguous group per thread, and each group's
+//! product runs sequentially (`Par::Seq`) on its own rayon thread: the groups share nothing but
+//! the read-only weights. On the 2-core benchmark machine this is markedly faster than one faer
+//! product over all queries with `Par::rayon` (docs/BENCHMARKS.md, PSOM section, gives the
+//! same-run figures), and each sequential product runs at about the rate of OpenBLAS's kernel.
+//! The destination is column-major with one column per query (faer's preferred layout), and
+//! the rounds are of equal size so that no thread gets a sliver.
+//!
+//! # Derivatives: why two products, and why that is the floor
+//!
+//! [`Psom::jacobian_batch`] needs, per query, the value and all `n` partial derivatives of the
+//! multilinear form `f(s) = Σ W[i₁…iₙ] Π ℓⱼ(sⱼ)[iⱼ]`. Every algorithm that contracts the weight
+//! tensor against per-query basis vectors (the GEMMs here, forward mode, any contraction
+//! order) has a first operation that touches all `N` weights; it multiplies each weight by a
+//! coefficient built from value bases `ℓⱼ` on the dimensions it contracts. Its result can give
+//! the value and the derivatives along the dimensions it leaves open, but the derivative along
+//! a contracted dimension `j` needs that dimension weighted by `ℓⱼ′` instead: either the same
+//! pass applies a second coefficient row to every weight (forward mode: `ℓ₀` and `ℓ₀′` on the
+//! first stage), or a second pass over all `N` weights contracts the other dimensions. Either way
+//! at least `2·N` multiply-adds per query, against `N` for the value; `eval_batch` spends
+//! almost all of its time in its `N`-per-query product. So for a generic map the exact Jacobian
+//! costs at least 2 × `eval_batch`, and `jacobian_batch` is built to reach that floor: its two
+//! products (`T = B·W` over the leading dimensions, as `eval_batch`, and `V = Wᵗ·C` over the
+//! trailing ones, on a copy of the weights with the trailing nodes outermost so that it is one
+//! well-shaped GEMM) cost the same as two evaluations, and the per-query forward-mode passes on
+//! `T`'s and `V`'s rows are small (`≈ 3·R` and `3·A·m` multiply-adds).
 
 use crate::basis;
 use crate::contract::{self, Tables};
@@ -15,13 +44,19 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
-/// Scratch memory and tuning for [`Psom::eval_batch_with`].
+/// Scratch budget of one round of queries, in f64 (96 MB): a round holds as many queries as fit.
+const SCRATCH_F64: usize = 3 << 22;
+/// Most queries per round.
+const MAX_ROUND: usize = 2048;
+
+/// Scratch memory and tuning for [`Psom::eval_batch_with`] and [`Psom::jacobian_batch_with`].
 #[derive(Debug, Clone, Default)]
 pub struct BatchWorkspace {
     basis_rows: Vec<f64>,
     partial: Vec<f64>,
     trail_rows: Vec<f64>,
-    lead_partial: Vec<f64>,
+    /// The weights with the trailing nodes outermost (the second product of `jacobian_batch`).
+    trailing_first: Vec<f64>,
     split: Option<usize>,
     chunk: Option<usize>,
     threads: usize,
@@ -39,16 +74,34 @@ impl BatchWorkspace {
         self.split = k;
     }
 
-    /// Force the number of queries per GEMM (at least 1); `None` chooses automatically (as many
-    /// as fit in about 32 MB of scratch, at most 1024).
+    /// Force the most queries per round (at least 1); `None` chooses automatically (as many as
+    /// fit in about 96 MB of scratch, at most 2048). A batch is cut into rounds of equal size.
     pub fn set_chunk(&mut self, c: Option<usize>) {
         self.chunk = c;
     }
 
-    /// Number of threads for the GEMM and the per-query work (0 = rayon's pool size, the
-    /// default; 1 = sequential).
+    /// Number of threads for the GEMMs and the per-query work (0 = rayon's pool size, the
+    /// default; 1 = sequential). Each round's queries are split into this many groups.
     pub fn set_threads(&mut self, threads: usize) {
         self.threads = threads;
+    }
+
+    /// Query groups per product.
+    fn groups(&self) -> usize {
+        match self.threads {
+            0 => rayon::current_num_threads().max(1),
+            t => t,
+        }
+    }
+
+    /// Queries per round for a batch of `nq` queries needing `per_query` f64 of scratch each:
+    /// at most the forced chunk or what fits the budget, in rounds of equal size.
+    fn round_len(&self, per_query: usize, nq: usize) -> usize {
+        let cap = self
+            .chunk
+            .unwrap_or_else(|| (SCRATCH_F64 / per_query.max(1)).clamp(16, MAX_ROUND))
+            .clamp(1, nq.max(1));
+        nq.div_ceil(nq.div_ceil(cap))
     }
 }
 
@@ -111,12 +164,14 @@ impl Psom {
     /// `jac_out`: `n × outputs × dims`, each point's block as in [`Psom::jacobian`]).
     ///
     /// Two GEMMs do almost all the work. With the weights split into `A` leading and
-    /// `R = Rₜ·m` trailing entries (at [`Psom::jacobian_batch_split`]): `T = W·B` contracts the leading
-    /// dimensions with each point's value basis (exactly `eval_batch`'s product), and forward
-    /// mode on the point's row of `T` gives the value and the derivatives along the trailing
-    /// dimensions; `V_α = W_α·C` (one `m × Rₜ` by `Rₜ × points` product per leading node `α`)
-    /// contracts the trailing dimensions instead, and forward mode over the `A·m` entries of
-    /// the point's `V` gives the derivatives along the leading ones. Cost ≈ 2 × `eval_batch`.
+    /// `R = Rₜ·m` trailing entries (at [`Psom::jacobian_batch_split`]): `T = W·B` contracts the
+    /// leading dimensions with each point's value basis (exactly `eval_batch`'s product), and
+    /// forward mode on the point's row of `T` gives the value and the derivatives along the
+    /// trailing dimensions; `V = Wᵗ·C` (the weights with the trailing nodes outermost, an
+    /// `A·m × Rₜ` matrix, times the points' trailing Kronecker rows) contracts the trailing
+    /// dimensions instead, and forward mode over the `A·m` entries of the point's column of `V`
+    /// gives the derivatives along the leading ones. Cost ≈ 2 × `eval_batch`, which is the floor
+    /// for exact derivatives of a generic map (the module documentation gives the argument).
     ///
     /// ```
     /// use kinedec_psom::{Axis, Grid, Psom};
@@ -177,30 +232,26 @@ impl Psom {
         let a: usize = shape[..k].iter().product();
         let r = self.weights.len() / a;
         let rt = r / m;
-        // About 64 MB of scratch (the V and T blocks dominate).
-        let chunk = ws
-            .chunk
-            .unwrap_or_else(|| ((1usize << 23) / (a * m + r + a + rt)).clamp(16, 1024))
-            .clamp(1, nq);
+        // T (R per query) and V (A·m per query) share one buffer: the passes on T finish first.
+        let tv = r.max(a * m);
+        let chunk = ws.round_len(a + rt + tv, nq);
         for (buf, len) in [
             (&mut ws.basis_rows, chunk * a),
-            (&mut ws.partial, chunk * r),
+            (&mut ws.partial, chunk * tv),
             (&mut ws.trail_rows, chunk * rt),
-            (&mut ws.lead_partial, chunk * a * m),
+            (&mut ws.trailing_first, self.weights.len()),
         ] {
             if buf.len() < len {
                 buf.resize(len, 0.0);
             }
         }
         let seq = ws.threads == 1;
-        let par = if seq {
-            Par::Seq
-        } else {
-            Par::rayon(ws.threads)
-        };
+        let groups = if seq { 1 } else { ws.groups() };
         let qmax = shape.iter().copied().max().unwrap_or(1);
-        let w_mat = MatRef::from_column_major_slice(&self.weights[..], r, a);
         let grid = &self.grid;
+        move_trailing_first(&self.weights, &mut ws.trailing_first, a, rt, m, seq);
+        let w_mat = MatRef::from_column_major_slice(&self.weights[..], r, a);
+        let wt_mat = MatRef::from_column_major_slice(&ws.trailing_first[..a * r], a * m, rt);
         let lead_shape: Vec<usize> = shape[..k].to_vec();
         let trail_shape: Vec<usize> = shape[k..].to_vec();
         let nr = n - k;
@@ -211,14 +262,52 @@ impl Psom {
                 0
             });
         let make_scratch = || JacScratch {
-            l: vec![0.0; qmax],
             tables: vec![0.0; 3 * qmax * n],
             offsets: (0..n).map(|j| 3 * qmax * j).collect(),
             buf_a: vec![0.0; buf_len],
             buf_b: vec![0.0; buf_len],
-            gather: vec![0.0; a * m],
             value: vec![0.0; m],
             jac: vec![0.0; m * n],
+        };
+        // Forward mode over the dimensions `dims` (shape `sub_shape`) of one point's row `x`
+        // (`sub_shape ++ [m]`): the value into `value` (or the scratch) and the derivatives into
+        // the point's Jacobian columns `dims`.
+        let forward = |x: &[f64],
+                       p: &[f64],
+                       dims: std::ops::Range<usize>,
+                       sub_shape: &[usize],
+                       value: Option<&mut [f64]>,
+                       jo: &mut [f64],
+                       sc: &mut JacScratch| {
+            for j in dims.clone() {
+                let ax = &grid.axes()[j];
+                let q = ax.nodes;
+                let o = sc.offsets[j];
+                let (l, rest) = sc.tables[o..o + 3 * q].split_at_mut(q);
+                let (d1, d2) = rest.split_at_mut(q);
+                basis::jets(ax.kind, grid.coords(j), grid.denoms(j), p[j], l, d1, d2);
+            }
+            let nd = dims.len();
+            let tables = Tables {
+                data: &sc.tables,
+                offsets: &sc.offsets[dims.start..dims.end],
+                shape: sub_shape,
+            };
+            contract::contract_full(
+                x,
+                m,
+                &tables,
+                contract::Order::Jacobian,
+                &mut sc.buf_a,
+                &mut sc.buf_b,
+                value.unwrap_or(&mut sc.value),
+                &mut sc.jac[..m * nd],
+                &mut [],
+            );
+            for o in 0..m {
+                jo[o * n + dims.start..o * n + dims.end]
+                    .copy_from_slice(&sc.jac[o * nd..(o + 1) * nd]);
+            }
         };
         for (pts, (vals, jacs)) in points.chunks(chunk * n).zip(
             values_out
@@ -228,121 +317,71 @@ impl Psom {
             let c = pts.len() / n;
             let lead_rows = &mut ws.basis_rows[..c * a];
             let trail_rows = &mut ws.trail_rows[..c * rt];
-            let part = &mut ws.partial[..c * r];
-            let v_buf = &mut ws.lead_partial[..c * a * m];
             // Value Kronecker rows of the leading and of the trailing dimensions.
-            let fill = |((lr, tr), p): ((&mut [f64], &mut [f64]), &[f64]), sc: &mut JacScratch| {
-                kron_row(grid, 0..k, p, lr, &mut sc.l);
-                kron_row(grid, k..n, p, tr, &mut sc.l);
+            let fill = |((lr, tr), p): ((&mut [f64], &mut [f64]), &[f64]), l: &mut Vec<f64>| {
+                kron_row(grid, 0..k, p, lr, l);
+                kron_row(grid, k..n, p, tr, l);
             };
             if seq {
-                let mut sc = make_scratch();
+                let mut l = vec![0.0; qmax];
                 lead_rows
                     .chunks_mut(a)
                     .zip(trail_rows.chunks_mut(rt))
                     .zip(pts.chunks(n))
-                    .for_each(|x| fill(x, &mut sc));
+                    .for_each(|x| fill(x, &mut l));
             } else {
                 lead_rows
                     .par_chunks_mut(a)
                     .zip(trail_rows.par_chunks_mut(rt))
                     .zip(pts.par_chunks(n))
                     .with_min_len(8)
-                    .for_each_init(make_scratch, |sc, x| fill(x, sc));
+                    .for_each_init(|| vec![0.0; qmax], |l, x| fill(x, l));
             }
-            let b_mat = MatRef::from_column_major_slice(&lead_rows[..], a, c);
-            let t_mat = MatMut::from_column_major_slice_mut(&mut part[..], r, c);
-            matmul(t_mat, Accum::Replace, w_mat, b_mat, 1.0, par);
-            // V_α = W_α · C for every leading node α (W_α: m × Rₜ, C: Rₜ × c).
-            let c_mat = MatRef::from_column_major_slice(&trail_rows[..], rt, c);
-            let weights = &self.weights;
-            let per_alpha = |(al, vb): (usize, &mut [f64])| {
-                let w_a = MatRef::from_column_major_slice(&weights[al * r..(al + 1) * r], m, rt);
-                let v_a = MatMut::from_column_major_slice_mut(vb, m, c);
-                matmul(v_a, Accum::Replace, w_a, c_mat, 1.0, Par::Seq);
-            };
-            if seq {
-                v_buf.chunks_mut(m * c).enumerate().for_each(per_alpha);
-            } else {
-                v_buf.par_chunks_mut(m * c).enumerate().for_each(per_alpha);
-            }
-            let v_buf = &*v_buf;
-            // Per point: forward mode on its row of T (trailing derivatives) and on its V
-            // (leading derivatives).
-            let finish = |(pi, (t, (p, (v, jo)))): PointTask<'_>, sc: &mut JacScratch| {
-                for j in 0..n {
-                    let ax = &grid.axes()[j];
-                    let q = ax.nodes;
-                    let o = sc.offsets[j];
-                    let (l, rest) = sc.tables[o..o + 3 * q].split_at_mut(q);
-                    let (d1, d2) = rest.split_at_mut(q);
-                    basis::jets(ax.kind, grid.coords(j), grid.denoms(j), p[j], l, d1, d2);
-                }
+            // T = W·B; per point, the value and the trailing derivatives from its row of T.
+            let t_buf = &mut ws.partial[..c * r];
+            gemm_by_queries(t_buf, w_mat, lead_rows, c, groups);
+            let trailing = |((t, p), (v, jo)): TrailingTask<'_>, sc: &mut JacScratch| {
                 if nr == 0 {
                     v.copy_from_slice(&t[..m]);
                 } else {
-                    let tables = Tables {
-                        data: &sc.tables,
-                        offsets: &sc.offsets[k..],
-                        shape: &trail_shape,
-                    };
-                    contract::contract_full(
-                        t,
-                        m,
-                        &tables,
-                        contract::Order::Jacobian,
-                        &mut sc.buf_a,
-                        &mut sc.buf_b,
-                        v,
-                        &mut sc.jac[..m * nr],
-                        &mut [],
-                    );
-                    for o in 0..m {
-                        jo[o * n + k..o * n + n].copy_from_slice(&sc.jac[o * nr..(o + 1) * nr]);
-                    }
-                }
-                for (al, g) in sc.gather.chunks_exact_mut(m).enumerate() {
-                    let src = al * m * c + pi * m;
-                    g.copy_from_slice(&v_buf[src..src + m]);
-                }
-                let tables = Tables {
-                    data: &sc.tables,
-                    offsets: &sc.offsets[..k],
-                    shape: &lead_shape,
-                };
-                contract::contract_full(
-                    &sc.gather,
-                    m,
-                    &tables,
-                    contract::Order::Jacobian,
-                    &mut sc.buf_a,
-                    &mut sc.buf_b,
-                    &mut sc.value,
-                    &mut sc.jac[..m * k],
-                    &mut [],
-                );
-                for o in 0..m {
-                    jo[o * n..o * n + k].copy_from_slice(&sc.jac[o * k..(o + 1) * k]);
+                    forward(t, p, k..n, &trail_shape, Some(v), jo, sc);
                 }
             };
             if seq {
                 let mut sc = make_scratch();
-                part.chunks_mut(r)
-                    .zip(
-                        pts.chunks(n)
-                            .zip(vals.chunks_mut(m).zip(jacs.chunks_mut(m * n))),
-                    )
-                    .enumerate()
-                    .for_each(|x| finish(x, &mut sc));
+                t_buf
+                    .chunks(r)
+                    .zip(pts.chunks(n))
+                    .zip(vals.chunks_mut(m).zip(jacs.chunks_mut(m * n)))
+                    .for_each(|x| trailing(x, &mut sc));
             } else {
-                part.par_chunks_mut(r)
-                    .zip(
-                        pts.par_chunks(n)
-                            .zip(vals.par_chunks_mut(m).zip(jacs.par_chunks_mut(m * n))),
-                    )
-                    .enumerate()
+                t_buf
+                    .par_chunks(r)
+                    .zip(pts.par_chunks(n))
+                    .zip(vals.par_chunks_mut(m).zip(jacs.par_chunks_mut(m * n)))
                     .with_min_len(4)
-                    .for_each_init(make_scratch, |sc, x| finish(x, sc));
+                    .for_each_init(make_scratch, |sc, x| trailing(x, sc));
+            }
+            // V = Wᵗ·C; per point, the leading derivatives from its column of V.
+            let v_buf = &mut ws.partial[..c * a * m];
+            gemm_by_queries(v_buf, wt_mat, trail_rows, c, groups);
+            let leading = |((v, p), jo): ((&[f64], &[f64]), &mut [f64]), sc: &mut JacScratch| {
+                forward(v, p, 0..k, &lead_shape, None, jo, sc);
+            };
+            if seq {
+                let mut sc = make_scratch();
+                v_buf
+                    .chunks(a * m)
+                    .zip(pts.chunks(n))
+                    .zip(jacs.chunks_mut(m * n))
+                    .for_each(|x| leading(x, &mut sc));
+            } else {
+                v_buf
+                    .par_chunks(a * m)
+                    .zip(pts.par_chunks(n))
+                    .zip(jacs.par_chunks_mut(m * n))
+                    .with_min_len(4)
+                    .for_each_init(make_scratch, |sc, x| leading(x, sc));
             }
         }
         Ok(())
@@ -367,10 +406,7 @@ impl Psom {
         let k = ws.split.unwrap_or_else(|| self.batch_split()).clamp(1, n);
         let a: usize = shape[..k].iter().product();
         let r = self.weights.len() / a;
-        let chunk = ws
-            .chunk
-            .unwrap_or_else(|| ((1usize << 22) / (a + r)).clamp(16, 1024))
-            .clamp(1, nq);
+        let chunk = ws.round_len(a + r, nq);
         if ws.basis_rows.len() < chunk * a {
             ws.basis_rows.resize(chunk * a, 0.0);
         }
@@ -378,85 +414,128 @@ impl Psom {
             ws.partial.resize(chunk * r, 0.0);
         }
         let seq = ws.threads == 1;
-        let par = if seq {
-            Par::Seq
-        } else {
-            Par::rayon(ws.threads)
-        };
+        let groups = if seq { 1 } else { ws.groups() };
         let qmax = shape.iter().copied().max().unwrap_or(1);
         let w_mat = MatRef::from_column_major_slice(&self.weights[..], r, a);
         let grid = &self.grid;
-        {
-            for (pts, outs) in points.chunks(chunk * n).zip(out.chunks_mut(chunk * m)) {
-                let c = pts.len() / n;
-                let rows = &mut ws.basis_rows[..c * a];
-                let part = &mut ws.partial[..c * r];
-                // Kronecker rows of the leading k bases.
-                let fill = |(row, p): (&mut [f64], &[f64]), l: &mut Vec<f64>| {
-                    kron_row(grid, 0..k, p, row, l);
-                };
-                if seq {
-                    let mut l = vec![0.0; qmax];
-                    rows.chunks_mut(a)
-                        .zip(pts.chunks(n))
-                        .for_each(|x| fill(x, &mut l));
-                } else {
-                    rows.par_chunks_mut(a)
-                        .zip(pts.par_chunks(n))
-                        .with_min_len(8)
-                        .for_each_init(|| vec![0.0; qmax], |l, x| fill(x, l));
+        for (pts, outs) in points.chunks(chunk * n).zip(out.chunks_mut(chunk * m)) {
+            let c = pts.len() / n;
+            let rows = &mut ws.basis_rows[..c * a];
+            let part = &mut ws.partial[..c * r];
+            // Kronecker rows of the leading k bases.
+            let fill = |(row, p): (&mut [f64], &[f64]), l: &mut Vec<f64>| {
+                kron_row(grid, 0..k, p, row, l);
+            };
+            if seq {
+                let mut l = vec![0.0; qmax];
+                rows.chunks_mut(a)
+                    .zip(pts.chunks(n))
+                    .for_each(|x| fill(x, &mut l));
+            } else {
+                rows.par_chunks_mut(a)
+                    .zip(pts.par_chunks(n))
+                    .with_min_len(8)
+                    .for_each_init(|| vec![0.0; qmax], |l, x| fill(x, l));
+            }
+            gemm_by_queries(part, w_mat, rows, c, groups);
+            // Remaining dimensions, per query, in place.
+            let finish = |((t, p), o): ((&mut [f64], &[f64]), &mut [f64]), l: &mut Vec<f64>| {
+                let mut cur = t.len();
+                for j in k..n {
+                    let ax = &grid.axes()[j];
+                    let q = ax.nodes;
+                    basis::values(ax.kind, grid.coords(j), grid.denoms(j), p[j], &mut l[..q]);
+                    cur = contract::contract_in_place(&mut t[..cur], &l[..q]);
                 }
-                let b_mat = MatRef::from_column_major_slice(&rows[..], a, c);
-                let t_mat = MatMut::from_column_major_slice_mut(&mut part[..], r, c);
-                matmul(t_mat, Accum::Replace, w_mat, b_mat, 1.0, par);
-                // Remaining dimensions, per query, in place.
-                let finish = |((t, p), o): ((&mut [f64], &[f64]), &mut [f64]), l: &mut Vec<f64>| {
-                    let mut cur = t.len();
-                    for j in k..n {
-                        let ax = &grid.axes()[j];
-                        let q = ax.nodes;
-                        basis::values(ax.kind, grid.coords(j), grid.denoms(j), p[j], &mut l[..q]);
-                        cur = contract::contract_in_place(&mut t[..cur], &l[..q]);
-                    }
-                    o.copy_from_slice(&t[..m]);
-                };
-                if seq {
-                    let mut l = vec![0.0; qmax];
-                    part.chunks_mut(r)
-                        .zip(pts.chunks(n))
-                        .zip(outs.chunks_mut(m))
-                        .for_each(|x| finish(x, &mut l));
-                } else {
-                    part.par_chunks_mut(r)
-                        .zip(pts.par_chunks(n))
-                        .zip(outs.par_chunks_mut(m))
-                        .with_min_len(8)
-                        .for_each_init(|| vec![0.0; qmax], |l, x| finish(x, l));
-                }
+                o.copy_from_slice(&t[..m]);
+            };
+            if seq {
+                let mut l = vec![0.0; qmax];
+                part.chunks_mut(r)
+                    .zip(pts.chunks(n))
+                    .zip(outs.chunks_mut(m))
+                    .for_each(|x| finish(x, &mut l));
+            } else {
+                part.par_chunks_mut(r)
+                    .zip(pts.par_chunks(n))
+                    .zip(outs.par_chunks_mut(m))
+                    .with_min_len(8)
+                    .for_each_init(|| vec![0.0; qmax], |l, x| finish(x, l));
             }
         }
         Ok(())
     }
 }
 
-/// One point's work in [`Psom::jacobian_batch_with`]: (index in the chunk, (row of `T`,
-/// (point, (value out, Jacobian out)))).
-type PointTask<'a> = (
-    usize,
-    (&'a mut [f64], (&'a [f64], (&'a mut [f64], &'a mut [f64]))),
-);
+/// `dst = lhs · rhs` for `queries` columns (column-major; `rhs` and `dst` hold one column per
+/// query), the queries split into `groups` contiguous groups whose products run sequentially,
+/// each on its own rayon thread.
+fn gemm_by_queries(
+    dst: &mut [f64],
+    lhs: MatRef<'_, f64>,
+    rhs: &[f64],
+    queries: usize,
+    groups: usize,
+) {
+    let (rows, depth) = (lhs.nrows(), lhs.ncols());
+    let one = |d: &mut [f64], b: &[f64]| {
+        let c = b.len() / depth;
+        matmul(
+            MatMut::from_column_major_slice_mut(d, rows, c),
+            Accum::Replace,
+            lhs,
+            MatRef::from_column_major_slice(b, depth, c),
+            1.0,
+            Par::Seq,
+        );
+    };
+    let (dst, rhs) = (&mut dst[..rows * queries], &rhs[..depth * queries]);
+    let groups = groups.clamp(1, queries);
+    if groups == 1 {
+        one(dst, rhs);
+    } else {
+        let per = queries.div_ceil(groups);
+        dst.par_chunks_mut(rows * per)
+            .zip(rhs.par_chunks(depth * per))
+            .for_each(|(d, b)| one(d, b));
+    }
+}
+
+/// The weights (`A × Rₜ` blocks of `m`, leading nodes outermost) copied with the trailing
+/// nodes outermost: `dst[(β·A + α)·m + o] = w[(α·Rₜ + β)·m + o]`, so that `dst` read
+/// column-major as an `A·m × Rₜ` matrix contracts the trailing dimensions in one GEMM.
+fn move_trailing_first(w: &[f64], dst: &mut [f64], a: usize, rt: usize, m: usize, seq: bool) {
+    // Trailing nodes per task: the task reads `TILE·m` contiguous weights per leading node.
+    const TILE: usize = 16;
+    let tile = |(ti, d): (usize, &mut [f64])| {
+        let b0 = ti * TILE;
+        let nb = d.len() / (a * m);
+        for al in 0..a {
+            let src = &w[(al * rt + b0) * m..(al * rt + b0 + nb) * m];
+            for (j, s) in src.chunks_exact(m).enumerate() {
+                d[(j * a + al) * m..(j * a + al + 1) * m].copy_from_slice(s);
+            }
+        }
+    };
+    let dst = &mut dst[..a * rt * m];
+    if seq {
+        dst.chunks_mut(TILE * a * m).enumerate().for_each(tile);
+    } else {
+        dst.par_chunks_mut(TILE * a * m).enumerate().for_each(tile);
+    }
+}
+
+/// One point's trailing pass in [`Psom::jacobian_batch_with`]: ((row of `T`, point), (value
+/// out, Jacobian out)).
+type TrailingTask<'a> = ((&'a [f64], &'a [f64]), (&'a mut [f64], &'a mut [f64]));
 
 /// Per-thread scratch of [`Psom::jacobian_batch_with`].
 struct JacScratch {
-    /// One axis's basis values.
-    l: Vec<f64>,
     /// `[l, l′, l″]` tables of every axis, `3·qmax` apart.
     tables: Vec<f64>,
     offsets: Vec<usize>,
     buf_a: Vec<f64>,
     buf_b: Vec<f64>,
-    /// The point's `V` (`A × m`).
-    gather: Vec<f64>,
     /// The value again from `V` (discarded).
     value: Vec<f64>,
     /// Jacobian columns of one group of axes.
@@ -492,7 +571,7 @@ mod tests {
     use crate::{Axis, BatchWorkspace, Grid, Psom};
 
     #[test]
-    fn jacobian_batch_matches_single_points_for_every_split_and_thread_count() {
+    fn batches_match_single_points_for_every_split_thread_count_and_round() {
         let grid = Grid::new(vec![
             Axis::equidistant(-1.0, 1.0, 3),
             Axis::trigonometric(-0.7, 0.9, 5),
@@ -512,7 +591,7 @@ mod tests {
             .collect();
         let (mut v1, mut j1) = (vec![0.0; m], vec![0.0; m * n]);
         for split in [None, Some(1), Some(2), Some(3), Some(4), Some(5)] {
-            for (threads, chunk) in [(0, None), (1, Some(5))] {
+            for (threads, chunk) in [(0, None), (1, Some(5)), (3, Some(7)), (4, None)] {
                 let mut ws = BatchWorkspace::new();
                 ws.set_split(split);
                 ws.set_threads(threads);
@@ -520,11 +599,14 @@ mod tests {
                 let (mut v, mut j) = (vec![0.0; nq * m], vec![0.0; nq * m * n]);
                 psom.jacobian_batch_with(&mut ws, &pts, &mut v, &mut j)
                     .unwrap();
+                let mut e = vec![0.0; nq * m];
+                psom.eval_batch_with(&mut ws, &pts, &mut e).unwrap();
                 for q in 0..nq {
                     psom.jacobian(&pts[q * n..(q + 1) * n], &mut v1, &mut j1)
                         .unwrap();
                     for o in 0..m {
                         assert!((v[q * m + o] - v1[o]).abs() < 1e-12, "{split:?} value");
+                        assert!((e[q * m + o] - v1[o]).abs() < 1e-12, "{split:?} eval");
                     }
                     for e in 0..m * n {
                         let got = j[q * m * n + e];
