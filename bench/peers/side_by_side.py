@@ -468,6 +468,14 @@ def machine():
             info[name] = __import__(module).__version__
         except ImportError:
             info[name] = None
+    try:
+        import kinedec
+        # when the installed package was built: it times the tree it was installed from
+        built = pathlib.Path(kinedec._kinedec.__file__).stat().st_mtime
+        info["kinedec_python_built"] = datetime.datetime.fromtimestamp(
+            built, datetime.timezone.utc).isoformat(timespec="seconds")
+    except (ImportError, AttributeError, OSError):
+        info["kinedec_python_built"] = None
     for key, cmd in [("rustc", ["rustc", "--version"]), ("commit", ["git", "-C", str(REPO), "rev-parse", "HEAD"])]:
         try:
             info[key] = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
@@ -740,7 +748,10 @@ def markdown(figures, info):
         f"{'AVX-512' if info['avx512f'] else 'AVX2' if info['avx2'] else 'SSE'} "
         f"(FMA peak {peak:.1f} GFMA/s = {info['cores']} × {info['mhz'] / 1e3:.2f} GHz × "
         f"{info['f64_lanes']} lanes × 2 units); Python {info['python']}, numpy {info['numpy']} "
-        f"({info['numpy_blas']}), {info['rustc']}; {info['date']}.",
+        f"({info['numpy_blas']}), {info['rustc']}, commit {str(info['commit'])[:10]}"
+        f"{' (modified tree)' if info['tree_modified'] else ''}"
+        f"{'; kinedec Python package built ' + info['kinedec_python_built'] if info['kinedec_python_built'] else ''}"
+        f"; {info['date']}.",
         "",
         "| work | peer | kinedec | kinedec (Python) | peer time | kinedec / peer speed |",
         "|---|---|---|---|---|---|",
