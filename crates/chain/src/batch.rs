@@ -1,43 +1,590 @@
-//! The batch driver shared by the structure-of-arrays FK kernels of `kinedec-chain` and
-//! `kinedec-dh`: groups of [`LANES`] configurations through the lane kernel, the rest one by
-//! one, and large batches split across rayon's threads in fixed-size tasks so every pose is the
-//! same whatever the thread count.
+//! The forward-kinematics kernel of every serial chain in kinedec: a fixed frame, one
+//! Denavit–Hartenberg step per joint (each optionally followed by a fixed general product),
+//! a fixed frame. The URDF chains of this crate compile into it (`kernel.rs`), and so do the
+//! DH robots of `kinedec-dh`: one owner of the step arithmetic, the single-configuration FK,
+//! and the vectorised batch FK.
+//!
+//! # Why one kernel, written once over [`pulp::Simd`]
+//!
+//! Batch FK evaluates many configurations of one chain: the same operations on different
+//! numbers, the textbook case for SIMD. The kernel keeps one configuration per vector lane
+//! (structure of arrays: the 12 entries of the running frame are 12 vectors), so a step costs
+//! one vectorised `sin_cos` ([`kinedec_lie::trig::sin_cos_simd`], most of the work) and 48
+//! multiplies and adds for 8 (AVX-512), 4 (AVX2) or 1 (baseline) configurations at once. The
+//! instruction set is chosen at run time ([`SimdPath::selected`]): the build targets baseline
+//! x86-64, and the wide paths are compiled as pulp's `#[target_feature]` instantiations of the
+//! same generic code, so one binary uses AVX-512 where the CPU has it.
+//!
+//! Every path is bit-identical to every other and to the single-configuration [`StepKernel::fk`]
+//! (which *is* the one-lane instantiation): each lane performs the same IEEE operations in
+//! the same order — multiplies and adds kept separate (pulp's `mul_f64s`/`add_f64s`; Rust
+//! never contracts them into FMA, which baseline x86-64 does not have) — whatever the width.
+//! The tests run every path the CPU has on thousands of random configurations and compare
+//! bits.
+//!
+//! A block of lanes is evaluated in two phases, [`JOINTS_PER_PHASE`] joints at a time: first
+//! every joint's `sin_cos` (independent of each other, so they overlap in the pipeline), then
+//! the chain of frame updates (a dependency chain through the 12 frame vectors). Large
+//! batches are split across rayon's threads in fixed-size tasks; since every path and every
+//! split gives the same bits, the result does not depend on the thread count.
 
-use kinedec_lie::Se3;
+use std::sync::OnceLock;
+
+use kinedec_lie::trig::sin_cos_simd;
+use kinedec_lie::{Affine, Se3};
+use pulp::{Simd, WithSimd};
 use rayon::prelude::*;
 
-/// Configurations a lane kernel evaluates together.
-pub const LANES: usize = 8;
 /// Batches with at least this many configurations are split across rayon's threads.
 const PARALLEL_MIN_CONFIGS: usize = 4096;
-/// Configurations per rayon task.
+/// Configurations per rayon task (a multiple of every lane count).
 const CONFIGS_PER_TASK: usize = 1024;
+/// Joints whose `sin_cos` are computed together before their frame updates: enough for the
+/// `sin_cos` of one phase to overlap, a fixed stack buffer whatever the number of joints.
+pub const JOINTS_PER_PHASE: usize = 8;
+/// The environment variable that forces a [`SimdPath`] (`baseline`, `avx2` or `avx512`),
+/// for benchmarks; read once per process.
+pub const SIMD_PATH_VAR: &str = "KINEDEC_FK_SIMD";
 
-/// Writes the pose of configuration `k` (row `k` of the row-major `qs`, `dof` joints each) to
-/// `out[k]`: `lanes` gets [`LANES`] configurations and their [`LANES`] output slots at a time,
-/// `single` the configurations left over. The caller has checked that
-/// `qs.len() == out.len() * dof` and that every entry is finite.
-pub fn fk_batch_with<L, S>(qs: &[f64], out: &mut [Se3], dof: usize, lanes: L, single: S)
-where
-    L: Fn(&[f64], &mut [Se3]) + Sync,
-    S: Fn(&[f64]) -> Se3 + Sync,
-{
-    let serial = |qs: &[f64], out: &mut [Se3]| {
-        let mut q_blocks = qs.chunks_exact(LANES * dof);
-        let mut out_blocks = out.chunks_exact_mut(LANES);
+/// The order of the four factors of a DH step (the two conventions of DH tables).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepForm {
+    /// `Rz(θ)·Tz(d)·Tx(a)·Rx(α)` (standard DH; every compiled URDF chain).
+    Standard,
+    /// `Rx(α)·Tx(a)·Rz(θ)·Tz(d)` (modified DH, Craig).
+    Modified,
+}
+
+/// One joint's constants: a DH step whose `θ = q + offset` (rotary, `d` fixed) or
+/// `d = q + offset` (prismatic, `θ` fixed), optionally followed by a fixed general product.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DhStep {
+    rotary: bool,
+    offset: f64,
+    /// `d` of a rotary joint.
+    d: f64,
+    /// `cos θ`, `sin θ` of a prismatic joint.
+    cos_theta: f64,
+    sin_theta: f64,
+    a: f64,
+    cos_alpha: f64,
+    sin_alpha: f64,
+    then: Option<Affine>,
+}
+
+impl DhStep {
+    /// A rotary step: `θ = q + offset`, fixed `d`, `a`, `α`.
+    pub fn rotary(offset: f64, d: f64, a: f64, alpha: f64) -> Self {
+        Self::new(true, offset, d, 0.0, a, alpha)
+    }
+
+    /// A prismatic step: `d = q + offset`, fixed `θ`, `a`, `α`.
+    pub fn prismatic(offset: f64, theta: f64, a: f64, alpha: f64) -> Self {
+        Self::new(false, offset, 0.0, theta, a, alpha)
+    }
+
+    fn new(rotary: bool, offset: f64, d: f64, theta: f64, a: f64, alpha: f64) -> Self {
+        let (sin_alpha, cos_alpha) = alpha.sin_cos();
+        let (sin_theta, cos_theta) = theta.sin_cos();
+        DhStep {
+            rotary,
+            offset,
+            d,
+            cos_theta,
+            sin_theta,
+            a,
+            cos_alpha,
+            sin_alpha,
+            then: None,
+        }
+    }
+
+    /// The same step followed by the fixed product `· then` (for a transform between two
+    /// joint axes that has no usable DH form).
+    pub fn followed_by(self, then: Affine) -> Self {
+        DhStep {
+            then: Some(then),
+            ..self
+        }
+    }
+
+    /// Whether the step is followed by a general product.
+    pub fn has_general_product(&self) -> bool {
+        self.then.is_some()
+    }
+
+    /// `(sin θ, cos θ, d)` of the step at joint values `q` (one per lane).
+    #[inline(always)]
+    fn sin_cos_d<S: Simd>(&self, simd: S, q: S::f64s) -> [S::f64s; 3] {
+        let x = simd.add_f64s(q, simd.splat_f64s(self.offset));
+        if self.rotary {
+            let (s, c) = sin_cos_simd(simd, x);
+            [s, c, simd.splat_f64s(self.d)]
+        } else {
+            [
+                simd.splat_f64s(self.sin_theta),
+                simd.splat_f64s(self.cos_theta),
+                x,
+            ]
+        }
+    }
+}
+
+/// A rigid frame per lane: `c[column][row]`, `p[row]` (structure of arrays).
+#[derive(Clone, Copy)]
+struct Frame<S: Simd> {
+    c: [[S::f64s; 3]; 3],
+    p: [S::f64s; 3],
+}
+
+impl<S: Simd> Frame<S> {
+    #[inline(always)]
+    fn splat(simd: S, t: &Affine) -> Self {
+        Frame {
+            c: t.c.map(|col| col.map(|v| simd.splat_f64s(v))),
+            p: t.p.map(|v| simd.splat_f64s(v)),
+        }
+    }
+
+    /// `self ← self · A` in `form`, with `[sin θ, cos θ, d]` per lane.
+    #[inline(always)]
+    fn step(&mut self, simd: S, form: StepForm, step: &DhStep, [s, c, d]: [S::f64s; 3]) {
+        let mul = |a, b| simd.mul_f64s(a, b);
+        let add = |a, b| simd.add_f64s(a, b);
+        let sub = |a, b| simd.sub_f64s(a, b);
+        let ca = simd.splat_f64s(step.cos_alpha);
+        let sa = simd.splat_f64s(step.sin_alpha);
+        let a = simd.splat_f64s(step.a);
+        let [x, y, z] = self.c;
+        for i in 0..3 {
+            match form {
+                StepForm::Standard => {
+                    let u = add(mul(c, x[i]), mul(s, y[i]));
+                    let v = sub(mul(c, y[i]), mul(s, x[i]));
+                    self.p[i] = add(self.p[i], add(mul(a, u), mul(d, z[i])));
+                    self.c[0][i] = u;
+                    self.c[1][i] = add(mul(ca, v), mul(sa, z[i]));
+                    self.c[2][i] = sub(mul(ca, z[i]), mul(sa, v));
+                }
+                StepForm::Modified => {
+                    let w1 = add(mul(ca, y[i]), mul(sa, z[i]));
+                    let w2 = sub(mul(ca, z[i]), mul(sa, y[i]));
+                    self.p[i] = add(self.p[i], add(mul(a, x[i]), mul(d, w2)));
+                    self.c[0][i] = add(mul(c, x[i]), mul(s, w1));
+                    self.c[1][i] = sub(mul(c, w1), mul(s, x[i]));
+                    self.c[2][i] = w2;
+                }
+            }
+        }
+        if let Some(g) = &step.then {
+            *self = self.mul(simd, g);
+        }
+    }
+
+    /// `self · g`, in [`Affine::mul`]'s order of operations.
+    #[inline(always)]
+    fn mul(&self, simd: S, g: &Affine) -> Self {
+        let apply = |v: &[f64; 3]| -> [S::f64s; 3] {
+            std::array::from_fn(|i| {
+                let [c0, c1, c2] = [self.c[0][i], self.c[1][i], self.c[2][i]];
+                let t0 = simd.mul_f64s(c0, simd.splat_f64s(v[0]));
+                let t1 = simd.mul_f64s(c1, simd.splat_f64s(v[1]));
+                let t2 = simd.mul_f64s(c2, simd.splat_f64s(v[2]));
+                simd.add_f64s(simd.add_f64s(t0, t1), t2)
+            })
+        };
+        let q = apply(&g.p);
+        Frame {
+            c: [apply(&g.c[0]), apply(&g.c[1]), apply(&g.c[2])],
+            p: std::array::from_fn(|i| simd.add_f64s(q[i], self.p[i])),
+        }
+    }
+
+    /// Lane `l` as an [`Affine`].
+    #[inline(always)]
+    fn lane(&self, l: usize) -> Affine {
+        let at =
+            |v: &S::f64s| pulp::bytemuck::cast_slice::<S::f64s, f64>(std::slice::from_ref(v))[l];
+        Affine {
+            c: self.c.map(|col| col.map(|v| at(&v))),
+            p: self.p.map(|v| at(&v)),
+        }
+    }
+
+    /// Writes lane `l` to `out[l]`, for the first `out.len()` lanes.
+    #[inline(always)]
+    fn write_lanes(&self, out: &mut [Se3]) {
+        let [x, y, z] = self.c;
+        let entries = [x[0], x[1], x[2], y[0], y[1], y[2], z[0], z[1], z[2]];
+        let flat: [S::f64s; 12] = std::array::from_fn(|e| match e {
+            0..9 => entries[e],
+            _ => self.p[e - 9],
+        });
+        let v: &[f64] = pulp::bytemuck::cast_slice(&flat);
+        let n = S::F64_LANES;
+        for (l, pose) in out.iter_mut().enumerate().take(n) {
+            let at = |e: usize| v[e * n + l];
+            *pose = Affine {
+                c: std::array::from_fn(|j| std::array::from_fn(|i| at(3 * j + i))),
+                p: std::array::from_fn(|i| at(9 + i)),
+            }
+            .to_se3();
+        }
+    }
+}
+
+/// A compiled chain: `pre · step_1(q_1) ⋯ step_n(q_n) · post`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepKernel {
+    form: StepForm,
+    pre: Affine,
+    steps: Vec<DhStep>,
+    post: Option<Affine>,
+}
+
+impl StepKernel {
+    /// The kernel of `pre · step_1 ⋯ step_n · post` (`post: None` skips the product, which
+    /// for an identity `post` is the same up to the sign of zero entries).
+    pub fn new(form: StepForm, pre: Affine, steps: Vec<DhStep>, post: Option<Affine>) -> Self {
+        StepKernel {
+            form,
+            pre,
+            steps,
+            post,
+        }
+    }
+
+    /// The steps, one per joint.
+    pub fn steps(&self) -> &[DhStep] {
+        &self.steps
+    }
+
+    /// The fixed frame after the last step, if any.
+    pub fn post(&self) -> Option<&Affine> {
+        self.post.as_ref()
+    }
+
+    /// The frames along the chain: `pre`, then after each step (with its general product),
+    /// without `post` — `q.len() + 1` frames. `q.len()` must equal the number of steps.
+    pub fn frames(&self, q: &[f64]) -> Vec<Affine> {
+        debug_assert_eq!(q.len(), self.steps.len());
+        let simd = pulp::Scalar::new();
+        let mut t = Frame::<pulp::Scalar>::splat(simd, &self.pre);
+        let mut frames = Vec::with_capacity(q.len() + 1);
+        frames.push(t.lane(0));
+        for (step, &qi) in self.steps.iter().zip(q) {
+            let scd = step.sin_cos_d(simd, qi);
+            t.step(simd, self.form, step, scd);
+            frames.push(t.lane(0));
+        }
+        frames
+    }
+
+    /// The end-effector frame of one configuration; `q.len()` must equal the number of
+    /// steps. This is the one-lane instantiation of the batch kernel, so it equals every
+    /// pose of [`StepKernel::fk_batch`] bit for bit.
+    #[inline]
+    pub fn fk(&self, q: &[f64]) -> Affine {
+        debug_assert_eq!(q.len(), self.steps.len());
+        self.eval(pulp::Scalar::new(), q).lane(0)
+    }
+
+    /// `pre · Π steps · post` for `S::F64_LANES` configurations, row-major in `qs`.
+    #[inline(always)]
+    fn eval<S: Simd>(&self, simd: S, qs: &[f64]) -> Frame<S> {
+        let dof = self.steps.len();
+        let mut t = Frame::splat(simd, &self.pre);
+        for (phase, steps) in self.steps.chunks(JOINTS_PER_PHASE).enumerate() {
+            // The phase's joint values as one vector per joint (a transpose of the rows).
+            let j0 = phase * JOINTS_PER_PHASE;
+            let q: [S::f64s; JOINTS_PER_PHASE] = std::array::from_fn(|k| {
+                let mut v = simd.splat_f64s(0.0);
+                if k < steps.len() {
+                    let lanes: &mut [f64] =
+                        pulp::bytemuck::cast_slice_mut(std::slice::from_mut(&mut v));
+                    let column = qs.iter().skip(j0 + k).step_by(dof);
+                    for (vl, &ql) in lanes.iter_mut().zip(column) {
+                        *vl = ql;
+                    }
+                }
+                v
+            });
+            for (step, &q) in steps.iter().zip(&q) {
+                let scd = step.sin_cos_d(simd, q);
+                t.step(simd, self.form, step, scd);
+            }
+        }
+        match &self.post {
+            Some(post) => t.mul(simd, post),
+            None => t,
+        }
+    }
+
+    /// FK of many configurations on [`SimdPath::selected`]: `qs` is row-major, `out.len()`
+    /// configurations of `dof` joints each; pose `k` goes to `out[k]`. The caller has checked
+    /// that `qs.len() == out.len() * dof` and that every entry is finite. Batches of at least
+    /// 4096 configurations run on rayon's pool; no allocation.
+    pub fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) {
+        self.fk_batch_on(SimdPath::selected(), qs, out);
+    }
+
+    /// [`StepKernel::fk_batch`] on `path` if this CPU has it, otherwise on the best path it
+    /// has below; returns the path used. Every path gives the same bits.
+    pub fn fk_batch_on(&self, path: SimdPath, qs: &[f64], out: &mut [Se3]) -> SimdPath {
+        let dof = self.steps.len();
+        debug_assert_eq!(qs.len(), out.len() * dof);
+        let path = path.supported();
+        let serial = |qs: &[f64], out: &mut [Se3]| {
+            path.dispatch(Batch {
+                kernel: self,
+                qs,
+                out,
+            })
+        };
+        if out.len() >= PARALLEL_MIN_CONFIGS {
+            qs.par_chunks(CONFIGS_PER_TASK * dof)
+                .zip(out.par_chunks_mut(CONFIGS_PER_TASK))
+                .for_each(|(qs, out)| serial(qs, out));
+        } else {
+            serial(qs, out);
+        }
+        path
+    }
+}
+
+/// One batch on one instruction set: full vectors of configurations, then the rest one by
+/// one.
+struct Batch<'a> {
+    kernel: &'a StepKernel,
+    qs: &'a [f64],
+    out: &'a mut [Se3],
+}
+
+impl WithSimd for Batch<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        let Batch { kernel, qs, out } = self;
+        let lanes = S::F64_LANES;
+        let dof = kernel.steps.len();
+        let mut q_blocks = qs.chunks_exact(lanes * dof);
+        let mut out_blocks = out.chunks_exact_mut(lanes);
         for (q, poses) in (&mut q_blocks).zip(&mut out_blocks) {
-            lanes(q, poses);
+            kernel.eval(simd, q).write_lanes(poses);
         }
         let rest = q_blocks.remainder().chunks_exact(dof);
         for (q, pose) in rest.zip(out_blocks.into_remainder()) {
-            *pose = single(q);
+            *pose = kernel.fk(q).to_se3();
         }
-    };
-    if out.len() >= PARALLEL_MIN_CONFIGS {
-        qs.par_chunks(CONFIGS_PER_TASK * dof)
-            .zip(out.par_chunks_mut(CONFIGS_PER_TASK))
-            .for_each(|(qs, out)| serial(qs, out));
-    } else {
-        serial(qs, out);
+    }
+}
+
+/// An instruction set for [`StepKernel::fk_batch_on`]. All give the same bits; they differ
+/// in speed only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum SimdPath {
+    /// One configuration at a time, baseline instructions (every target).
+    Baseline,
+    /// Four configurations per vector: x86-64-v3 (AVX2).
+    Avx2,
+    /// Eight configurations per vector: x86-64-v4 (AVX-512).
+    Avx512,
+}
+
+impl SimdPath {
+    /// Every path, slowest first.
+    pub const ALL: [SimdPath; 3] = [SimdPath::Baseline, SimdPath::Avx2, SimdPath::Avx512];
+
+    /// The name [`SIMD_PATH_VAR`] accepts: `baseline`, `avx2`, `avx512`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SimdPath::Baseline => "baseline",
+            SimdPath::Avx2 => "avx2",
+            SimdPath::Avx512 => "avx512",
+        }
+    }
+
+    /// Whether this CPU can run the path.
+    pub fn is_available(self) -> bool {
+        match self {
+            SimdPath::Baseline => true,
+            #[cfg(target_arch = "x86_64")]
+            SimdPath::Avx2 => pulp::x86::V3::try_new().is_some(),
+            #[cfg(target_arch = "x86_64")]
+            SimdPath::Avx512 => pulp::x86::V4::try_new().is_some(),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The paths this CPU can run, slowest first (always starts with `Baseline`).
+    pub fn available() -> Vec<SimdPath> {
+        Self::ALL.into_iter().filter(|p| p.is_available()).collect()
+    }
+
+    /// The fastest path this CPU can run.
+    pub fn best() -> SimdPath {
+        Self::available().pop().unwrap_or(SimdPath::Baseline)
+    }
+
+    /// The path batch FK uses: [`SIMD_PATH_VAR`] if set to a path's name (the best available
+    /// at or below it), else [`SimdPath::best`]; decided once per process.
+    pub fn selected() -> SimdPath {
+        static SELECTED: OnceLock<SimdPath> = OnceLock::new();
+        *SELECTED.get_or_init(|| {
+            let wanted = std::env::var(SIMD_PATH_VAR).ok();
+            Self::ALL
+                .into_iter()
+                .find(|p| wanted.as_deref() == Some(p.name()))
+                .map_or_else(Self::best, Self::supported)
+        })
+    }
+
+    /// This path if available, else the best available one below it.
+    fn supported(self) -> SimdPath {
+        Self::ALL
+            .into_iter()
+            .rev()
+            .find(|p| *p <= self && p.is_available())
+            .unwrap_or(SimdPath::Baseline)
+    }
+
+    /// Runs `op` on this path (which must be available; otherwise on the baseline).
+    #[inline]
+    fn dispatch<Op: WithSimd>(self, op: Op) -> Op::Output {
+        #[cfg(target_arch = "x86_64")]
+        match self {
+            SimdPath::Avx512 => {
+                if let Some(simd) = pulp::x86::V4::try_new() {
+                    return Simd::vectorize(simd, op);
+                }
+            }
+            SimdPath::Avx2 => {
+                if let Some(simd) = pulp::x86::V3::try_new() {
+                    return Simd::vectorize(simd, op);
+                }
+            }
+            SimdPath::Baseline => {}
+        }
+        Simd::vectorize(pulp::Scalar::new(), op)
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// `count` random configurations of `dof` joints, row-major: mostly within ±4 rad, some
+    /// within ±40, and a few beyond the `sin_cos` reduction limit (its fallback lanes).
+    pub(crate) fn random_configurations(dof: usize, count: usize, seed: u64) -> Vec<f64> {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        (0..dof * count)
+            .map(|k| {
+                let u: f64 = rng.random_range(-1.0..1.0);
+                match k % 101 {
+                    0 => 3e6 * u,
+                    1..=10 => 40.0 * u,
+                    _ => 4.0 * u,
+                }
+            })
+            .collect()
+    }
+
+    fn bits(t: &Affine) -> [u64; 12] {
+        let mut out = [0; 12];
+        for (o, v) in out.iter_mut().zip(t.c.iter().flatten().chain(&t.p)) {
+            *o = v.to_bits();
+        }
+        out
+    }
+
+    /// Runs batch FK of `qs` on every path this CPU has and asserts that each pose equals
+    /// [`StepKernel::fk`] bit for bit; returns the paths compared (at least the baseline and
+    /// the best one; on this CPU's x86-64, AVX2 and AVX-512 where present).
+    pub(crate) fn assert_every_available_path_matches_fk(
+        kernel: &StepKernel,
+        qs: &[f64],
+    ) -> Vec<SimdPath> {
+        let dof = kernel.steps().len();
+        let expect: Vec<[u64; 12]> = qs.chunks_exact(dof).map(|q| bits(&kernel.fk(q))).collect();
+        let paths = SimdPath::available();
+        assert_eq!(paths.first(), Some(&SimdPath::Baseline));
+        assert_eq!(paths.last(), Some(&SimdPath::best()));
+        for &path in &paths {
+            let mut out = vec![Se3::identity(); expect.len()];
+            assert_eq!(kernel.fk_batch_on(path, qs, &mut out), path);
+            for (k, (pose, e)) in out.iter().zip(&expect).enumerate() {
+                let q = &qs[k * dof..(k + 1) * dof];
+                assert_eq!(bits(&Affine::from_se3(pose)), *e, "{path:?}, q = {q:?}");
+            }
+        }
+        paths
+    }
+
+    fn random_step(rng: &mut Xoshiro256PlusPlus, general: bool) -> DhStep {
+        let mut u = || rng.random_range(-1.0..1.0);
+        let step = if u() > -0.6 {
+            DhStep::rotary(u(), 0.5 * u(), 0.5 * u(), 3.0 * u())
+        } else {
+            DhStep::prismatic(0.2 * u(), 3.0 * u(), 0.5 * u(), 3.0 * u())
+        };
+        if general {
+            let g = Se3::from_rotation_x(u()) * Se3::from_translation([u(), u(), u()].into());
+            step.followed_by(Affine::from_se3(&(Se3::from_rotation_z(u()) * g)))
+        } else {
+            step
+        }
+    }
+
+    #[test]
+    fn every_available_path_equals_single_fk_bit_for_bit_on_random_kernels() {
+        // Both forms, 1 to 19 joints (one and several sin_cos phases), prismatic steps,
+        // general products, with and without `post`; 4096 + 13 configurations each (rayon
+        // tasks and a remainder shorter than a vector).
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(15);
+        for (case, dof) in [1, 2, 7, 8, 9, 19].into_iter().enumerate() {
+            for form in [StepForm::Standard, StepForm::Modified] {
+                let steps = (0..dof)
+                    .map(|j| random_step(&mut rng, case % 2 == 1 && j % 3 == 1))
+                    .collect();
+                let frame = |rng: &mut Xoshiro256PlusPlus| {
+                    let mut u = || rng.random_range(-1.0..1.0);
+                    let t =
+                        Se3::from_rotation_y(u()) * Se3::from_translation([u(), u(), u()].into());
+                    Affine::from_se3(&(Se3::from_rotation_z(u()) * t))
+                };
+                let pre = frame(&mut rng);
+                let post = (case % 3 != 0).then(|| frame(&mut rng));
+                let kernel = StepKernel::new(form, pre, steps, post);
+                let qs = random_configurations(dof, 4096 + 13, case as u64);
+                let paths = assert_every_available_path_matches_fk(&kernel, &qs);
+                assert!(paths.len() >= 2 || SimdPath::best() == SimdPath::Baseline);
+            }
+        }
+    }
+
+    #[test]
+    fn frames_end_where_fk_ends_and_paths_fall_back_to_what_the_cpu_has() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let steps: Vec<DhStep> = (0..6).map(|_| random_step(&mut rng, false)).collect();
+        let kernel = StepKernel::new(StepForm::Standard, Affine::IDENTITY, steps, None);
+        let q = random_configurations(6, 1, 9);
+        let frames = kernel.frames(&q);
+        assert_eq!(frames.len(), 7);
+        assert_eq!(frames[0], Affine::IDENTITY);
+        assert_eq!(bits(&frames[6]), bits(&kernel.fk(&q)));
+        for path in SimdPath::ALL {
+            let mut out = [Se3::identity()];
+            let used = kernel.fk_batch_on(path, &q, &mut out);
+            assert!(
+                used <= path && used.is_available(),
+                "{path:?} ran as {used:?}"
+            );
+            assert_eq!(path.is_available(), used == path);
+        }
+        assert!(SimdPath::selected().is_available());
     }
 }

@@ -7,7 +7,6 @@ use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
 use crate::ChainError;
-use crate::batch::fk_batch_with;
 use crate::joint::{ChainJoint, JointType, rows};
 use crate::kernel::Kernel;
 /// Axes shorter than this are treated as zero.
@@ -324,13 +323,7 @@ impl SerialChain {
                 value: qs[k],
             });
         }
-        fk_batch_with(
-            qs,
-            out,
-            dof,
-            |q, poses| self.kernel.fk_lanes(q, poses),
-            |q| self.kernel.fk(q).to_se3(),
-        );
+        self.kernel.fk_batch(qs, out);
         Ok(())
     }
 

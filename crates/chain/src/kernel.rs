@@ -13,16 +13,14 @@
 //! general product for `pre` and one for `Pn`. The decomposition is exact up to rounding
 //! (tests: 1e-12 against the direct product of the joints' transforms).
 //!
-//! A lane-parallel variant evaluates [`LANES`] configurations at once in structure-of-arrays
-//! form; both variants perform the same floating-point operations in the same order, so a
-//! batch gives bit-identical poses to single calls.
+//! The compiled chain is a [`StepKernel`] (`batch.rs`), the kernel the DH robots of
+//! `kinedec-dh` compile into too: single FK, joint frames and the vectorised batch FK, with
+//! every pose of a batch bit-identical to the single call on every instruction set.
 
-use kinedec_lie::trig::{sin_cos, sin_cos_lanes};
 use kinedec_lie::{Affine, Matrix3, Se3, Vector3};
 
+use crate::batch::{DhStep, StepForm, StepKernel};
 use crate::joint::ChainJoint;
-
-pub(crate) use crate::batch::LANES;
 
 /// A rotation `Q` with `Q · e_z = axis` (`axis` a unit vector): exact signed permutations for
 /// the coordinate axes, a Gram–Schmidt frame otherwise.
@@ -84,32 +82,10 @@ fn dh_form(p: &Se3) -> Option<[f64; 6]> {
     (finite && residual <= DH_FORM_TOLERANCE).then_some([beta, b, a, alpha, d, gamma])
 }
 
-/// One joint's constants, ready for the inner loop: the step is the standard DH matrix
-/// `Rz(θ)·Tz(d)·Tx(a)·Rx(α)` with `θ = q + offset` (rotary, `d` fixed) or
-/// `d = q + offset` (prismatic, `θ` fixed).
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Step {
-    rotary: bool,
-    offset: f64,
-    /// `d` of a rotary joint.
-    d: f64,
-    /// `cos θ`, `sin θ` of a prismatic joint.
-    cos_theta: f64,
-    sin_theta: f64,
-    a: f64,
-    cos_alpha: f64,
-    sin_alpha: f64,
-    /// For a transform without a usable DH form: the step is `Z(q + offset)` (the DH fields
-    /// are identity) followed by this general product.
-    general: Option<Affine>,
-}
-
 /// A compiled chain: everything the inner loop needs.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Kernel {
-    pre: Affine,
-    steps: Vec<Step>,
-    post: Affine,
+    steps: StepKernel,
 }
 
 impl Kernel {
@@ -145,156 +121,47 @@ impl Kernel {
                 }
             };
             let (theta, length) = (carry_theta + beta, carry_d + b);
-            let (sin_alpha, cos_alpha) = alpha.sin_cos();
-            let rotary = j.kind.is_rotary();
-            let (sin_theta, cos_theta) = theta.sin_cos();
-            steps.push(Step {
-                rotary,
-                offset: j.offset + if rotary { theta } else { length },
-                d: length,
-                cos_theta,
-                sin_theta,
-                a,
-                cos_alpha,
-                sin_alpha,
-                general,
+            let step = if j.kind.is_rotary() {
+                DhStep::rotary(j.offset + theta, length, a, alpha)
+            } else {
+                DhStep::prismatic(j.offset + length, theta, a, alpha)
+            };
+            steps.push(match general {
+                Some(g) => step.followed_by(g),
+                None => step,
             });
             (carry_theta, carry_d) = (gamma, d);
         }
         Kernel {
-            pre: Affine::from_se3(&pre),
-            steps,
-            post: Affine::from_se3(&post),
-        }
-    }
-
-    /// `(sin θ, cos θ, d)` of a step at joint value `q`.
-    #[inline(always)]
-    fn sin_cos_d(step: &Step, q: f64) -> (f64, f64, f64) {
-        let x = q + step.offset;
-        if step.rotary {
-            let (s, c) = sin_cos(x);
-            (s, c, step.d)
-        } else {
-            (step.sin_theta, step.cos_theta, x)
-        }
-    }
-
-    /// `t ← t · Rz(θ)·Tz(d)·Tx(a)·Rx(α)`.
-    #[inline(always)]
-    fn apply(step: &Step, t: &mut Affine, q: f64) {
-        let (s, c, d) = Self::sin_cos_d(step, q);
-        let [x, y, z] = t.c;
-        let (ca, sa, a) = (step.cos_alpha, step.sin_alpha, step.a);
-        for i in 0..3 {
-            let u = c * x[i] + s * y[i];
-            let v = c * y[i] - s * x[i];
-            t.p[i] += a * u + d * z[i];
-            t.c[0][i] = u;
-            t.c[1][i] = ca * v + sa * z[i];
-            t.c[2][i] = ca * z[i] - sa * v;
-        }
-        if let Some(g) = &step.general {
-            *t = t.mul(g);
+            steps: StepKernel::new(
+                StepForm::Standard,
+                Affine::from_se3(&pre),
+                steps,
+                Some(Affine::from_se3(&post)),
+            ),
         }
     }
 
     /// The end-effector pose; `q.len()` must equal the number of joints.
     #[inline]
     pub fn fk(&self, q: &[f64]) -> Affine {
-        debug_assert_eq!(q.len(), self.steps.len());
-        let mut t = self.pre;
-        for (step, &qi) in self.steps.iter().zip(q) {
-            Self::apply(step, &mut t, qi);
-        }
-        t.mul(&self.post)
+        self.steps.fk(q)
     }
 
     /// The frame before each joint's step (its z axis is the joint axis, its origin lies on
     /// it), all in the base frame, then the end effector: `dof + 1` frames.
     pub fn joint_frames(&self, q: &[f64]) -> Vec<Affine> {
-        let mut frames = Vec::with_capacity(q.len() + 1);
-        let mut t = self.pre;
-        for (step, &qi) in self.steps.iter().zip(q) {
-            frames.push(t);
-            Self::apply(step, &mut t, qi);
+        let mut frames = self.steps.frames(q);
+        if let (Some(last), Some(post)) = (frames.pop(), self.steps.post()) {
+            frames.push(last.mul(post));
         }
-        frames.push(t.mul(&self.post));
         frames
     }
-}
 
-/// [`LANES`] affine frames in structure-of-arrays form: `c[column][row][lane]`.
-#[derive(Clone, Copy)]
-struct Lanes {
-    c: [[[f64; LANES]; 3]; 3],
-    p: [[f64; LANES]; 3],
-}
-
-impl Kernel {
-    /// FK of [`LANES`] configurations: `qs` holds them row-major (`LANES × dof`), `out`
-    /// receives the poses. Bit-identical to [`Kernel::fk`] on each.
-    // Lane loops index several structure-of-arrays buffers at once.
-    #[allow(clippy::needless_range_loop)]
-    pub fn fk_lanes(&self, qs: &[f64], out: &mut [Se3]) {
-        let dof = self.steps.len();
-        debug_assert_eq!(qs.len(), LANES * dof);
-        debug_assert_eq!(out.len(), LANES);
-        let mut t = Lanes {
-            c: std::array::from_fn(|j| std::array::from_fn(|i| [self.pre.c[j][i]; LANES])),
-            p: std::array::from_fn(|i| [self.pre.p[i]; LANES]),
-        };
-        let mut x = [0.0; LANES];
-        let mut s = [0.0; LANES];
-        let mut c = [0.0; LANES];
-        for (j, step) in self.steps.iter().enumerate() {
-            for (l, xl) in x.iter_mut().enumerate() {
-                *xl = qs[l * dof + j] + step.offset;
-            }
-            let d = if step.rotary {
-                sin_cos_lanes(&x, &mut s, &mut c);
-                [step.d; LANES]
-            } else {
-                s = [step.sin_theta; LANES];
-                c = [step.cos_theta; LANES];
-                x
-            };
-            let (ca, sa, a) = (step.cos_alpha, step.sin_alpha, step.a);
-            let [cx, cy, cz] = t.c;
-            for i in 0..3 {
-                let (xi, yi, zi) = (&cx[i], &cy[i], &cz[i]);
-                for l in 0..LANES {
-                    let u = c[l] * xi[l] + s[l] * yi[l];
-                    let v = c[l] * yi[l] - s[l] * xi[l];
-                    t.p[i][l] += a * u + d[l] * zi[l];
-                    t.c[0][i][l] = u;
-                    t.c[1][i][l] = ca * v + sa * zi[l];
-                    t.c[2][i][l] = ca * zi[l] - sa * v;
-                }
-            }
-            if let Some(g) = &step.general {
-                // t ← t · g, in Affine::mul's order of operations.
-                let [c0, c1, c2] = t.c;
-                for i in 0..3 {
-                    for l in 0..LANES {
-                        for k in 0..3 {
-                            let v = &g.c[k];
-                            t.c[k][i][l] = c0[i][l] * v[0] + c1[i][l] * v[1] + c2[i][l] * v[2];
-                        }
-                        let v = &g.p;
-                        // `p + s` and `s + p` round identically: this is Affine::mul's `s + p`.
-                        t.p[i][l] += c0[i][l] * v[0] + c1[i][l] * v[1] + c2[i][l] * v[2];
-                    }
-                }
-            }
-        }
-        for (l, pose) in out.iter_mut().enumerate() {
-            let lane = Affine {
-                c: std::array::from_fn(|j| std::array::from_fn(|i| t.c[j][i][l])),
-                p: std::array::from_fn(|i| t.p[i][l]),
-            };
-            *pose = lane.mul(&self.post).to_se3();
-        }
+    /// FK of many configurations (shape and finiteness checked by the caller); see
+    /// [`StepKernel::fk_batch`].
+    pub fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) {
+        self.steps.fk_batch(qs, out);
     }
 }
 
@@ -302,15 +169,90 @@ impl Kernel {
 mod tests {
     use super::*;
     use crate::SerialChain;
+    use crate::joint::JointType;
 
-    fn general_steps(file: &str, base: &str, tip: &str) -> usize {
+    fn urdf_kernel(file: &str, base: &str, tip: &str) -> Kernel {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../..")
             .join(file);
         let chain = SerialChain::from_urdf_file(path, Some(base), Some(tip)).expect("loads");
         let d = chain.description();
-        let kernel = Kernel::new(&d.base, &d.joints, &d.tip, &d.tool);
-        kernel.steps.iter().filter(|s| s.general.is_some()).count()
+        Kernel::new(&d.base, &d.joints, &d.tip, &d.tool)
+    }
+
+    /// The chains of the repository's `robots/*.urdf`.
+    const URDF_CHAINS: [(&str, &str, &str); 5] = [
+        ("robots/panda.urdf", "panda_link0", "panda_link8"),
+        ("robots/iiwa14.urdf", "iiwa_link_0", "iiwa_link_ee"),
+        ("robots/ur5e.urdf", "base_link", "tool0"),
+        ("robots/gen3.urdf", "base_link", "end_effector_link"),
+        ("robots/stanford.urdf", "base", "flange"),
+    ];
+
+    #[test]
+    fn batch_fk_of_every_urdf_chain_is_bit_identical_on_every_available_path() {
+        let mut dir: Vec<String> = std::fs::read_dir(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots"),
+        )
+        .expect("robots/")
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|name| name.ends_with(".urdf"))
+        .map(|name| format!("robots/{name}"))
+        .collect();
+        dir.sort();
+        let mut listed: Vec<String> = URDF_CHAINS.iter().map(|c| c.0.to_string()).collect();
+        listed.sort();
+        assert_eq!(dir, listed, "every robots/*.urdf is tested");
+        for (seed, (file, base, tip)) in URDF_CHAINS.into_iter().enumerate() {
+            let kernel = urdf_kernel(file, base, tip);
+            let dof = kernel.steps.steps().len();
+            let qs = crate::batch::tests::random_configurations(dof, 5000, seed as u64);
+            crate::batch::tests::assert_every_available_path_matches_fk(&kernel.steps, &qs);
+        }
+    }
+
+    #[test]
+    fn a_general_product_step_is_bit_identical_on_every_available_path() {
+        // Axes 1e-9 rad apart: the transform between them keeps a general product.
+        let z = Vector3::z();
+        let joints = vec![
+            ChainJoint::new("a", JointType::Revolute, Se3::identity(), z),
+            ChainJoint::new(
+                "b",
+                JointType::Revolute,
+                crate::xyz_rpy([0.3, 0.0, 0.0], [1e-9, 0.0, 0.0]),
+                z,
+            ),
+            ChainJoint::new(
+                "c",
+                JointType::Prismatic,
+                crate::xyz_rpy([0.0, 0.2, 0.1], [0.4, 0.0, 0.0]),
+                Vector3::x(),
+            ),
+        ];
+        let tool = crate::xyz_rpy([0.0, 0.0, 0.1], [0.0, 0.3, 0.0]);
+        let kernel = Kernel::new(&Se3::identity(), &joints, &Se3::identity(), &tool);
+        assert_eq!(
+            kernel
+                .steps
+                .steps()
+                .iter()
+                .filter(|s| s.has_general_product())
+                .count(),
+            1
+        );
+        let qs = crate::batch::tests::random_configurations(3, 4099, 7);
+        crate::batch::tests::assert_every_available_path_matches_fk(&kernel.steps, &qs);
+    }
+
+    fn general_steps(file: &str, base: &str, tip: &str) -> usize {
+        let kernel = urdf_kernel(file, base, tip);
+        kernel
+            .steps
+            .steps()
+            .iter()
+            .filter(|s| s.has_general_product())
+            .count()
     }
 
     #[test]

@@ -10,9 +10,10 @@
 //! * [`SerialChain`]: fixed transforms and one-variable joints — revolute, continuous
 //!   (unlimited, the angle wraps) and prismatic — about or along arbitrary unit axes, with
 //!   base, tip and tool transforms. Forward kinematics single and batched
-//!   ([`SerialChain::fk_batch`]: a structure-of-arrays kernel with the vectorisable
-//!   `kinedec_lie::trig::sin_cos`, every fixed transform between two joint axes compiled
-//!   into its DH form, so a chain step costs what a DH step costs), the
+//!   ([`SerialChain::fk_batch`]: every fixed transform between two joint axes compiled into
+//!   its DH form, so a chain runs on the DH step kernel of [`batch`] — vectorised across
+//!   configurations with runtime-chosen AVX-512, AVX2 or baseline instructions, bit-identical
+//!   on every path and to the single call), the
 //!   analytic geometric Jacobian ([`SerialChain::jacobian`], rows `[ω; v]`, the convention
 //!   of `kinedec-dh`), uniform sampling inside the limits, and a JSON form
 //!   ([`ChainDescription`]).
@@ -35,9 +36,10 @@
 //! depends on it, not the other way round: a DH table is one way of writing down a serial
 //! chain, so the general model, the [`Kinematics`] trait, the [`Simulated`] wrapper and the
 //! observation noise are owned here once, and the DH crate implements [`Kinematics`] for
-//! `DhRobot`, converts a DH robot into an equal chain (`DhRobot::to_chain`) and keeps its own
-//! DH-specialised kernel (fewer multiplies per joint) with `SimulatedRobot =
-//! Simulated<DhRobot>`. The core still sees only `kinedec_robot::Robot`.
+//! `DhRobot`, converts a DH robot into an equal chain (`DhRobot::to_chain`) and compiles its
+//! table straight into the shared step kernel ([`batch::StepKernel`], in its own standard or
+//! modified convention), with `SimulatedRobot = Simulated<DhRobot>`. The core still sees only
+//! `kinedec_robot::Robot`.
 //!
 //! ```
 //! use kinedec_chain::{SerialChain, Simulated};

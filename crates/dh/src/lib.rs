@@ -12,8 +12,10 @@
 //! * **Forward kinematics** of the end effector ([`DhRobot::fk`]) and of every link frame
 //!   ([`DhRobot::link_frames`]), the analytic geometric Jacobian ([`DhRobot::jacobian`], rows
 //!   `[ω; v]`), and a batch API ([`DhRobot::fk_batch`]) fast enough to score learners on
-//!   millions of configurations: the inner loop works on 3×4 affine frames, specialised to the
-//!   DH structure, with one `sin_cos` per revolute joint.
+//!   millions of configurations: the DH table compiles into the kernel every chain in kinedec
+//!   shares (`kinedec_chain::batch::StepKernel`: one DH step and one vectorised `sin_cos` per
+//!   joint, AVX-512, AVX2 or baseline chosen at run time, every batch pose bit-identical to the
+//!   single call).
 //! * **The JSON format** of docs/THEORY.md §10 ([`DhRobot::from_json_str`],
 //!   [`DhRobot::to_json_string`]), validated on load with errors that name the field. It is
 //!   the serde form of [`DhRobot`], so a robot embeds in a user's own config unchanged.

@@ -1,6 +1,5 @@
 //! [`DhRobot`]: a validated DH chain with base and tool; FK, link frames, Jacobians, batches.
 
-use kinedec_chain::batch::fk_batch_with;
 use kinedec_lie::{Affine, Se3, Vector3};
 use nalgebra::Matrix6xX;
 use rand::{Rng, RngExt};
@@ -249,13 +248,7 @@ impl DhRobot {
                 value: qs[k],
             });
         }
-        fk_batch_with(
-            qs,
-            out,
-            dof,
-            |q, poses| self.chain.fk_lanes(q, poses),
-            |q| self.chain.fk(q).to_se3(),
-        );
+        self.chain.fk_batch(qs, out);
         Ok(())
     }
 
@@ -294,14 +287,7 @@ impl DhRobot {
 
     /// `[base, base·A1, …, base·A1⋯An]`, `dof + 1` affine frames.
     fn affine_frames(&self, q: &[f64]) -> Vec<Affine> {
-        let mut frames = Vec::with_capacity(q.len() + 1);
-        let mut t = self.chain.base;
-        frames.push(t);
-        for (step, &qi) in self.chain.steps.iter().zip(q) {
-            step.apply(self.convention, &mut t, qi);
-            frames.push(t);
-        }
-        frames
+        self.chain.frames(q)
     }
 
     /// The geometric Jacobian, 6 × dof, in the world frame (the frame `base` is given in),

@@ -1,12 +1,14 @@
-//! A branch-free `sin_cos` that the compiler vectorises across configurations: Cody–Waite
-//! reduction by π/2 and fdlibm's minimax kernels on [−π/4, π/4] (error ≤ 2 ulp of 1 for
-//! |x| < 2²⁰; larger arguments fall back to the standard library).
+//! A branch-free `sin_cos` written once over [`pulp::Simd`], so one function serves a single
+//! argument and every vector width: Cody–Waite reduction by π/2 and fdlibm's minimax kernels on
+//! [−π/4, π/4] (error ≤ 2 ulp of 1 for |x| < 2²⁰; larger arguments, infinities and NaN fall
+//! back to the standard library, lane by lane).
 //!
-//! The forward-kinematics kernels of `kinedec-dh` and `kinedec-chain` evaluate one `sin_cos`
-//! per revolute joint and configuration; `f64::sin_cos` is a libm call that blocks
-//! vectorisation, these are plain arithmetic. [`sin_cos`] and one lane of [`sin_cos_lanes`]
-//! give bit-identical results, so a batch kernel built on the lanes agrees bit for bit with
-//! the single-configuration kernel built on the scalar.
+//! The forward-kinematics kernel (`kinedec_chain::batch`, which `kinedec-dh` uses too) evaluates
+//! one `sin_cos` per revolute joint and configuration, and it is most of that kernel's work;
+//! `f64::sin_cos` is a libm call that cannot be vectorised. [`sin_cos_simd`] is plain
+//! arithmetic in pulp's operations — multiplies and adds kept separate, never fused, in the
+//! same order for every width — so the AVX-512, AVX2 and baseline instantiations agree bit for
+//! bit, lane by lane, with [`sin_cos`] (which is the one-lane instantiation, `pulp::Scalar`).
 //!
 //! ```
 //! let (s, c) = kinedec_lie::trig::sin_cos(0.5);
@@ -38,48 +40,121 @@ const C4: f64 = -2.755_731_435_139_066_3e-7;
 const C5: f64 = 2.087_572_321_298_175e-9;
 const C6: f64 = -1.135_964_755_778_819_5e-11;
 
-/// `(sin x, cos x)` without branches, valid for |x| < 2²⁰ (callers fall back beyond).
+/// The IEEE sign bit of an `f64`.
+const SIGN_BIT: u64 = 1 << 63;
+
+/// `(sin x, cos x)` of every lane of `x`, for any pulp instruction set: the reduced-range
+/// kernel on all lanes, then the standard library on the (rare) lanes with |x| ≥ 2²⁰ or a
+/// non-finite value. Every instantiation gives the same bits lane by lane.
+///
+/// ```
+/// use kinedec_lie::trig::{sin_cos, sin_cos_simd};
+/// let (s, c) = sin_cos_simd(pulp::Scalar::new(), 1.25);
+/// assert_eq!((s, c), sin_cos(1.25));
+/// ```
 #[inline(always)]
-fn sin_cos_reduced(x: f64) -> (f64, f64) {
-    let shifted = x * FRAC_2_PI + ROUNDING_MAGIC;
-    let quadrant = shifted.to_bits();
-    let k = shifted - ROUNDING_MAGIC;
-    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
-    let z = r * r;
-    let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-    let cos_r = (1.0 - 0.5 * z) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+pub fn sin_cos_simd<S: pulp::Simd>(simd: S, x: S::f64s) -> (S::f64s, S::f64s) {
+    let (s, c) = sin_cos_reduced(simd, x);
+    // `!(|x| < limit)` so that NaN, like a large argument, takes the standard library.
+    let beyond =
+        simd.not_m64s(simd.less_than_f64s(simd.abs_f64s(x), simd.splat_f64s(REDUCTION_LIMIT)));
+    if simd.first_true_m64s(beyond) < S::F64_LANES {
+        sin_cos_beyond_limit::<S>(x, s, c)
+    } else {
+        (s, c)
+    }
+}
+
+/// Replaces the lanes of `(s, c)` whose |x| is not below the reduction limit with
+/// `f64::sin_cos`.
+#[cold]
+#[inline(never)]
+fn sin_cos_beyond_limit<S: pulp::Simd>(
+    x: S::f64s,
+    mut s: S::f64s,
+    mut c: S::f64s,
+) -> (S::f64s, S::f64s) {
+    let x: &[f64] = pulp::bytemuck::cast_slice(std::slice::from_ref(&x));
+    let s_lanes: &mut [f64] = pulp::bytemuck::cast_slice_mut(std::slice::from_mut(&mut s));
+    let c_lanes: &mut [f64] = pulp::bytemuck::cast_slice_mut(std::slice::from_mut(&mut c));
+    for ((&xl, sl), cl) in x.iter().zip(s_lanes).zip(c_lanes) {
+        // Not below the limit: large, infinite or NaN.
+        if xl.abs().partial_cmp(&REDUCTION_LIMIT) != Some(std::cmp::Ordering::Less) {
+            (*sl, *cl) = xl.sin_cos();
+        }
+    }
+    (s, c)
+}
+
+/// `(sin x, cos x)` without branches, valid for |x| < 2²⁰ (the caller falls back beyond).
+#[inline(always)]
+fn sin_cos_reduced<S: pulp::Simd>(simd: S, x: S::f64s) -> (S::f64s, S::f64s) {
+    let k = |v: f64| simd.splat_f64s(v);
+    let mul = |a, b| simd.mul_f64s(a, b);
+    let add = |a, b| simd.add_f64s(a, b);
+    let sub = |a, b| simd.sub_f64s(a, b);
+    let shifted = add(mul(x, k(FRAC_2_PI)), k(ROUNDING_MAGIC));
+    // The integer k = round(x·2/π) sits in the low mantissa bits of `shifted`.
+    let quadrant = simd.transmute_u64s_f64s(shifted);
+    let n = sub(shifted, k(ROUNDING_MAGIC));
+    let r = sub(
+        sub(sub(x, mul(n, k(PIO2_1))), mul(n, k(PIO2_2))),
+        mul(n, k(PIO2_3)),
+    );
+    let z = mul(r, r);
+    let sin_poly = add(
+        k(S1),
+        mul(
+            z,
+            add(
+                k(S2),
+                mul(
+                    z,
+                    add(k(S3), mul(z, add(k(S4), mul(z, add(k(S5), mul(z, k(S6))))))),
+                ),
+            ),
+        ),
+    );
+    let sin_r = add(r, mul(mul(r, z), sin_poly));
+    let cos_poly = add(
+        k(C1),
+        mul(
+            z,
+            add(
+                k(C2),
+                mul(
+                    z,
+                    add(k(C3), mul(z, add(k(C4), mul(z, add(k(C5), mul(z, k(C6))))))),
+                ),
+            ),
+        ),
+    );
+    let cos_r = add(sub(k(1.0), mul(k(0.5), z)), mul(mul(z, z), cos_poly));
     // Quadrant k mod 4: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s).
-    let swap = quadrant & 1 == 1;
-    let (s, c) = if swap { (cos_r, sin_r) } else { (sin_r, cos_r) };
-    let sin_sign = (quadrant & 2) << 62;
-    let cos_sign = (quadrant.wrapping_add(1) & 2) << 62;
+    let bit = |v: S::u64s, m: u64| {
+        let m = simd.splat_u64s(m);
+        simd.equal_u64s(simd.and_u64s(v, m), m)
+    };
+    let swap = bit(quadrant, 1);
+    let (s, c) = (
+        simd.select_f64s(swap, cos_r, sin_r),
+        simd.select_f64s(swap, sin_r, cos_r),
+    );
+    let sign_if = |negate, v| {
+        let sign = simd.select_u64s(negate, simd.splat_u64s(SIGN_BIT), simd.splat_u64s(0));
+        simd.transmute_f64s_u64s(simd.xor_u64s(simd.transmute_u64s_f64s(v), sign))
+    };
+    let one = simd.splat_u64s(1);
     (
-        f64::from_bits(s.to_bits() ^ sin_sign),
-        f64::from_bits(c.to_bits() ^ cos_sign),
+        sign_if(bit(quadrant, 2), s),
+        sign_if(bit(simd.add_u64s(quadrant, one), 2), c),
     )
 }
 
-/// `(sin x, cos x)`; bit-identical to one lane of [`sin_cos_lanes`].
+/// `(sin x, cos x)`: [`sin_cos_simd`] on one lane (`pulp::Scalar`).
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if x.abs() < REDUCTION_LIMIT {
-        sin_cos_reduced(x)
-    } else {
-        x.sin_cos()
-    }
-}
-
-/// `sin_cos` of every lane, vectorised; same results as [`sin_cos`] lane by lane.
-#[inline(always)]
-pub fn sin_cos_lanes<const L: usize>(x: &[f64; L], s: &mut [f64; L], c: &mut [f64; L]) {
-    for l in 0..L {
-        (s[l], c[l]) = sin_cos_reduced(x[l]);
-    }
-    for l in 0..L {
-        if x[l].abs() >= REDUCTION_LIMIT {
-            (s[l], c[l]) = x[l].sin_cos();
-        }
-    }
+    sin_cos_simd(pulp::Scalar::new(), x)
 }
 
 #[cfg(test)]
@@ -106,13 +181,99 @@ mod tests {
         assert!(s.is_nan() && c.is_nan());
     }
 
+    /// `sin_cos_simd` over `xs`, a vector at a time, on instruction set `S`.
+    struct OverSlice<'a> {
+        xs: &'a [f64],
+        out: &'a mut Vec<(f64, f64)>,
+    }
+
+    impl pulp::WithSimd for OverSlice<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, simd: S) {
+            let (vectors, rest) = pulp::as_arrays::<8, f64>(self.xs);
+            assert!(rest.is_empty() && S::F64_LANES <= 8);
+            for chunk in vectors.iter().flat_map(|v| v.chunks_exact(S::F64_LANES)) {
+                let x = simd.partial_load_f64s(chunk);
+                let (s, c) = sin_cos_simd(simd, x);
+                let (mut sl, mut cl) = ([0.0; 8], [0.0; 8]);
+                simd.partial_store_f64s(&mut sl[..S::F64_LANES], s);
+                simd.partial_store_f64s(&mut cl[..S::F64_LANES], c);
+                self.out
+                    .extend(sl.iter().zip(&cl).take(S::F64_LANES).map(|(&s, &c)| (s, c)));
+            }
+        }
+    }
+
+    /// Runs `sin_cos_simd` on every instruction set this CPU has (baseline always; AVX2 and
+    /// AVX-512 where present) and returns each set's name and results.
+    fn on_available_sets(xs: &[f64]) -> Vec<(&'static str, Vec<(f64, f64)>)> {
+        let mut runs = Vec::new();
+        let mut run = |name, f: &dyn Fn(OverSlice<'_>)| {
+            let mut out = Vec::new();
+            f(OverSlice { xs, out: &mut out });
+            runs.push((name, out));
+        };
+        run("baseline", &|op| {
+            pulp::Simd::vectorize(pulp::Scalar::new(), op)
+        });
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(simd) = pulp::x86::V3::try_new() {
+                run("avx2", &|op| pulp::Simd::vectorize(simd, op));
+            }
+            if let Some(simd) = pulp::x86::V4::try_new() {
+                run("avx512", &|op| pulp::Simd::vectorize(simd, op));
+            }
+        }
+        run("dispatched", &|op| pulp::Arch::new().dispatch(op));
+        runs
+    }
+
     #[test]
-    fn lanes_equal_scalar_bit_for_bit() {
-        let x: [f64; 8] = [0.3, -1.7, 2.5, 1e6, -1e7, 0.0, 3.1, -0.785];
-        let (mut s, mut c) = ([0.0; 8], [0.0; 8]);
-        sin_cos_lanes(&x, &mut s, &mut c);
-        for l in 0..8 {
-            assert_eq!((s[l], c[l]), sin_cos(x[l]));
+    fn every_available_instruction_set_equals_the_scalar_bit_for_bit() {
+        // Random arguments over several ranges, quadrant boundaries, and the lanes that fall
+        // back to the standard library, mixed into the same vectors as ordinary ones.
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut xs: Vec<f64> = Vec::new();
+        for scale in [1.0, 4.0, 40.0, 1e4, 1e6] {
+            xs.extend((0..4000).map(|_| scale * (2.0 * uniform() - 1.0)));
+        }
+        for k in -20..=20 {
+            let edge = f64::from(k) * std::f64::consts::FRAC_PI_4;
+            xs.extend([edge, edge.next_up(), edge.next_down()]);
+        }
+        xs.extend([
+            0.0,
+            -0.0,
+            1e-300,
+            REDUCTION_LIMIT,
+            -REDUCTION_LIMIT,
+            1e7,
+            -1e300,
+        ]);
+        xs.extend([f64::INFINITY, f64::NEG_INFINITY, f64::NAN]);
+        xs.resize(xs.len().next_multiple_of(8), 0.5);
+        let expect: Vec<(u64, u64)> = xs
+            .iter()
+            .map(|&x| {
+                let (s, c) = sin_cos(x);
+                (s.to_bits(), c.to_bits())
+            })
+            .collect();
+        let runs = on_available_sets(&xs);
+        assert!(runs.len() >= 2, "at least baseline and the dispatched set");
+        for (name, got) in runs {
+            assert_eq!(got.len(), xs.len(), "{name}");
+            for ((x, e), (s, c)) in xs.iter().zip(&expect).zip(got) {
+                assert_eq!((s.to_bits(), c.to_bits()), *e, "{name} at x = {x:e}");
+            }
         }
     }
 }
