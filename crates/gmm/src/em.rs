@@ -8,8 +8,9 @@
 //! with one `exp` per entry. The M-step runs the components in parallel; a component's
 //! covariance is the blocked product `DᵀD` of its weighted, centred samples, 2 × 4 entries
 //! at a time. Both kernels are entered through `pulp`'s runtime dispatch, so their loops are
-//! compiled for AVX2 + FMA and chosen when the CPU has them; they use only correctly rounded
-//! operations (`mul_add`, `+`, `×`), so the fallback path gives the same bits.
+//! compiled for AVX-512 and for AVX2 + FMA and chosen by what the CPU has; they use only
+//! correctly rounded operations (`mul_add`, `+`, `×`) with a lane layout fixed in the code, so
+//! every path, the portable one included, gives the same bits (a test pins this).
 //!
 //! Every sample's arithmetic is the same whatever block, tile or lane it falls in, and every
 //! sum over samples or components runs in a fixed order, so the results are bit-identical
@@ -86,15 +87,17 @@ pub(crate) fn exp_moderate(t: f64) -> f64 {
 }
 
 /// Points per vector tile of the E-step: one tile's partial products stay in registers while
-/// the kernel walks a component's precision factor.
+/// the kernel walks a component's precision factor (measured on AVX-512: 32 samples spill and
+/// take twice as long). A sample's arithmetic does not depend on it.
 const TILE: usize = 16;
 
 /// Points per parallel task and per block of the [`Responsibilities`] layout (a whole number
 /// of tiles, and of [`LANES`]).
 pub(crate) const CHUNK: usize = 128;
 
-/// Points per step of the M-step's covariance kernel (one 256-bit vector).
-const LANES: usize = 4;
+/// Points per step of the M-step's covariance kernel (one 512-bit vector, two 256-bit ones):
+/// the same on every instruction set, so that the sums, and the bits, are too.
+const LANES: usize = 8;
 
 /// Responsibilities `r_ik` in blocks of [`CHUNK`] points, so that the E-step can write them
 /// block by block in parallel and the M-step can read one component's values as contiguous
@@ -161,7 +164,8 @@ pub(crate) struct EStepBuffers {
     pub resp: Responsibilities,
     /// Per-sample `ln p(xᵢ)` (valid after [`e_step`]).
     pub lse: Vec<f64>,
-    /// Per task: one tile of samples (`d × TILE`) and of weighted log densities (`K × TILE`).
+    /// Per task: one tile of samples (`d × TILE`) and of weighted log densities
+    /// (`K × TILE`).
     tiles: Vec<f64>,
     /// Per component: `(µₖᵀ Pₖ)_j` for `j < d`, then `ln πₖ + ln|Pₖ| − ½ d ln 2π`.
     consts: Vec<f64>,
@@ -183,7 +187,12 @@ impl EStepBuffers {
 /// with `c = µᵀ P`, formed as `Σⱼ ((xᵀ P)ⱼ − cⱼ)²`: scikit-learn's formula, two columns of
 /// `P` at a time so that the 2 × 4 running sums of 4 lanes hide the FMA latency.
 #[inline(always)]
-fn mahalanobis_full(x: &[[f64; TILE]], p: &[f64], c: &[f64], d: usize) -> [f64; TILE] {
+fn mahalanobis_full<const TILE: usize>(
+    x: &[[f64; TILE]],
+    p: &[f64],
+    c: &[f64],
+    d: usize,
+) -> [f64; TILE] {
     let mut ss = [0.0; TILE];
     let mut j = 0;
     while j < d {
@@ -226,7 +235,12 @@ fn mahalanobis_full(x: &[[f64; TILE]], p: &[f64], c: &[f64], d: usize) -> [f64; 
 
 /// Squared Mahalanobis distances of one tile under a diagonal precision factor.
 #[inline(always)]
-fn mahalanobis_diagonal(x: &[[f64; TILE]], p: &[f64], mean: &[f64], d: usize) -> [f64; TILE] {
+fn mahalanobis_diagonal<const TILE: usize>(
+    x: &[[f64; TILE]],
+    p: &[f64],
+    mean: &[f64],
+    d: usize,
+) -> [f64; TILE] {
     let mut ss = [0.0; TILE];
     for (j, xj) in x.iter().enumerate().take(d) {
         let (mj, pj) = (mean[j], p[j * d + j]);
@@ -252,11 +266,26 @@ struct EStepBlock<'a> {
     resp: &'a mut [f64],
 }
 
-impl pulp::WithSimd for EStepBlock<'_> {
+/// An [`EStepBlock`] with its tile width.
+struct Tiled<'a, const TILE: usize>(EStepBlock<'a>);
+
+impl<const TILE: usize> pulp::WithSimd for Tiled<'_, TILE> {
     type Output = ();
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        self.0.run::<TILE>();
+    }
+}
+
+impl EStepBlock<'_> {
+    /// Runs on AVX-512, on AVX2 + FMA or lane by lane, whichever the CPU has (same bits).
+    fn dispatch(self) {
+        pulp::Arch::new().dispatch(Tiled::<TILE>(self));
+    }
+
+    #[inline(always)]
+    fn run<const TILE: usize>(self) {
         let Self {
             gmm,
             s,
@@ -349,7 +378,7 @@ pub(crate) fn e_step(gmm: &Gmm, s: &Samples, buf: &mut EStepBuffers) {
         .zip(buf.resp.data.par_chunks_mut(k * CHUNK))
         .enumerate()
         .for_each(|(c, ((scratch, lse), resp))| {
-            pulp::Arch::new().dispatch(EStepBlock {
+            EStepBlock {
                 gmm,
                 s,
                 consts,
@@ -357,7 +386,8 @@ pub(crate) fn e_step(gmm: &Gmm, s: &Samples, buf: &mut EStepBuffers) {
                 scratch,
                 lse,
                 resp,
-            });
+            }
+            .dispatch();
         });
 }
 
@@ -376,35 +406,6 @@ pub(crate) fn mean_in_order(v: &[f64]) -> f64 {
 /// Running sums of the M-step: 16 of them, fed lane by lane, so that the additions of a long
 /// sum are independent; the lane a sample falls in depends only on its place in its block.
 type Acc16 = [f64; 16];
-
-/// `acc[q] += u·v` over a run, lane `q` taking every 16th sample.
-#[inline(always)]
-fn dot_acc(acc: &mut Acc16, u: &[f64], v: &[f64]) {
-    let (uc, ut) = u.as_chunks::<16>();
-    let (vc, vt) = v[..u.len()].as_chunks::<16>();
-    for (a, b) in uc.iter().zip(vc) {
-        for q in 0..16 {
-            acc[q] = a[q].mul_add(b[q], acc[q]);
-        }
-    }
-    for (q, (a, b)) in ut.iter().zip(vt).enumerate() {
-        acc[q] = a.mul_add(*b, acc[q]);
-    }
-}
-
-/// `acc[q] += u` over a run.
-#[inline(always)]
-fn sum_acc(acc: &mut Acc16, u: &[f64]) {
-    let (uc, ut) = u.as_chunks::<16>();
-    for a in uc {
-        for q in 0..16 {
-            acc[q] += a[q];
-        }
-    }
-    for (q, a) in ut.iter().enumerate() {
-        acc[q] += a;
-    }
-}
 
 /// `acc[q] += r·(x − m)²` over a run.
 #[inline(always)]
@@ -443,20 +444,23 @@ fn padded_dim(d: usize) -> usize {
 
 /// Buffers of the M-step, allocated once per fit.
 pub(crate) struct MStepBuffers {
+    /// `n` ones: the column whose weighted sum is `Nₖ`.
+    ones: Vec<f64>,
     /// Per component: `Nₖ` (with scikit-learn's floor; the raw sum if empty), the mean (`d`), the row-major covariance (`d × d`).
     moments: Vec<f64>,
     /// Per component: a block of weighted, centred samples (`dₚ × CHUNK`, rows `≥ d` stay 0),
-    /// the square roots of its responsibilities (`CHUNK`) and the covariance sums (`dₚ × dₚ`),
-    /// `dₚ` = [`padded_dim`].
+    /// the square roots of its responsibilities (`CHUNK`) and the covariance sums (`dₚ × dₚ`
+    /// entries of [`LANES`] lanes, added across lanes once at the end), `dₚ` = [`padded_dim`].
     scratch: Vec<f64>,
 }
 
 impl MStepBuffers {
-    pub fn new(d: usize, k: usize) -> Self {
+    pub fn new(n: usize, d: usize, k: usize) -> Self {
         let dp = padded_dim(d);
         Self {
+            ones: vec![1.0; n],
             moments: vec![0.0; k * (1 + d + d * d)],
-            scratch: vec![0.0; k * ((dp + 1) * CHUNK + dp * dp)],
+            scratch: vec![0.0; k * ((dp + 1) * CHUNK + dp * dp * LANES)],
         }
     }
 }
@@ -471,14 +475,16 @@ struct ComponentMStep<'a> {
     comp: usize,
     cov_type: CovarianceType,
     reg_covar: f64,
+    /// [`MStepBuffers::ones`].
+    ones: &'a [f64],
     moments: &'a mut [f64],
     scratch: &'a mut [f64],
 }
 
-/// A [`ComponentMStep`] with the [`Fma4`] its covariance kernel uses.
+/// A [`ComponentMStep`] with the [`Fma`] its covariance kernel uses.
 struct WithFma<'a, F>(ComponentMStep<'a>, F);
 
-impl<F: Fma4> pulp::WithSimd for WithFma<'_, F> {
+impl<F: Fma> pulp::WithSimd for WithFma<'_, F> {
     type Output = ();
 
     #[inline(always)]
@@ -488,8 +494,12 @@ impl<F: Fma4> pulp::WithSimd for WithFma<'_, F> {
 }
 
 impl ComponentMStep<'_> {
-    /// Runs on AVX2 + FMA when the CPU has them, lane by lane otherwise (same bits).
+    /// Runs on AVX-512 or AVX2 + FMA when the CPU has them, lane by lane otherwise (same bits).
     fn dispatch(self) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v4) = pulp::x86::V4::try_new() {
+            return pulp::Simd::vectorize(v4, WithFma(self, v4));
+        }
         #[cfg(target_arch = "x86_64")]
         if let Some(v3) = pulp::x86::V3::try_new() {
             return pulp::Simd::vectorize(v3, WithFma(self, v3));
@@ -498,40 +508,52 @@ impl ComponentMStep<'_> {
     }
 
     #[inline(always)]
-    fn run(self, fma: impl Fma4) {
+    fn run(self, fma: impl Fma) {
         let Self {
             s,
             resp,
             comp,
             cov_type,
             reg_covar,
+            ones,
             moments,
             scratch,
         } = self;
         let (d, dp) = (s.d, padded_dim(s.d));
         let runs = || resp.component(comp);
-        let mut acc = [0.0; 16];
-        for (_, r) in runs() {
-            sum_acc(&mut acc, r);
+        // Σᵢ rᵢ (column 0, of ones) and Σᵢ rᵢ xᵢⱼ (column 1 + j), four columns at a time.
+        let col = |j: usize| {
+            if (1..=d).contains(&j) {
+                s.col(j - 1)
+            } else {
+                ones
+            }
+        };
+        for g0 in (0..=d).step_by(4) {
+            let sums = weighted_sums(
+                fma,
+                resp,
+                comp,
+                [col(g0), col(g0 + 1), col(g0 + 2), col(g0 + 3)],
+            );
+            for (m, v) in moments[g0..(g0 + 4).min(d + 1)].iter_mut().zip(sums) {
+                *m = v;
+            }
         }
-        let nk_raw = reduce16(acc);
+        let nk_raw = moments[0];
         if is_empty(nk_raw) {
-            moments[0] = nk_raw;
             return;
         }
         let nk = nk_raw + NK_FLOOR;
         moments[0] = nk;
         let (mean, cov) = moments[1..].split_at_mut(d);
-        for (j, mj) in mean.iter_mut().enumerate() {
-            let (col, mut acc) = (s.col(j), [0.0; 16]);
-            for (i0, r) in runs() {
-                dot_acc(&mut acc, r, &col[i0..]);
-            }
-            *mj = reduce16(acc) / nk;
+        for mj in mean.iter_mut() {
+            *mj /= nk;
         }
         let (dm, rest) = scratch.split_at_mut(dp * CHUNK);
         let (sq, sums) = rest.split_at_mut(CHUNK);
-        sums.fill(0.0);
+        let sums = sums.as_chunks_mut::<LANES>().0;
+        sums.fill([0.0; LANES]);
         match cov_type {
             CovarianceType::Full => {
                 for (i0, r) in runs() {
@@ -552,8 +574,8 @@ impl ComponentMStep<'_> {
                         for b0 in (0..=a0 + 1).step_by(4) {
                             let acc = tile_2x4(fma, rows, a0, b0, steps);
                             for (t, v) in acc.iter().enumerate() {
-                                sums[(a0 + t / 4) * dp + b0 + t % 4] +=
-                                    (v[0] + v[1]) + (v[2] + v[3]);
+                                let cell = &mut sums[(a0 + t / 4) * dp + b0 + t % 4];
+                                *cell = fma.add(*cell, *v);
                             }
                         }
                     }
@@ -561,7 +583,7 @@ impl ComponentMStep<'_> {
                 let inv = 1.0 / nk;
                 for a in 0..d {
                     for b in 0..=a {
-                        let v = sums[a * dp + b] * inv;
+                        let v = reduce8(sums[a * dp + b]) * inv;
                         cov[a * d + b] = v;
                         cov[b * d + a] = v;
                     }
@@ -582,29 +604,62 @@ impl ComponentMStep<'_> {
     }
 }
 
-/// A fused multiply-add `a·b + c` on 4 lanes, rounded once: the operation of the covariance
-/// kernel, spelled out for AVX2 because the compiler does not find the vector form of
-/// [`tile_2x4`] on its own (measured: it vectorised across the tile instead of the lanes).
-trait Fma4: Copy {
+/// A fused multiply-add `a·b + c` on [`LANES`] lanes, each rounded once: the operation of the
+/// covariance kernel, spelled out per instruction set because the compiler does not find the
+/// vector form of [`tile_2x4`] on its own (measured: it vectorised across the tile instead of
+/// the lanes). Every implementation gives the same bits.
+trait Fma: Copy {
     fn fma(self, a: [f64; LANES], b: [f64; LANES], c: [f64; LANES]) -> [f64; LANES];
+    /// `a + b` lane by lane.
+    fn add(self, a: [f64; LANES], b: [f64; LANES]) -> [f64; LANES];
 }
 
-/// [`Fma4`] lane by lane (`f64::mul_add`): the same bits as the AVX2 instruction.
+/// [`Fma`] lane by lane (`f64::mul_add`).
 #[derive(Clone, Copy)]
 struct PortableFma;
 
-impl Fma4 for PortableFma {
+impl Fma for PortableFma {
     #[inline(always)]
     fn fma(self, a: [f64; LANES], b: [f64; LANES], c: [f64; LANES]) -> [f64; LANES] {
         std::array::from_fn(|q| a[q].mul_add(b[q], c[q]))
     }
+    #[inline(always)]
+    fn add(self, a: [f64; LANES], b: [f64; LANES]) -> [f64; LANES] {
+        std::array::from_fn(|q| a[q] + b[q])
+    }
 }
 
+/// [`Fma`] as two AVX2 instructions.
 #[cfg(target_arch = "x86_64")]
-impl Fma4 for pulp::x86::V3 {
+impl Fma for pulp::x86::V3 {
     #[inline(always)]
     fn fma(self, a: [f64; LANES], b: [f64; LANES], c: [f64; LANES]) -> [f64; LANES] {
-        pulp::cast(self.mul_add_f64x4(pulp::cast(a), pulp::cast(b), pulp::cast(c)))
+        let [a0, a1]: [pulp::f64x4; 2] = pulp::cast(a);
+        let [b0, b1]: [pulp::f64x4; 2] = pulp::cast(b);
+        let [c0, c1]: [pulp::f64x4; 2] = pulp::cast(c);
+        pulp::cast([
+            self.mul_add_f64x4(a0, b0, c0),
+            self.mul_add_f64x4(a1, b1, c1),
+        ])
+    }
+    #[inline(always)]
+    fn add(self, a: [f64; LANES], b: [f64; LANES]) -> [f64; LANES] {
+        let [a0, a1]: [pulp::f64x4; 2] = pulp::cast(a);
+        let [b0, b1]: [pulp::f64x4; 2] = pulp::cast(b);
+        pulp::cast([self.add_f64x4(a0, b0), self.add_f64x4(a1, b1)])
+    }
+}
+
+/// [`Fma`] as one AVX-512 instruction.
+#[cfg(target_arch = "x86_64")]
+impl Fma for pulp::x86::V4 {
+    #[inline(always)]
+    fn fma(self, a: [f64; LANES], b: [f64; LANES], c: [f64; LANES]) -> [f64; LANES] {
+        pulp::cast(self.mul_add_f64x8(pulp::cast(a), pulp::cast(b), pulp::cast(c)))
+    }
+    #[inline(always)]
+    fn add(self, a: [f64; LANES], b: [f64; LANES]) -> [f64; LANES] {
+        pulp::cast(self.add_f64x8(pulp::cast(a), pulp::cast(b)))
     }
 }
 
@@ -613,7 +668,7 @@ impl Fma4 for pulp::x86::V3 {
 /// running sums of [`LANES`] lanes.
 #[inline(always)]
 fn tile_2x4(
-    f: impl Fma4,
+    f: impl Fma,
     rows: &[[f64; LANES]],
     a0: usize,
     b0: usize,
@@ -637,6 +692,36 @@ fn tile_2x4(
         acc[7] = f.fma(a1v, b3v, acc[7]);
     }
     acc
+}
+
+/// `Σᵢ rᵢ·cᵢ` for four columns `c` at once over component `comp`'s runs of responsibilities
+/// (`cols` indexed by sample), in [`LANES`] lanes per column (a sample's lane is its place in
+/// its block modulo [`LANES`]), the lanes added at the end in a fixed order.
+#[inline(always)]
+fn weighted_sums(f: impl Fma, resp: &Responsibilities, comp: usize, cols: [&[f64]; 4]) -> [f64; 4] {
+    let mut acc = [[0.0; LANES]; 4];
+    for (i0, r) in resp.component(comp) {
+        let (rc, rt) = r.as_chunks::<LANES>();
+        let xs: [&[f64]; 4] = std::array::from_fn(|g| &cols[g][i0..i0 + r.len()]);
+        let xc: [&[[f64; LANES]]; 4] = std::array::from_fn(|g| xs[g].as_chunks::<LANES>().0);
+        for (t, rv) in rc.iter().enumerate() {
+            for g in 0..4 {
+                acc[g] = f.fma(*rv, xc[g][t], acc[g]);
+            }
+        }
+        for (q, &rv) in rt.iter().enumerate() {
+            for g in 0..4 {
+                acc[g][q] = rv.mul_add(xs[g][rc.len() * LANES + q], acc[g][q]);
+            }
+        }
+    }
+    acc.map(reduce8)
+}
+
+/// The total of [`LANES`] lanes, added pairwise in a fixed order.
+#[inline(always)]
+fn reduce8(v: [f64; LANES]) -> f64 {
+    ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]))
 }
 
 /// Whether a component with total responsibility `nk` is empty (NaN counts as empty).
@@ -671,7 +756,10 @@ pub(crate) fn m_step(
     let per = 1 + d + d * d;
     buf.moments
         .par_chunks_mut(per)
-        .zip(buf.scratch.par_chunks_mut((dp + 1) * CHUNK + dp * dp))
+        .zip(
+            buf.scratch
+                .par_chunks_mut((dp + 1) * CHUNK + dp * dp * LANES),
+        )
         .enumerate()
         .for_each(|(comp, (moments, scratch))| {
             ComponentMStep {
@@ -680,6 +768,7 @@ pub(crate) fn m_step(
                 comp,
                 cov_type: cfg.cov_type,
                 reg_covar: cfg.reg_covar,
+                ones: &buf.ones,
                 moments,
                 scratch,
             }
@@ -790,5 +879,76 @@ mod tests {
         assert!(worst < 4.5e-16, "worst relative error {worst:e}");
         assert_eq!(exp_moderate(0.0), 1.0);
         assert_eq!(exp_or_zero(-501.0), 0.0);
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        // The covariance tile.
+        let steps = CHUNK / LANES;
+        let rows: Vec<[f64; LANES]> = (0..6 * steps)
+            .map(|i| std::array::from_fn(|q| ((i * LANES + q) as f64 * 0.37).sin()))
+            .collect();
+        let flat = |t: [[f64; LANES]; 8]| t.concat();
+        let portable = flat(tile_2x4(PortableFma, &rows, 0, 2, steps));
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(v3) = pulp::x86::V3::try_new() {
+                assert_eq!(
+                    bits(&flat(tile_2x4(v3, &rows, 0, 2, steps))),
+                    bits(&portable)
+                );
+            }
+            if let Some(v4) = pulp::x86::V4::try_new() {
+                assert_eq!(
+                    bits(&flat(tile_2x4(v4, &rows, 0, 2, steps))),
+                    bits(&portable)
+                );
+            }
+        }
+        // The E-step of one block (d = 5: an unpaired precision column; 37 samples: a partial
+        // tile), dispatched against the portable path.
+        let (d, n, k) = (5, 37, 3);
+        let data: Vec<f64> = (0..n * d).map(|i| (i as f64 * 0.61).cos()).collect();
+        let s = Samples::from_row_major(&data, d, "data").expect("samples");
+        let mut covs = Vec::new();
+        for c in 0..k {
+            for a in 0..d {
+                for b in 0..d {
+                    covs.push(if a == b { 0.5 + 0.1 * c as f64 } else { 0.05 });
+                }
+            }
+        }
+        let means: Vec<f64> = (0..k * d).map(|i| (i as f64 * 0.3).sin()).collect();
+        let gmm = Gmm::from_parts(CovarianceType::Full, d, vec![0.2, 0.3, 0.5], means, covs)
+            .expect("model");
+        let run = |portable: bool| {
+            let mut buf = EStepBuffers::new(n, d, k);
+            e_step(&gmm, &s, &mut buf);
+            let consts = buf.consts.clone();
+            let (mut lse, mut resp) = (vec![0.0; n], vec![0.0; n * k]);
+            let blk = EStepBlock {
+                gmm: &gmm,
+                s: &s,
+                consts: &consts,
+                i0: 0,
+                scratch: &mut buf.tiles,
+                lse: &mut lse,
+                resp: &mut resp,
+            };
+            if portable {
+                pulp::Simd::vectorize(pulp::Scalar, Tiled::<TILE>(blk));
+            } else {
+                blk.dispatch();
+            }
+            assert_eq!(bits(&lse), bits(&buf.lse));
+            (lse, resp)
+        };
+        let (a, b) = (run(true), run(false));
+        assert_eq!(bits(&a.0), bits(&b.0));
+        assert_eq!(bits(&a.1), bits(&b.1));
     }
 }

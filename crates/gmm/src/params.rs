@@ -338,14 +338,14 @@ impl<'a> FitContext<'a> {
         let k = self.params.n_components;
         let (resp, dist) = initial_responsibilities(self.s, k, self.params.init, rng);
         let resp = em::Responsibilities::from_column_major(self.s.n, k, &resp);
-        let mut buf = em::MStepBuffers::new(self.s.d, k);
+        let mut buf = em::MStepBuffers::new(self.s.n, self.s.d, k);
         em::m_step(self.s, &resp, &self.config(&dist), &mut buf)
     }
 
     fn run(&self, mut gmm: Gmm) -> Result<(Gmm, RestartReport), GmmError> {
         let (n, d, k) = (self.s.n, self.s.d, gmm.n_components());
         let mut buf = em::EStepBuffers::new(n, d, k);
-        let mut m_buf = em::MStepBuffers::new(d, k);
+        let mut m_buf = em::MStepBuffers::new(n, d, k);
         let mut badness = vec![0.0; n];
         let mut history = Vec::with_capacity(self.params.max_iter + 1);
         let mut converged = false;
