@@ -1,9 +1,9 @@
-//! The paper's GMM experiment arm: EM timing against scikit-learn and GMR position accuracy.
+//! The paper's GMM experiment arm: GMR position accuracy (EM timing against scikit-learn is
+//! `examples/em_bench.rs` with `examples/sklearn_compare.py`).
 //!
-//! `cargo run --release -p kinedec-gmm --example paper_arm -- export DIR` writes the
-//! benchmark data and the shared initialisation for `examples/sklearn_compare.py` and times
-//! our EM from that initialisation; `... -- gmr K1 K2 ...` fits on 4096 random samples and
-//! reports the GMR position error on 1000 random test configurations for each `K`.
+//! `cargo run --release -p kinedec-gmm --example paper_arm -- gmr K1 K2 ...` fits on 4096
+//! random samples and reports the GMR position error on 1000 random test configurations for
+//! each `K`; `... -- grid` compares grid-arranged with random training data.
 
 use std::time::Instant;
 
@@ -17,99 +17,13 @@ mod common;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
-        Some("export") => export(args.get(1).map_or("/tmp/kinedec_gmm_bench", String::as_str)),
         Some("gmr") => gmr(&args[1..]),
-        Some("em") => em_once(),
         Some("grid") => grid_vs_random(),
         _ => {
-            eprintln!(
-                "usage: paper_arm export DIR | paper_arm em | paper_arm grid | paper_arm gmr K..."
-            );
+            eprintln!("usage: paper_arm grid | paper_arm gmr K...");
             std::process::exit(2);
         }
     }
-}
-
-fn export(dir: &str) -> Result<(), Box<dyn std::error::Error>> {
-    std::fs::create_dir_all(dir)?;
-    let d = common::DIM;
-    let data = common::random_samples(4096, &mut Xoshiro256PlusPlus::seed_from_u64(2024));
-    let params = GmmParams::new(64)
-        .covariance(CovarianceType::Full)
-        .tol(0.0)
-        .max_iter(100);
-    let init = params.initialize(&data, d, &mut Xoshiro256PlusPlus::seed_from_u64(1))?;
-    let precisions: Vec<Vec<Vec<f64>>> = (0..init.n_components())
-        .map(|k| {
-            let c = nalgebra::DMatrix::from_row_slice(d, d, init.covariance(k).unwrap_or(&[]));
-            let p = c
-                .try_inverse()
-                .unwrap_or_else(|| nalgebra::DMatrix::zeros(d, d));
-            let p = (&p + p.transpose()) * 0.5;
-            (0..d)
-                .map(|i| (0..d).map(|j| p[(i, j)]).collect())
-                .collect()
-        })
-        .collect();
-    let rows: Vec<Vec<f64>> = data.chunks_exact(d).map(<[f64]>::to_vec).collect();
-    std::fs::write(format!("{dir}/data.json"), serde_json::to_string(&rows)?)?;
-    let means: Vec<Vec<f64>> = init.means().chunks_exact(d).map(<[f64]>::to_vec).collect();
-    let init_json = serde_json::json!({
-        "weights": init.weights(),
-        "means": means,
-        "precisions": precisions,
-        "initial_mean_log_likelihood": init.score(&data)?,
-    });
-    std::fs::write(format!("{dir}/init.json"), init_json.to_string())?;
-    println!(
-        "wrote {dir}/data.json and {dir}/init.json ({} threads)",
-        rayon::current_num_threads()
-    );
-    for run in 0..3 {
-        let t = Instant::now();
-        let (gmm, rep) = params.fit_from(&data, &init)?;
-        let secs = t.elapsed().as_secs_f64();
-        println!(
-            "run {run}: EM 100 iterations from the shared init: {secs:.3} s, final mean log-likelihood {:.6} (lower bound {:.6}, {} reseeds)",
-            gmm.score(&data)?,
-            rep.lower_bound,
-            rep.reseeded
-        );
-    }
-    let t = Instant::now();
-    let (gmm, rep) = params.fit(&data, d, &mut Xoshiro256PlusPlus::seed_from_u64(1))?;
-    println!(
-        "full fit (k-means++ init + 100 iterations): {:.3} s, final mean log-likelihood {:.6}",
-        t.elapsed().as_secs_f64(),
-        rep.best_restart().lower_bound
-    );
-    let test = common::random_samples(1000, &mut Xoshiro256PlusPlus::seed_from_u64(99));
-    let (m, s, q) = common::position_errors(&gmm, &test);
-    println!(
-        "GMR position error K=64: mean {:.2} mm, std {:.2} mm, q95 {:.2} mm",
-        m * 1e3,
-        s * 1e3,
-        q * 1e3
-    );
-    Ok(())
-}
-
-fn em_once() -> Result<(), Box<dyn std::error::Error>> {
-    let data = common::random_samples(4096, &mut Xoshiro256PlusPlus::seed_from_u64(2024));
-    let params = GmmParams::new(64).tol(0.0).max_iter(100);
-    let init = params.initialize(
-        &data,
-        common::DIM,
-        &mut Xoshiro256PlusPlus::seed_from_u64(1),
-    )?;
-    let t = Instant::now();
-    let (gmm, _) = params.fit_from(&data, &init)?;
-    println!(
-        "EM 100 iterations: {:.3} s, final mean log-likelihood {:.6}",
-        t.elapsed().as_secs_f64(),
-        gmm.score(&data)?
-    );
-    Ok(())
 }
 
 /// Grid-arranged training data (4 nodes on joints 1–4, 2 nodes on joints 5–8, endpoints

@@ -12,15 +12,18 @@ Command line (stdout is one JSON object; progress lines go to stderr):
     python sklearn_compare.py sklearn DIR
         scikit-learn once on DIR/data.json and DIR/start.json.
 
-    python sklearn_compare.py compare EM_BENCH DIR [--rounds R] [-- EM_BENCH_OPTIONS...]
+    python sklearn_compare.py compare EM_BENCH DIR [--rounds R] [--threads T] [-- EM_BENCH_OPTIONS...]
         EM_BENCH is the built example (target/release/examples/em_bench). Writes the problem to
         DIR, then runs kinedec, scikit-learn, kinedec, ... (R scikit-learn runs, R + 1 kinedec
         runs, interleaved so that both see the same machine load) and reports every time, the
         medians, the ratio scikit-learn / kinedec of the medians and the relative difference of
-        the final mean log-likelihoods. Options after `--` go to em_bench (e.g. `--n 1024`).
+        the final mean log-likelihoods. `--threads T` limits both to T threads (rayon's
+        RAYON_NUM_THREADS for kinedec, threadpoolctl for scikit-learn's BLAS); a same-thread
+        comparison is the fairer one on a loaded machine. Options after `--` go to em_bench
+        (e.g. `--n 1024`).
 
 For a caller such as bench/peers/side_by_side.py: `compare(em_bench, directory, rounds,
-em_bench_args)` returns the same dictionary the `compare` command prints, and
+em_bench_args, threads)` returns the same dictionary the `compare` command prints, and
 `fit_sklearn(x, start)` / `run_kinedec(em_bench, args)` time one run each.
 
 Requirements: numpy and scikit-learn (bench/peers/requirements.txt pins the versions measured
@@ -47,9 +50,12 @@ def load_problem(directory):
     return x, start
 
 
-def fit_sklearn(x, start):
-    """Fits scikit-learn's GaussianMixture from `start`; returns the wall and CPU seconds of
-    `fit`, the final mean log-likelihood (`score`) and the iterations run."""
+def fit_sklearn(x, start, threads=None):
+    """Fits scikit-learn's GaussianMixture from `start` (with at most `threads` BLAS threads if
+    given); returns the wall and CPU seconds of `fit`, the final mean log-likelihood (`score`)
+    and the iterations run."""
+    import contextlib
+
     import numpy as np
     from sklearn.exceptions import ConvergenceWarning
     from sklearn.mixture import GaussianMixture
@@ -68,7 +74,13 @@ def fit_sklearn(x, start):
         precisions_init=_precisions(start),
         random_state=0,
     )
-    with warnings.catch_warnings():
+    if threads is None:
+        limit = contextlib.nullcontext()
+    else:
+        from threadpoolctl import threadpool_limits
+
+        limit = threadpool_limits(limits=threads)
+    with warnings.catch_warnings(), limit:
         # tol = 0 never converges by design.
         warnings.simplefilter("ignore", ConvergenceWarning)
         wall, cpu = time.perf_counter(), time.process_time()
@@ -93,25 +105,29 @@ def _precisions(start):
     return p
 
 
-def run_kinedec(em_bench, args):
-    """Runs the em_bench example once with `args`; returns its JSON output."""
-    out = subprocess.run([em_bench, *args], check=True, capture_output=True, text=True)
+def run_kinedec(em_bench, args, threads=None):
+    """Runs the em_bench example once with `args` (on `threads` rayon threads if given);
+    returns its JSON output."""
+    env = dict(os.environ)
+    if threads is not None:
+        env["RAYON_NUM_THREADS"] = str(threads)
+    out = subprocess.run([em_bench, *args], check=True, capture_output=True, text=True, env=env)
     return json.loads(out.stdout)
 
 
-def compare(em_bench, directory, rounds=1, em_bench_args=()):
+def compare(em_bench, directory, rounds=1, em_bench_args=(), threads=None):
     """kinedec, scikit-learn, kinedec, ... interleaved (`rounds` scikit-learn runs) on the problem
     em_bench writes to `directory`; returns times, medians, their ratio and the final
     mean log-likelihoods with their relative difference."""
     args = list(em_bench_args)
-    ours = [run_kinedec(em_bench, [*args, "--write", directory])]
+    ours = [run_kinedec(em_bench, [*args, "--write", directory], threads)]
     x, start = load_problem(directory)
     theirs = []
     for r in range(rounds):
         print(f"round {r + 1}/{rounds}: scikit-learn", file=sys.stderr, flush=True)
-        theirs.append(fit_sklearn(x, start))
+        theirs.append(fit_sklearn(x, start, threads))
         print(f"round {r + 1}/{rounds}: kinedec", file=sys.stderr, flush=True)
-        ours.append(run_kinedec(em_bench, args))
+        ours.append(run_kinedec(em_bench, args, threads))
     ours_s = [o["seconds"][0] for o in ours]
     theirs_s = [t["seconds"] for t in theirs]
     ll_ours = ours[-1]["final_mean_log_likelihood"]
@@ -119,6 +135,7 @@ def compare(em_bench, directory, rounds=1, em_bench_args=()):
     return {
         "problem": {k: ours[0][k] for k in ("n", "d", "k", "covariance_type", "iterations")},
         "kinedec_threads": ours[0]["threads"],
+        "sklearn_threads": "default" if threads is None else threads,
         "kinedec_seconds": ours_s,
         "sklearn_seconds": theirs_s,
         "sklearn_cpu_seconds": [t["cpu_seconds"] for t in theirs],
@@ -135,7 +152,8 @@ def compare(em_bench, directory, rounds=1, em_bench_args=()):
 def main(argv):
     usage = (
         "usage: sklearn_compare.py sklearn DIR\n"
-        "       sklearn_compare.py compare EM_BENCH DIR [--rounds R] [-- EM_BENCH_OPTIONS...]"
+        "       sklearn_compare.py compare EM_BENCH DIR [--rounds R] [--threads T]"
+        " [-- EM_BENCH_OPTIONS...]"
     )
     if len(argv) >= 2 and argv[0] == "sklearn":
         x, start = load_problem(argv[1])
@@ -146,13 +164,14 @@ def main(argv):
         if "--" in rest:
             i = rest.index("--")
             rest, extra = rest[:i], rest[i + 1:]
-        rounds = 1
-        if rest[:1] == ["--rounds"] and len(rest) == 2 and rest[1].isdigit() and int(rest[1]) > 0:
-            rounds = int(rest[1])
-        elif rest:
-            print(f"sklearn_compare.py: unexpected arguments {rest}\n{usage}", file=sys.stderr)
-            return 2
-        print(json.dumps(compare(argv[1], argv[2], rounds, extra), indent=1))
+        opts = {"--rounds": 1, "--threads": None}
+        while rest:
+            if len(rest) < 2 or rest[0] not in opts or not rest[1].isdigit() or int(rest[1]) < 1:
+                print(f"sklearn_compare.py: bad arguments {rest}\n{usage}", file=sys.stderr)
+                return 2
+            opts[rest[0]], rest = int(rest[1]), rest[2:]
+        result = compare(argv[1], argv[2], opts["--rounds"], extra, opts["--threads"])
+        print(json.dumps(result, indent=1))
         return 0
     print(usage, file=sys.stderr)
     return 2
