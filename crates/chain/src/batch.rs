@@ -309,9 +309,15 @@ impl StepKernel {
                 }
                 v
             });
-            for (step, &q) in steps.iter().zip(&q) {
-                let scd = step.sin_cos_d(simd, q);
-                t.step(simd, self.form, step, scd);
+            // Every `sin_cos` of the phase first: they do not depend on each other or on the
+            // frame, so they overlap in the pipeline; then the chain of frame updates.
+            let scd: [[S::f64s; 3]; JOINTS_PER_PHASE] =
+                std::array::from_fn(|k| match steps.get(k) {
+                    Some(step) => step.sin_cos_d(simd, q[k]),
+                    None => [q[k]; 3],
+                });
+            for (step, scd) in steps.iter().zip(&scd) {
+                t.step(simd, self.form, step, *scd);
             }
         }
         match &self.post {
@@ -322,33 +328,75 @@ impl StepKernel {
 
     /// FK of many configurations on [`SimdPath::selected`]: `qs` is row-major, `out.len()`
     /// configurations of `dof` joints each; pose `k` goes to `out[k]`. The caller has checked
-    /// that `qs.len() == out.len() * dof` and that every entry is finite. Batches of at least
-    /// 4096 configurations run on rayon's pool; no allocation.
-    pub fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) {
-        self.fk_batch_on(SimdPath::selected(), qs, out);
+    /// that `qs.len() == out.len() * dof`. A non-finite entry is an error carrying the index
+    /// of the first one in `qs` (`out` is then unspecified). Batches of at least 4096
+    /// configurations run on rayon's pool; no allocation.
+    pub fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) -> Result<(), usize> {
+        self.fk_batch_on(SimdPath::selected(), qs, out).map(|_| ())
     }
 
     /// [`StepKernel::fk_batch`] on `path` if this CPU has it, otherwise on the best path it
     /// has below; returns the path used. Every path gives the same bits.
-    pub fn fk_batch_on(&self, path: SimdPath, qs: &[f64], out: &mut [Se3]) -> SimdPath {
+    pub fn fk_batch_on(
+        &self,
+        path: SimdPath,
+        qs: &[f64],
+        out: &mut [Se3],
+    ) -> Result<SimdPath, usize> {
         let dof = self.steps.len();
         debug_assert_eq!(qs.len(), out.len() * dof);
         let path = path.supported();
-        let serial = |qs: &[f64], out: &mut [Se3]| {
-            path.dispatch(Batch {
-                kernel: self,
-                qs,
-                out,
-            })
+        // Each task checks its own joint values just before evaluating them, while they are
+        // in cache: a separate pass over the whole batch first cost a tenth of the time.
+        let task = |start: usize, qs: &[f64], out: &mut [Se3]| match first_non_finite(qs) {
+            Some(k) => Err(start + k),
+            None => {
+                path.dispatch(Batch {
+                    kernel: self,
+                    qs,
+                    out,
+                });
+                Ok(())
+            }
         };
         if out.len() >= PARALLEL_MIN_CONFIGS {
             qs.par_chunks(CONFIGS_PER_TASK * dof)
                 .zip(out.par_chunks_mut(CONFIGS_PER_TASK))
-                .for_each(|(qs, out)| serial(qs, out));
+                .enumerate()
+                .map(|(i, (qs, out))| task(i * CONFIGS_PER_TASK * dof, qs, out))
+                .reduce(
+                    || Ok(()),
+                    |a, b| match (a, b) {
+                        (Err(x), Err(y)) => Err(x.min(y)),
+                        (Err(x), Ok(())) | (Ok(()), Err(x)) => Err(x),
+                        (Ok(()), Ok(())) => Ok(()),
+                    },
+                )?;
         } else {
-            serial(qs, out);
+            task(0, qs, out)?;
         }
-        path
+        Ok(path)
+    }
+}
+
+/// The index of the first non-finite entry of `qs`, if any: the check batch FK needs before
+/// the kernel, written so the compiler vectorises the common all-finite pass (a plain
+/// `position` loop exits early and stays scalar, about a tenth of a batch's time).
+pub fn first_non_finite(qs: &[f64]) -> Option<usize> {
+    // `v · 0` is ±0 for a finite `v` and NaN otherwise; eight sums the compiler keeps in
+    // vector registers.
+    let (chunks, rest) = qs.as_chunks::<8>();
+    let mut acc = [0.0f64; 8];
+    for chunk in chunks {
+        for (a, v) in acc.iter_mut().zip(chunk) {
+            *a += v * 0.0;
+        }
+    }
+    let finite = acc.iter().chain(rest).all(|v| v.is_finite());
+    if finite {
+        None
+    } else {
+        qs.iter().position(|v| !v.is_finite())
     }
 }
 
@@ -515,7 +563,7 @@ pub(crate) mod tests {
         assert_eq!(paths.last(), Some(&SimdPath::best()));
         for &path in &paths {
             let mut out = vec![Se3::identity(); expect.len()];
-            assert_eq!(kernel.fk_batch_on(path, qs, &mut out), path);
+            assert_eq!(kernel.fk_batch_on(path, qs, &mut out), Ok(path));
             for (k, (pose, e)) in out.iter().zip(&expect).enumerate() {
                 let q = &qs[k * dof..(k + 1) * dof];
                 assert_eq!(bits(&Affine::from_se3(pose)), *e, "{path:?}, q = {q:?}");
@@ -567,6 +615,33 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn the_first_non_finite_value_is_reported_whichever_task_holds_it() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
+        let steps: Vec<DhStep> = (0..3).map(|_| random_step(&mut rng, false)).collect();
+        let kernel = StepKernel::new(StepForm::Modified, Affine::IDENTITY, steps, None);
+        let configs = 3 * CONFIGS_PER_TASK + 17;
+        let mut out = vec![Se3::identity(); configs];
+        for bad in [
+            [7, 3 * 2000 + 1],
+            [3 * 1500, 3 * 3000 + 2],
+            [3 * configs - 1, 3 * configs - 2],
+        ] {
+            let mut qs = random_configurations(3, configs, 5);
+            qs[bad[0]] = f64::NAN;
+            qs[bad[1]] = f64::NEG_INFINITY;
+            for path in SimdPath::available() {
+                assert_eq!(
+                    kernel.fk_batch_on(path, &qs, &mut out),
+                    Err(bad[0].min(bad[1]))
+                );
+            }
+            assert_eq!(first_non_finite(&qs), Some(bad[0].min(bad[1])));
+        }
+        assert_eq!(first_non_finite(&random_configurations(3, 999, 5)), None);
+        assert_eq!(first_non_finite(&[1.0, 2.0, f64::INFINITY]), Some(2));
+    }
+
+    #[test]
     fn frames_end_where_fk_ends_and_paths_fall_back_to_what_the_cpu_has() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
         let steps: Vec<DhStep> = (0..6).map(|_| random_step(&mut rng, false)).collect();
@@ -578,7 +653,7 @@ pub(crate) mod tests {
         assert_eq!(bits(&frames[6]), bits(&kernel.fk(&q)));
         for path in SimdPath::ALL {
             let mut out = [Se3::identity()];
-            let used = kernel.fk_batch_on(path, &q, &mut out);
+            let used = kernel.fk_batch_on(path, &q, &mut out).expect("finite");
             assert!(
                 used <= path && used.is_available(),
                 "{path:?} ran as {used:?}"

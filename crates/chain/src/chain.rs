@@ -314,17 +314,16 @@ impl SerialChain {
     /// No allocation per configuration; batches of at least 4096 configurations run in
     /// parallel on rayon's pool. Every pose is bit-identical to [`SerialChain::fk`] of the
     /// same configuration, whatever the thread count.
+    /// A non-finite joint value is an error naming the first one; `out` is then unspecified.
     pub fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) -> Result<(), ChainError> {
         let dof = self.dof();
         check_batch_shape(qs.len(), dof, out.len())?;
-        if let Some(k) = qs.iter().position(|v| !v.is_finite()) {
-            return Err(ChainError::NonFiniteJoint {
+        self.kernel
+            .fk_batch(qs, out)
+            .map_err(|k| ChainError::NonFiniteJoint {
                 joint: k % dof,
                 value: qs[k],
-            });
-        }
-        self.kernel.fk_batch(qs, out);
-        Ok(())
+            })
     }
 
     /// FK of many configurations (row-major `qs`, a multiple of [`SerialChain::dof`] long),

@@ -158,10 +158,10 @@ impl Kernel {
         frames
     }
 
-    /// FK of many configurations (shape and finiteness checked by the caller); see
-    /// [`StepKernel::fk_batch`].
-    pub fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) {
-        self.steps.fk_batch(qs, out);
+    /// FK of many configurations (shape checked by the caller); the index of the first
+    /// non-finite entry is an error. See [`StepKernel::fk_batch`].
+    pub fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) -> Result<(), usize> {
+        self.steps.fk_batch(qs, out)
     }
 }
 

@@ -56,10 +56,10 @@ impl Chain {
         self.kernel.frames(q)
     }
 
-    /// FK of many configurations (shape and finiteness checked by the caller); see
-    /// [`StepKernel::fk_batch`].
-    pub fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) {
-        self.kernel.fk_batch(qs, out);
+    /// FK of many configurations (shape checked by the caller); the index of the first
+    /// non-finite entry is an error. See [`StepKernel::fk_batch`].
+    pub fn fk_batch(&self, qs: &[f64], out: &mut [Se3]) -> Result<(), usize> {
+        self.kernel.fk_batch(qs, out)
     }
 }
 
@@ -91,7 +91,7 @@ mod tests {
         assert!(paths.len() >= 2 || SimdPath::best() == SimdPath::Baseline);
         for path in paths {
             let mut out = vec![Se3::identity(); 4101];
-            assert_eq!(chain.kernel.fk_batch_on(path, &qs, &mut out), path);
+            assert_eq!(chain.kernel.fk_batch_on(path, &qs, &mut out), Ok(path));
             for (q, pose) in qs.chunks_exact(dof).zip(&out) {
                 assert_eq!(
                     bits(&Affine::from_se3(pose)),

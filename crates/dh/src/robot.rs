@@ -222,6 +222,7 @@ impl DhRobot {
     ///
     /// No allocation per configuration; batches of at least 4096 configurations run in
     /// parallel on rayon's pool (the result does not depend on the thread count).
+    /// A non-finite joint value is an error naming the first one; `out` is then unspecified.
     ///
     /// ```
     /// # use kinedec_dh::presets;
@@ -242,14 +243,12 @@ impl DhRobot {
                 configs: out.len(),
             });
         }
-        if let Some(k) = qs.iter().position(|v| !v.is_finite()) {
-            return Err(DhError::NonFiniteJoint {
+        self.chain
+            .fk_batch(qs, out)
+            .map_err(|k| DhError::NonFiniteJoint {
                 joint: k % dof,
                 value: qs[k],
-            });
-        }
-        self.chain.fk_batch(qs, out);
-        Ok(())
+            })
     }
 
     /// FK of many configurations (row-major `qs`, a multiple of [`DhRobot::dof`] long),
