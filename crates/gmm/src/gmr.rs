@@ -68,9 +68,26 @@ pub struct ConditionalMixture {
     pub covariances: Vec<f64>,
 }
 
-/// Per-query intermediate values.
-struct Eval {
-    /// Responsibilities `hₖ(x)`.
+/// Caller-owned scratch for GMR queries ([`Conditional::predict_into`],
+/// [`Conditional::predict_with_jacobian_into`]): the per-component responsibilities,
+/// differences and means of one query. It grows to the largest mixture it has served and is
+/// then reused, so a query loop allocates nothing; not shared between threads.
+///
+/// ```
+/// use kinedec_gmm::{CovarianceType, Gmm, GmrWorkspace};
+/// let g = Gmm::from_parts(CovarianceType::Full, 2, vec![1.0], vec![0.0, 0.0], vec![1.0, 0.5, 0.5, 1.0])?;
+/// let c = g.condition(&[0])?;
+/// let mut ws = GmrWorkspace::new();
+/// let mut y = [0.0];
+/// for x in [0.0, 1.0, 2.0] {
+///     c.predict_into(&mut ws, &[x], &mut y)?;
+///     assert!((y[0] - 0.5 * x).abs() < 1e-12);
+/// }
+/// # Ok::<(), kinedec_gmm::GmmError>(())
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct GmrWorkspace {
+    /// Responsibilities `hₖ(x)` (log-probabilities before normalisation).
     h: Vec<f64>,
     /// `K × dx` differences `x − µₖ,x`.
     diff: Vec<f64>,
@@ -78,6 +95,30 @@ struct Eval {
     m: Vec<f64>,
     /// `dy` mixture mean.
     mean: Vec<f64>,
+    /// `K × dx` gradients `gₖ` of the log-responsibilities (Jacobian only).
+    g: Vec<f64>,
+    /// `dx` mean gradient `ḡ` (Jacobian only).
+    gbar: Vec<f64>,
+}
+
+impl GmrWorkspace {
+    /// An empty workspace; it grows on first use.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sizes the buffers for `k` components, `dx` inputs and `dy` outputs (growing only) and
+    /// zeroes what the evaluation accumulates into.
+    fn prepare(&mut self, k: usize, dx: usize, dy: usize) {
+        fn exactly(v: &mut Vec<f64>, len: usize) {
+            v.clear();
+            v.resize(len, 0.0);
+        }
+        exactly(&mut self.h, k);
+        exactly(&mut self.diff, k * dx);
+        exactly(&mut self.m, k * dy);
+        exactly(&mut self.mean, dy);
+    }
 }
 
 impl Gmm {
@@ -201,39 +242,43 @@ impl Conditional {
         check_finite(x, x.len(), "x")
     }
 
-    /// Core evaluation; `x` already checked. With `all_means = false` the component means
-    /// `mₖ` of components whose weight underflowed to exactly 0 (relative weight below
+    /// Core evaluation into `ws`; `x` already checked. With `all_means = false` the component
+    /// means `mₖ` of components whose weight underflowed to exactly 0 (relative weight below
     /// `e⁻⁵⁰⁰`) are left at 0: they contribute nothing to any sum.
-    fn eval(&self, x: &[f64], all_means: bool) -> Eval {
+    fn eval(&self, ws: &mut GmrWorkspace, x: &[f64], all_means: bool) {
         let (dx, dy, k) = (self.input_dim(), self.output_dim(), self.k);
-        let mut diff = vec![0.0; k * dx];
-        let mut logp = vec![0.0; k];
-        let mut w = vec![0.0; dx];
+        ws.prepare(k, dx, dy);
+        let GmrWorkspace {
+            h: logp,
+            diff,
+            m,
+            mean,
+            ..
+        } = ws;
         for c in 0..k {
             let dc = &mut diff[c * dx..(c + 1) * dx];
-            for ((o, &xv), &m) in dc.iter_mut().zip(x).zip(&self.mu_x[c * dx..(c + 1) * dx]) {
-                *o = xv - m;
+            for ((o, &xv), &mu) in dc.iter_mut().zip(x).zip(&self.mu_x[c * dx..(c + 1) * dx]) {
+                *o = xv - mu;
             }
             let li = &self.l_inv[c * dx * dx..(c + 1) * dx * dx];
             let mut maha = 0.0;
             for a in 0..dx {
                 let v: f64 = (0..=a).map(|b| li[a * dx + b] * dc[b]).sum();
-                w[a] = v;
                 maha += v * v;
             }
             logp[c] = self.log_weights[c] + self.log_norm[c] - 0.5 * maha;
         }
         let max = logp.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let mut h: Vec<f64> = if max == f64::NEG_INFINITY {
+        // From here on `logp` holds the responsibilities.
+        let h = logp;
+        if max == f64::NEG_INFINITY {
             // Astronomically far from every component: no preference.
-            vec![1.0 / k as f64; k]
+            h.fill(1.0 / k as f64);
         } else {
-            logp.iter().map(|&l| exp_or_zero(l - max)).collect()
-        };
+            h.iter_mut().for_each(|l| *l = exp_or_zero(*l - max));
+        }
         let s: f64 = h.iter().sum();
         h.iter_mut().for_each(|v| *v /= s);
-        let mut m = vec![0.0; k * dy];
-        let mut mean = vec![0.0; dy];
         for c in 0..k {
             if !all_means && h[c] == 0.0 {
                 continue;
@@ -251,13 +296,39 @@ impl Conditional {
                 mean[r] += h[c] * v;
             }
         }
-        Eval { h, diff, m, mean }
+    }
+
+    fn check_out(what: &'static str, out: &[f64], expected: usize) -> Result<(), GmmError> {
+        if out.len() != expected {
+            return Err(GmmError::SizeMismatch {
+                what,
+                got: out.len(),
+                expected,
+            });
+        }
+        Ok(())
     }
 
     /// The GMR prediction `ŷ(x)` (length `dy`).
     pub fn predict(&self, x: &[f64]) -> Result<Vec<f64>, GmmError> {
+        let mut out = vec![0.0; self.output_dim()];
+        self.predict_into(&mut GmrWorkspace::new(), x, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Conditional::predict`] into `out` (length `dy`) with scratch from `ws`: once `ws` has
+    /// grown, nothing is allocated. The same bits as [`Conditional::predict`].
+    pub fn predict_into(
+        &self,
+        ws: &mut GmrWorkspace,
+        x: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), GmmError> {
         self.check(x)?;
-        Ok(self.eval(x, false).mean)
+        Self::check_out("prediction output", out, self.output_dim())?;
+        self.eval(ws, x, false);
+        out.copy_from_slice(&ws.mean);
+        Ok(())
     }
 
     /// Predictions for many inputs (`n × dx` row-major in, `n × dy` row-major out), in
@@ -272,9 +343,13 @@ impl Conditional {
         }
         check_finite(xs, dx, "x")?;
         let mut out = vec![0.0; xs.len() / dx * dy];
-        out.par_chunks_mut(dy)
-            .zip(xs.par_chunks(dx))
-            .for_each(|(o, x)| o.copy_from_slice(&self.eval(x, false).mean));
+        out.par_chunks_mut(dy).zip(xs.par_chunks(dx)).for_each_init(
+            GmrWorkspace::new,
+            |ws, (o, x)| {
+                self.eval(ws, x, false);
+                o.copy_from_slice(&ws.mean);
+            },
+        );
         Ok(out)
     }
 
@@ -283,7 +358,8 @@ impl Conditional {
     pub fn predict_with_cov(&self, x: &[f64]) -> Result<(Vec<f64>, Vec<f64>), GmmError> {
         self.check(x)?;
         let dy = self.output_dim();
-        let e = self.eval(x, false);
+        let mut e = GmrWorkspace::new();
+        self.eval(&mut e, x, false);
         let mut cov = vec![0.0; dy * dy];
         for c in 0..self.k {
             let h = e.h[c];
@@ -310,11 +386,32 @@ impl Conditional {
 
     /// Prediction and Jacobian together (what a Jacobian IK step needs), sharing the work.
     pub fn predict_with_jacobian(&self, x: &[f64]) -> Result<(Vec<f64>, Vec<f64>), GmmError> {
+        let (dx, dy) = (self.input_dim(), self.output_dim());
+        let (mut mean, mut jac) = (vec![0.0; dy], vec![0.0; dy * dx]);
+        self.predict_with_jacobian_into(&mut GmrWorkspace::new(), x, &mut mean, &mut jac)?;
+        Ok((mean, jac))
+    }
+
+    /// [`Conditional::predict_with_jacobian`] into `mean` (length `dy`) and `jac` (`dy × dx`
+    /// row-major) with scratch from `ws`: once `ws` has grown, nothing is allocated. The same
+    /// bits as [`Conditional::predict_with_jacobian`].
+    pub fn predict_with_jacobian_into(
+        &self,
+        ws: &mut GmrWorkspace,
+        x: &[f64],
+        mean: &mut [f64],
+        jac: &mut [f64],
+    ) -> Result<(), GmmError> {
         self.check(x)?;
         let (dx, dy, k) = (self.input_dim(), self.output_dim(), self.k);
-        let e = self.eval(x, false);
-        let mut g = vec![0.0; k * dx];
-        let mut gbar = vec![0.0; dx];
+        Self::check_out("prediction output", mean, dy)?;
+        Self::check_out("Jacobian output", jac, dy * dx)?;
+        self.eval(ws, x, false);
+        let e = &mut *ws;
+        e.g.clear();
+        e.g.resize(k * dx, 0.0);
+        e.gbar.clear();
+        e.gbar.resize(dx, 0.0);
         for c in 0..k {
             if e.h[c] == 0.0 {
                 continue;
@@ -327,11 +424,11 @@ impl Conditional {
                     .zip(dc)
                     .map(|(p, q)| p * q)
                     .sum::<f64>();
-                g[c * dx + a] = v;
-                gbar[a] += e.h[c] * v;
+                e.g[c * dx + a] = v;
+                e.gbar[a] += e.h[c] * v;
             }
         }
-        let mut jac = vec![0.0; dy * dx];
+        jac.fill(0.0);
         for c in 0..k {
             let h = e.h[c];
             if h == 0.0 {
@@ -341,17 +438,19 @@ impl Conditional {
             for r in 0..dy {
                 let dm = e.m[c * dy + r] - e.mean[r];
                 for s in 0..dx {
-                    jac[r * dx + s] += h * (a[r * dx + s] + dm * (g[c * dx + s] - gbar[s]));
+                    jac[r * dx + s] += h * (a[r * dx + s] + dm * (e.g[c * dx + s] - e.gbar[s]));
                 }
             }
         }
-        Ok((e.mean, jac))
+        mean.copy_from_slice(&e.mean);
+        Ok(())
     }
 
     /// The conditional mixture at `x`.
     pub fn mixture_at(&self, x: &[f64]) -> Result<ConditionalMixture, GmmError> {
         self.check(x)?;
-        let e = self.eval(x, true);
+        let mut e = GmrWorkspace::new();
+        self.eval(&mut e, x, true);
         Ok(ConditionalMixture {
             weights: e.h,
             means: e.m,

@@ -81,7 +81,7 @@ mod params;
 mod select;
 
 pub use error::GmmError;
-pub use gmr::{Conditional, ConditionalMixture};
+pub use gmr::{Conditional, ConditionalMixture, GmrWorkspace};
 pub use model::Gmm;
 pub use params::{CovarianceType, FitReport, GmmParams, InitMethod, RestartReport};
 pub use select::{

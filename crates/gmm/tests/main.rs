@@ -8,3 +8,4 @@ mod density;
 mod em;
 mod errors;
 mod gmr;
+mod no_alloc;
