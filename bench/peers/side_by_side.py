@@ -784,6 +784,8 @@ def main():
                         default=[str(p) for p in URDF_ARM],
                         help="the URDF arm (default robots/ur5e.urdf base_link tool0); its chain's "
                              "joints must be revolute or prismatic")
+    parser.add_argument("--only", nargs="+", choices=("fk", "psom", "em"), default=("fk", "psom", "em"),
+                        help="run only these comparisons (default all; psom includes the square GEMM)")
     parser.add_argument("--data", help="keep the data files in this directory (default: a temporary one)")
     args = parser.parse_args()
     size = {key: v[1] if args.quick else v[0] for key, v in SIZES.items()}
@@ -804,37 +806,41 @@ def main():
     info = machine()
     kd = Kinedec(binary)
     info["kinedec_threads"] = kd("info")["threads"]
-    rng = np.random.default_rng(args.seed)
+    # one generator per comparison, so that --only leaves the others' data unchanged
+    rng = {part: np.random.default_rng([args.seed, i]) for i, part in enumerate(("paper", "urdf", "psom", "em"))}
     figures, agreement = [], {}
     with tempfile.TemporaryDirectory() as tmp:
         data_dir = pathlib.Path(args.data or tmp)
         data_dir.mkdir(parents=True, exist_ok=True)
 
-        paper = kd("preset", "paper", PAPER_ARM)["robot"]
-        paper_chain = Chain.from_dh(paper)
-        paper_limits = np.array([j["limits"] for j in paper["joints"]])
-        fk_comparison(kd, data_dir, size, rng, (f"{PAPER_ARM} (DH)", "paper", paper_limits), paper_chain,
-                      rtb_dh(paper), pin_from_chain(paper_chain),
-                      kd_python_module.Robot.preset(PAPER_ARM) if kd_python_module else None, figures, agreement)
+        if "fk" in args.only:
+            paper = kd("preset", "paper", PAPER_ARM)["robot"]
+            paper_chain = Chain.from_dh(paper)
+            paper_limits = np.array([j["limits"] for j in paper["joints"]])
+            fk_comparison(kd, data_dir, size, rng["paper"], (f"{PAPER_ARM} (DH)", "paper", paper_limits), paper_chain,
+                          rtb_dh(paper), pin_from_chain(paper_chain),
+                          kd_python_module.Robot.preset(PAPER_ARM) if kd_python_module else None, figures, agreement)
 
-        urdf, base, tip = pathlib.Path(args.urdf[0]), args.urdf[1], args.urdf[2]
-        kd("urdf", "urdf_arm", urdf, base, tip)
-        urdf_chain = Chain.from_urdf(urdf, base, tip)
-        limits = {j.get("name"): j.find("limit") for j in ET.parse(urdf).getroot().findall("joint")}
-        urdf_limits = np.array([[float(limits[n].get("lower")), float(limits[n].get("upper"))]
-                              for n in urdf_chain.joint_names])
-        fk_comparison(kd, data_dir, size, rng, (f"{urdf.name} {base} → {tip} (URDF)", "urdf_arm", urdf_limits), urdf_chain,
-                      rtb_urdf(urdf, base, tip), pin_from_urdf(urdf, urdf_chain, tip),
-                      kd_python_module.Robot.from_urdf(urdf, base=base, tip=tip) if kd_python_module else None,
-                      figures, agreement)
+            urdf, base, tip = pathlib.Path(args.urdf[0]), args.urdf[1], args.urdf[2]
+            kd("urdf", "urdf_arm", urdf, base, tip)
+            urdf_chain = Chain.from_urdf(urdf, base, tip)
+            limits = {j.get("name"): j.find("limit") for j in ET.parse(urdf).getroot().findall("joint")}
+            urdf_limits = np.array([[float(limits[n].get("lower")), float(limits[n].get("upper"))]
+                                  for n in urdf_chain.joint_names])
+            fk_comparison(kd, data_dir, size, rng["urdf"], (f"{urdf.name} {base} → {tip} (URDF)", "urdf_arm", urdf_limits), urdf_chain,
+                          rtb_urdf(urdf, base, tip), pin_from_urdf(urdf, urdf_chain, tip),
+                          kd_python_module.Robot.from_urdf(urdf, base=base, tip=tip) if kd_python_module else None,
+                          figures, agreement)
 
-        psom_comparison(kd, data_dir, size, rng, info["fma_peak_gfma_s"], figures, agreement)
-        em_comparison(kd, data_dir, size, rng, figures, agreement)
+        if "psom" in args.only:
+            psom_comparison(kd, data_dir, size, rng["psom"], info["fma_peak_gfma_s"], figures, agreement)
+        if "em" in args.only:
+            em_comparison(kd, data_dir, size, rng["em"], figures, agreement)
     kd.close()
 
     table = markdown(figures, info)
     print(table)
-    result = {"quick": args.quick, "seed": args.seed, "sizes": size, "machine": info,
+    result = {"quick": args.quick, "seed": args.seed, "only": list(args.only), "sizes": size, "machine": info,
               "agreement": agreement, "figures": figures, "markdown": table}
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
