@@ -43,6 +43,14 @@ PAPER_ARM = "paper-arm-8"
 GMM_ARM = "paper-gmm-arm-8"
 URDF_ARM = (REPO / "robots" / "ur5e.urdf", "base_link", "tool0")
 POSE_TOLERANCE = 1e-9
+# The speed targets of issue 15, as bounds on a figure's ratio (speed ratios, except the
+# Jacobian's time ratio); the table states for each whether this run meets it.
+TARGETS = {
+    "fk_batch_numpy": {"at_least": 100.0},
+    "psom_eval_numpy": {"at_least": 1.0},
+    "psom_jacobian_over_eval": {"at_most": 1.5},
+    "em_sklearn": {"at_least": 20.0},
+}
 PSOM_TOLERANCE = 1e-9
 
 # (full, quick) sizes; the full run takes a few minutes on a 2-core machine.
@@ -586,6 +594,7 @@ def fk_comparison(kd, data_dir, size, rng, arm, chain, rtb_model, pin_model, kd_
                 "ratio": median[peer] / median["kinedec"],
                 "ratio_python": (median[peer] / median["kinedec_python"]) if "kinedec_python" in median else None,
                 "runs": {k: runs[k] for k in ("kinedec", peer, "kinedec_python") if k in runs},
+                "target": TARGETS["fk_batch_numpy"] if (mode, peer) == ("batch", "numpy") else None,
             })
 
 
@@ -644,7 +653,7 @@ def psom_comparison(kd, data_dir, size, rng, peak, figures, agreement):
         "ratio": median["numpy grouped GEMM"] / median["kinedec eval_batch"],
         "kinedec_gfma_s": rate(median["kinedec eval_batch"]), "peer_gfma_s": rate(median["numpy grouped GEMM"]),
         "numpy_gemm_alone_s": median["numpy B@W alone"],
-        "kinedec_split": splits["batch_split"], "numpy_split": k,
+        "kinedec_split": splits["batch_split"], "numpy_split": k, "target": TARGETS["psom_eval_numpy"],
         "kinedec_peak_fraction": rate(median["kinedec eval_batch"]) / peak,
         "peer_peak_fraction": rate(median["numpy grouped GEMM"]) / peak,
         "runs": {key: runs[key] for key in ("kinedec eval_batch", "numpy grouped GEMM", "numpy B@W alone")},
@@ -653,6 +662,7 @@ def psom_comparison(kd, data_dir, size, rng, peak, figures, agreement):
         "work": f"PSOM jacobian_batch, {shape}", "peer": "kinedec eval_batch", "peer_api": "same map and points",
         "unit": "s", "kinedec": median["kinedec jacobian_batch"], "peer_value": median["kinedec eval_batch"],
         "ratio": median["kinedec jacobian_batch"] / median["kinedec eval_batch"], "ratio_is_time_ratio": True,
+        "target": TARGETS["psom_jacobian_over_eval"],
         "kinedec_split": splits["jacobian_batch_split"],
         "runs": {key: runs[key] for key in ("kinedec jacobian_batch", "kinedec eval_batch")},
     })
@@ -725,7 +735,7 @@ def em_comparison(kd, data_dir, size, rng, figures, agreement):
         "kinedec": median["kinedec"], "peer_value": median["scikit-learn"],
         "ratio": median["scikit-learn"] / median["kinedec"],
         "mean_log_likelihood": ll, "kinedec_iterations": fitted["kinedec"]["iterations"],
-        "sklearn_iterations": fitted["scikit-learn"]["iterations"],
+        "sklearn_iterations": fitted["scikit-learn"]["iterations"], "target": TARGETS["em_sklearn"],
         "kinedec_reseeded": fitted["kinedec"]["reseeded"], "runs": runs,
     })
 
@@ -741,7 +751,23 @@ def human(seconds, unit):
     return f"{seconds * 1e3:.1f} ms" if seconds < 1 else f"{seconds:.2f} s"
 
 
-def markdown(figures, info):
+def target_met(figure):
+    """Whether the figure meets its target (None when it has none)."""
+    target = figure.get("target")
+    if not target:
+        return None
+    return figure["ratio"] >= target["at_least"] if "at_least" in target else figure["ratio"] <= target["at_most"]
+
+
+def target_text(figure):
+    target, met = figure.get("target"), target_met(figure)
+    if met is None:
+        return "–"
+    bound = f"≥ {target['at_least']:g}×" if "at_least" in target else f"≤ {target['at_most']:g}×"
+    return f"{bound}: {'met' if met else '**not met**'}"
+
+
+def markdown(figures, info, quick):
     peak = info["fma_peak_gfma_s"]
     lines = [
         f"Machine: {info['cpu']}, {info['cores']} cores at {info['mhz']:.0f} MHz, "
@@ -753,8 +779,9 @@ def markdown(figures, info):
         f"{'; kinedec Python package built ' + info['kinedec_python_built'] if info['kinedec_python_built'] else ''}"
         f"; {info['date']}.",
         "",
-        "| work | peer | kinedec | kinedec (Python) | peer time | kinedec / peer speed |",
-        "|---|---|---|---|---|---|",
+        *(["Reduced sizes (--quick): the targets are stated for the full sizes.", ""] if quick else []),
+        "| work | peer | kinedec | kinedec (Python) | peer time | kinedec / peer speed | target |",
+        "|---|---|---|---|---|---|---|",
     ]
     for f in figures:
         python = human(f["kinedec_python"], f["unit"]) if f.get("kinedec_python") else "–"
@@ -768,7 +795,8 @@ def markdown(figures, info):
         if "kinedec_gfma_s" in f:
             kinedec += f", {f['kinedec_gfma_s']:.1f} GFMA/s ({100 * f['kinedec_peak_fraction']:.0f} % of peak)"
             peer_time += f", {f['peer_gfma_s']:.1f} GFMA/s ({100 * f['peer_peak_fraction']:.0f} % of peak)"
-        lines.append(f"| {f['work']} | {f['peer']}: `{f['peer_api']}` | {kinedec} | {python} | {peer_time} | {ratio} |")
+        lines.append(f"| {f['work']} | {f['peer']}: `{f['peer_api']}` | {kinedec} | {python} | {peer_time} "
+                     f"| {ratio} | {target_text(f)} |")
     return "\n".join(lines)
 
 
@@ -838,7 +866,9 @@ def main():
             em_comparison(kd, data_dir, size, rng["em"], figures, agreement)
     kd.close()
 
-    table = markdown(figures, info)
+    for f in figures:
+        f["target_met"] = target_met(f)
+    table = markdown(figures, info, args.quick)
     print(table)
     result = {"quick": args.quick, "seed": args.seed, "only": list(args.only), "sizes": size, "machine": info,
               "agreement": agreement, "figures": figures, "markdown": table}
