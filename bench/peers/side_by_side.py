@@ -4,9 +4,9 @@ roboticstoolbox-python and Pinocchio (per call and batch, the 8-DOF paper arm an
 robots/), PSOM evaluation against numpy's grouped GEMM, GMM EM against scikit-learn from the same
 start, and the square-GEMM rate of faer and numpy's BLAS against the machine's FMA peak.
 
-    python3 -m venv .peers && .peers/bin/pip install -r bench/peers/requirements.txt
-    .peers/bin/pip install ./crates/python          # optional: adds the "kinedec (Python)" column
-    .peers/bin/python bench/peers/side_by_side.py [--quick] [--out FILE]
+    python3 -m venv target/peers-venv && target/peers-venv/bin/pip install -r bench/peers/requirements.txt
+    target/peers-venv/bin/pip install ./crates/python   # optional: adds the "kinedec (Python)" column
+    target/peers-venv/bin/python bench/peers/side_by_side.py [--quick] [--out FILE]
 
 The data (configurations, PSOM weights and query points, EM samples) is drawn once from --seed
 and written to files; kinedec's side is the `peers` binary of crates/benches (built with cargo
