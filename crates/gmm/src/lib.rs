@@ -14,8 +14,8 @@
 //!
 //! - Each component keeps the Cholesky factor of its *precision*, `Pₖ = Lₖ⁻ᵀ`
 //!   (`Σₖ = Lₖ Lₖᵀ`), so a Mahalanobis distance is a matrix product, `‖(x − µ)ᵀ Pₖ‖²`, and
-//!   `ln|Σₖ| = −2 Σ ln diag Pₖ` comes for free. The E-step for a component is one
-//!   `n × d` by `d × d` GEMM over all samples.
+//!   `ln|Σₖ| = −2 Σ ln diag Pₖ` comes for free. The E-step multiplies tiles of samples by
+//!   each `Pₖ` with the partial sums held in vector registers.
 //! - Responsibilities are formed in log space and normalised with log-sum-exp, so far-away
 //!   samples do not underflow to 0/0.
 //! - `reg_covar` (default 1e-6) is added to every covariance diagonal. If a covariance still
@@ -27,9 +27,10 @@
 //!   (the lower bound may drop at such an iteration; otherwise it never decreases).
 //! - Every one of the `n_init` restarts draws a fresh initialisation.
 //!
-//! Work is spread over components with rayon; each component's arithmetic is sequential and
-//! all reductions run in a fixed order, so a seed gives bit-identical models on any number
-//! of threads.
+//! Work is spread with rayon over blocks of samples (E-step) and over components (M-step);
+//! each sample's and each component's arithmetic is the same wherever it runs, and all
+//! reductions run in a fixed order, so a seed gives bit-identical models on any number of
+//! threads and on every instruction set the kernels dispatch to.
 //!
 //! # Jacobian convention
 //!
