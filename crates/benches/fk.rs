@@ -1,9 +1,15 @@
 //! Criterion benchmarks of forward kinematics: single calls and the batch API on the paper's
 //! 8-DOF arm and on a modified-DH arm (`cargo bench -p kinedec-benches --bench fk`).
+//!
+//! Batch FK runs on the instruction set `kinedec_chain::batch::SimdPath::selected` picks (the
+//! best the CPU has); the batch benchmarks are named after it, so forced runs
+//! (`KINEDEC_FK_SIMD=baseline|avx2|avx512`) keep separate results. One thread:
+//! `RAYON_NUM_THREADS=1`.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use kinedec_chain::batch::SimdPath;
 use kinedec_dh::{DhRobot, presets};
 use kinedec_lie::Se3;
 use rand::SeedableRng;
@@ -33,7 +39,8 @@ fn bench_fk(c: &mut Criterion) {
     for (label, robot) in [("paper_arm_8", &arm), ("panda_modified", &panda)] {
         let qs = configurations(robot, count);
         let mut out = vec![Se3::identity(); count];
-        group.bench_function(format!("{label}/100k"), |b| {
+        let path = SimdPath::selected().name();
+        group.bench_function(format!("{label}/100k/{path}"), |b| {
             b.iter(|| robot.fk_batch(black_box(&qs), &mut out))
         });
     }
