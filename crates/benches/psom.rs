@@ -156,8 +156,9 @@ fn report() {
         ),
         None => String::new(),
     };
+    let backend = BatchWorkspace::backend();
     println!(
-        "eval_batch 5^8 x 12 at {nq} points, {threads} threads: {t:.4} s, {:.2} GFMA/s{} (split k = {k}: GEMM {r} x {a} x {nq})",
+        "eval_batch ({backend}) 5^8 x 12 at {nq} points, {threads} threads: {t:.4} s, {:.2} GFMA/s{} (split k = {k}: GEMM {r} x {a} x {nq})",
         g(t),
         of_peak(g(t), threads)
     );
@@ -183,6 +184,8 @@ fn report() {
         );
         black_box(&fc);
     });
+    // (OpenBLAS threads itself: the calling thread's CPU time would miss its workers.)
+    let cpu_eval = cpu_eval.filter(|_| backend == "faer");
     if let (Some(ce), Some(cf), Some((p, lanes))) = (cpu_eval, cpu_faer, peak) {
         println!(
             "single thread (CPU time): eval_batch {:.2} GFMA/s{}, faer Par::Seq {:.2} GFMA/s{} (peak {:.1} GFMA/s per core: {lanes} f64 lanes x 2 FMA units, assumed, x clock)",

@@ -44,6 +44,9 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
+#[cfg(feature = "openblas")]
+mod openblas;
+
 /// Scratch budget of one round of queries, in f64 (96 MB): a round holds as many queries as fit.
 const SCRATCH_F64: usize = 3 << 22;
 /// Most queries per round.
@@ -84,6 +87,18 @@ impl BatchWorkspace {
     /// default; 1 = sequential). Each round's queries are split into this many groups.
     pub fn set_threads(&mut self, threads: usize) {
         self.threads = threads;
+    }
+
+    /// The library that computes the batch products: `"openblas"` when the crate is built with
+    /// the `openblas` feature (one OpenBLAS call per round, threaded by OpenBLAS itself, its
+    /// thread count from `OPENBLAS_NUM_THREADS`; [`BatchWorkspace::set_threads`] then governs
+    /// the per-query work only), else `"faer"`.
+    pub fn backend() -> &'static str {
+        if cfg!(feature = "openblas") {
+            "openblas"
+        } else {
+            "faer"
+        }
     }
 
     /// Query groups per product.
@@ -250,8 +265,7 @@ impl Psom {
         let qmax = shape.iter().copied().max().unwrap_or(1);
         let grid = &self.grid;
         move_trailing_first(&self.weights, &mut ws.trailing_first, a, rt, m, seq);
-        let w_mat = MatRef::from_column_major_slice(&self.weights[..], r, a);
-        let wt_mat = MatRef::from_column_major_slice(&ws.trailing_first[..a * r], a * m, rt);
+        let wt = &ws.trailing_first[..a * r];
         let lead_shape: Vec<usize> = shape[..k].to_vec();
         let trail_shape: Vec<usize> = shape[k..].to_vec();
         let nr = n - k;
@@ -339,7 +353,7 @@ impl Psom {
             }
             // T = W·B; per point, the value and the trailing derivatives from its row of T.
             let t_buf = &mut ws.partial[..c * r];
-            gemm_by_queries(t_buf, w_mat, lead_rows, c, groups);
+            gemm_by_queries(t_buf, &self.weights, r, lead_rows, c, groups);
             let trailing = |((t, p), (v, jo)): TrailingTask<'_>, sc: &mut JacScratch| {
                 if nr == 0 {
                     v.copy_from_slice(&t[..m]);
@@ -364,7 +378,7 @@ impl Psom {
             }
             // V = Wᵗ·C; per point, the leading derivatives from its column of V.
             let v_buf = &mut ws.partial[..c * a * m];
-            gemm_by_queries(v_buf, wt_mat, trail_rows, c, groups);
+            gemm_by_queries(v_buf, wt, a * m, trail_rows, c, groups);
             let leading = |((v, p), jo): ((&[f64], &[f64]), &mut [f64]), sc: &mut JacScratch| {
                 forward(v, p, 0..k, &lead_shape, None, jo, sc);
             };
@@ -416,7 +430,6 @@ impl Psom {
         let seq = ws.threads == 1;
         let groups = if seq { 1 } else { ws.groups() };
         let qmax = shape.iter().copied().max().unwrap_or(1);
-        let w_mat = MatRef::from_column_major_slice(&self.weights[..], r, a);
         let grid = &self.grid;
         for (pts, outs) in points.chunks(chunk * n).zip(out.chunks_mut(chunk * m)) {
             let c = pts.len() / n;
@@ -437,7 +450,7 @@ impl Psom {
                     .with_min_len(8)
                     .for_each_init(|| vec![0.0; qmax], |l, x| fill(x, l));
             }
-            gemm_by_queries(part, w_mat, rows, c, groups);
+            gemm_by_queries(part, &self.weights, r, rows, c, groups);
             // Remaining dimensions, per query, in place.
             let finish = |((t, p), o): ((&mut [f64], &[f64]), &mut [f64]), l: &mut Vec<f64>| {
                 let mut cur = t.len();
@@ -467,17 +480,25 @@ impl Psom {
     }
 }
 
-/// `dst = lhs · rhs` for `queries` columns (column-major; `rhs` and `dst` hold one column per
-/// query), the queries split into `groups` contiguous groups whose products run sequentially,
-/// each on its own rayon thread.
+/// `dst = lhs · rhs` for `queries` columns (column-major; `lhs` has `rows` rows, `rhs` and
+/// `dst` hold one column per query), the queries split into `groups` contiguous groups whose products run sequentially,
+/// each on its own rayon thread. With the `openblas` feature, one OpenBLAS product instead,
+/// threaded by OpenBLAS.
 fn gemm_by_queries(
     dst: &mut [f64],
-    lhs: MatRef<'_, f64>,
+    lhs: &[f64],
+    rows: usize,
     rhs: &[f64],
     queries: usize,
     groups: usize,
 ) {
-    let (rows, depth) = (lhs.nrows(), lhs.ncols());
+    let depth = lhs.len() / rows;
+    let (dst, rhs) = (&mut dst[..rows * queries], &rhs[..depth * queries]);
+    #[cfg(feature = "openblas")]
+    if openblas::gemm(dst, lhs, rhs, rows, depth, queries) {
+        return;
+    }
+    let lhs = MatRef::from_column_major_slice(lhs, rows, depth);
     let one = |d: &mut [f64], b: &[f64]| {
         let c = b.len() / depth;
         matmul(
@@ -489,7 +510,6 @@ fn gemm_by_queries(
             Par::Seq,
         );
     };
-    let (dst, rhs) = (&mut dst[..rows * queries], &rhs[..depth * queries]);
     let groups = groups.clamp(1, queries);
     if groups == 1 {
         one(dst, rhs);
