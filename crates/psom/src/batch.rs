@@ -1,4 +1,5 @@
-//! Batched evaluation as dense matrix products (faer GEMM) plus a small per-query remainder.
+//! Batched evaluation as dense matrix products (faer GEMM, or OpenBLAS with the `openblas`
+//! feature) plus a small per-query remainder.
 //!
 //! With the weights viewed as a matrix `W` of shape `A × R` — `A = Π_{j<k} qⱼ` (the first `k`
 //! dimensions), `R = Π_{j≥k} qⱼ · m` — the contraction over the first `k` dimensions for a batch
@@ -20,21 +21,25 @@
 //! # Derivatives: why two products, and why that is the floor
 //!
 //! [`Psom::jacobian_batch`] needs, per query, the value and all `n` partial derivatives of the
-//! multilinear form `f(s) = Σ W[i₁…iₙ] Π ℓⱼ(sⱼ)[iⱼ]`. Every algorithm that contracts the weight
-//! tensor against per-query basis vectors (the GEMMs here, forward mode, any contraction
-//! order) has a first operation that touches all `N` weights; it multiplies each weight by a
-//! coefficient built from value bases `ℓⱼ` on the dimensions it contracts. Its result can give
-//! the value and the derivatives along the dimensions it leaves open, but the derivative along
-//! a contracted dimension `j` needs that dimension weighted by `ℓⱼ′` instead: either the same
-//! pass applies a second coefficient row to every weight (forward mode: `ℓ₀` and `ℓ₀′` on the
-//! first stage), or a second pass over all `N` weights contracts the other dimensions. Either way
-//! at least `2·N` multiply-adds per query, against `N` for the value; `eval_batch` spends
-//! almost all of its time in its `N`-per-query product. So for a generic map the exact Jacobian
-//! costs at least 2 × `eval_batch`, and `jacobian_batch` is built to reach that floor: its two
-//! products (`T = B·W` over the leading dimensions, as `eval_batch`, and `V = Wᵗ·C` over the
-//! trailing ones, on a copy of the weights with the trailing nodes outermost so that it is one
-//! well-shaped GEMM) cost the same as two evaluations, and the per-query forward-mode passes on
-//! `T`'s and `V`'s rows are small (`≈ 3·R` and `3·A·m` multiply-adds).
+//! multilinear form `f(s) = Σ W[i₁…iₙ] Π ℓⱼ(sⱼ)[iⱼ]`. Consider any algorithm that contracts the
+//! weight tensor against per-query basis vectors, one or more dimensions at a time (the GEMMs
+//! here, forward mode, every contraction order). Some first operation touches all `N` weights
+//! and contracts a non-empty set `S` of dimensions, multiplying each weight by a coefficient
+//! built from bases on `S`. With value bases `ℓⱼ` on `S`, its result carries the value and the
+//! derivatives along the dimensions it leaves open, but nothing of `ℓⱼ′` for `j ∈ S`: the
+//! derivative along `j ∈ S` then needs a second operation over all `N` weights (contracting
+//! the other dimensions). The only way around is for the same pass to apply a second
+//! coefficient to every weight (forward mode: `ℓ₀` and `ℓ₀′` on the first stage). Either way at
+//! least `2·N` multiply-adds per query, against `N` for the value — and `eval_batch` spends
+//! almost all of its time in its `N`-per-query product. So within this class an exact Jacobian
+//! of a generic map costs at least 2 × `eval_batch` (the 1.5 × that was asked for would need
+//! the derivatives from fewer than `2·N` multiply-adds per query, which no contraction order
+//! gives). `jacobian_batch` is built to sit at that floor: its two products (`T = B·W` over the
+//! leading dimensions, as `eval_batch`, and `V = Wᵗ·C` over the trailing ones, on a copy of the
+//! weights with the trailing nodes outermost so that it is one well-shaped GEMM) cost the same
+//! as two evaluations; the per-query forward-mode passes on `T`'s and `V`'s rows are small
+//! (`≈ 3·R` and `3·A·m` multiply-adds) and the copy is one pass over the weights per call.
+//! docs/BENCHMARKS.md gives the measured ratio.
 
 use crate::basis;
 use crate::contract::{self, Tables};
