@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize, Serializer};
 
 use crate::blocks::{check_inside, check_ranges};
 use crate::model::{Matrix12xX, PoseModel, RawJacobian};
-use crate::project::{OutputProjection, block_matrices, to_pose};
+use crate::project::{OutputProjection, block_matrices_into, to_pose};
 use crate::{Blocks, CoreError, Result};
 
 /// The format tag written into every model file.
@@ -384,6 +384,16 @@ impl<M: PoseModel> Decomposed<M> {
         &mut self.models
     }
 
+    /// The blocks' joint ranges, in order, without collecting them (the query paths allocate
+    /// nothing).
+    fn block_ranges(&self) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        self.blocks.sizes().iter().scan(0, |start, &k| {
+            let r = *start..*start + k;
+            *start += k;
+            Some(r)
+        })
+    }
+
     fn check_q(&self, q: &[f64]) -> Result<()> {
         let n = self.dof();
         if q.len() != n {
@@ -426,17 +436,23 @@ impl<M: PoseModel> Decomposed<M> {
     }
 
     /// The composed pose `N1·…·Nd` at `q`. With [`OutputProjection::None`] the raw product is
-    /// projected with Gram–Schmidt at the end.
+    /// projected with Gram–Schmidt at the end. Allocates nothing (a learner's own scratch aside).
     pub fn predict(&self, q: &[f64]) -> Result<Se3> {
         match self.projection {
             OutputProjection::None => Ok(to_pose(
                 &self.predict_raw(q)?,
                 kinedec_lie::Projection::GramSchmidt,
             )?),
-            _ => Ok(self
-                .block_poses(q)?
-                .iter()
-                .fold(Se3::identity(), |acc, n| acc * n)),
+            _ => {
+                self.check_q(q)?;
+                let p = self.projection.pose_projection();
+                let mut acc = Se3::identity();
+                for (j, (m, r)) in self.models.iter().zip(self.block_ranges()).enumerate() {
+                    let v = m.predict_raw(&q[r]).map_err(|e| e.in_block(j))?;
+                    acc = acc * to_pose(&v, p).map_err(|e| e.in_block(j))?;
+                }
+                Ok(acc)
+            }
         }
     }
 
@@ -445,10 +461,11 @@ impl<M: PoseModel> Decomposed<M> {
     pub fn predict_raw(&self, q: &[f64]) -> Result<Vec12> {
         match self.projection {
             OutputProjection::None => {
-                let raw = self.block_outputs_raw(q)?;
+                self.check_q(q)?;
                 let mut acc = Se3::identity().to_vec12();
-                for v in &raw {
-                    acc = compose_raw(&acc, v);
+                for (j, (m, r)) in self.models.iter().zip(self.block_ranges()).enumerate() {
+                    let v = m.predict_raw(&q[r]).map_err(|e| e.in_block(j))?;
+                    acc = compose_raw(&acc, &v);
                 }
                 Ok(acc)
             }
@@ -508,63 +525,131 @@ impl<M: PoseModel> Decomposed<M> {
     /// `∂N/∂θ_i = N1·…·∂Nj/∂θ_i·…·Nd` for joint `i` in block `j`, differentiating through the
     /// projection of each block output.
     pub fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
+        let mut ws = JacobianWorkspace::new();
+        let value = self.raw_columns(&mut ws, q)?;
+        Ok(RawJacobian {
+            value,
+            jacobian: Matrix12xX::from_column_slice(&ws.columns),
+        })
+    }
+
+    /// Eq. 12 into `ws.columns` (12 × n, column-major); returns the composed raw value.
+    fn raw_columns(&self, ws: &mut JacobianWorkspace, q: &[f64]) -> Result<Vec12> {
         self.check_q(q)?;
         let n = self.dof();
         let d = self.blocks.len();
         let proj = self.projection;
+        ws.prepare(n, d, self.blocks.sizes().iter().copied().max().unwrap_or(0));
         // Per block: value matrix (4×4) and derivative matrices per joint.
-        let mut values: Vec<Matrix4<f64>> = Vec::with_capacity(d);
-        let mut derivs: Vec<Vec<Matrix4<f64>>> = Vec::with_capacity(d);
-        for (j, (m, r)) in self.models.iter().zip(self.blocks.ranges()).enumerate() {
-            let rj = m.jacobian_raw(&q[r.clone()]).map_err(|e| e.in_block(j))?;
-            let (value, dj) = block_matrices(proj, &rj, r.len()).map_err(|e| e.in_block(j))?;
-            values.push(value);
-            derivs.push(dj);
+        for (j, (m, r)) in self.models.iter().zip(self.block_ranges()).enumerate() {
+            let k = r.len();
+            let mut value = [0.0; 12];
+            let raw = &mut ws.raw[..12 * k];
+            m.jacobian_raw_into(&q[r.clone()], &mut value, raw)
+                .map_err(|e| e.in_block(j))?;
+            let raw = &ws.raw[..12 * k];
+            let column = |c: usize| -> Vec12 { std::array::from_fn(|row| raw[row * k + c]) };
+            ws.values[j] = block_matrices_into(proj, &value, column, &mut ws.derivs[r.clone()])
+                .map_err(|e| e.in_block(j))?;
         }
         // Prefix and suffix products.
-        let mut prefix = vec![Matrix4::identity(); d + 1];
+        ws.prefix[0] = Matrix4::identity();
         for j in 0..d {
-            prefix[j + 1] = prefix[j] * values[j];
+            ws.prefix[j + 1] = ws.prefix[j] * ws.values[j];
         }
-        let mut suffix = vec![Matrix4::identity(); d + 1];
+        ws.suffix[d] = Matrix4::identity();
         for j in (0..d).rev() {
-            suffix[j] = values[j] * suffix[j + 1];
+            ws.suffix[j] = ws.values[j] * ws.suffix[j + 1];
         }
-        let mut jac = Matrix12xX::zeros(n);
-        let mut col = 0;
-        for j in 0..d {
-            for dm in &derivs[j] {
-                let full = to_vec12(&(prefix[j] * dm * suffix[j + 1]));
-                jac.column_mut(col).copy_from_slice(&full);
-                col += 1;
+        for (j, r) in self.block_ranges().enumerate() {
+            for col in r {
+                let full = to_vec12(&(ws.prefix[j] * ws.derivs[col] * ws.suffix[j + 1]));
+                ws.columns[12 * col..12 * (col + 1)].copy_from_slice(&full);
             }
         }
-        Ok(RawJacobian {
-            value: to_vec12(&prefix[d]),
-            jacobian: jac,
-        })
+        Ok(to_vec12(&ws.prefix[d]))
     }
 
     /// The pose and its 6 × n geometric Jacobian (rows `[ω; v]`, base frame; see
     /// [`PoseJacobian`]), from [`Decomposed::jacobian_raw`].
     pub fn jacobian(&self, q: &[f64]) -> Result<PoseJacobian> {
-        let raw = self.jacobian_raw(q)?;
+        let mut out = PoseJacobian {
+            pose: Se3::identity(),
+            jacobian: Matrix6xX::zeros(self.dof()),
+        };
+        self.jacobian_with(&mut JacobianWorkspace::new(), q, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Decomposed::jacobian`] into `out`, with scratch from `ws`: once `ws` has grown and
+    /// `out` has `n` columns, nothing is allocated (for control loops and IK; with learners that
+    /// override [`PoseModel::jacobian_raw_into`], as the PSOM adapter does). The same values as
+    /// [`Decomposed::jacobian`], bit for bit.
+    pub fn jacobian_with(
+        &self,
+        ws: &mut JacobianWorkspace,
+        q: &[f64],
+        out: &mut PoseJacobian,
+    ) -> Result<()> {
+        let value = self.raw_columns(ws, q)?;
         let n = self.dof();
-        let pose = to_pose(&raw.value, self.projection.pose_projection())?;
+        let pose = to_pose(&value, self.projection.pose_projection())?;
         let rt = pose.rotation().transpose();
-        let mut jac = Matrix6xX::zeros(n);
+        if out.jacobian.ncols() != n {
+            out.jacobian = Matrix6xX::zeros(n);
+        }
         for c in 0..n {
-            let col = raw.column(c);
+            let col: Vec12 = std::array::from_fn(|r| ws.columns[12 * c + r]);
             let dr: Matrix3<f64> = raw_rotation(&col);
             let w = so3::vee(&(dr * rt));
-            jac.fixed_view_mut::<3, 1>(0, c).copy_from(&w);
-            jac.fixed_view_mut::<3, 1>(3, c)
+            out.jacobian.fixed_view_mut::<3, 1>(0, c).copy_from(&w);
+            out.jacobian
+                .fixed_view_mut::<3, 1>(3, c)
                 .copy_from(&raw_translation(&col));
         }
-        Ok(PoseJacobian {
-            pose,
-            jacobian: jac,
-        })
+        out.pose = pose;
+        Ok(())
+    }
+}
+
+/// Scratch of [`Decomposed::jacobian_with`]: block value and derivative matrices, their prefix
+/// and suffix products and the composed raw Jacobian. It grows to the largest model it has
+/// served and is then reused without allocating; not shared between threads.
+#[derive(Debug, Clone, Default)]
+pub struct JacobianWorkspace {
+    /// One block's raw 12 × k Jacobian, row-major.
+    raw: Vec<f64>,
+    /// Block value matrices, one per block.
+    values: Vec<Matrix4<f64>>,
+    /// Block derivative matrices, one per joint.
+    derivs: Vec<Matrix4<f64>>,
+    /// `prefix[j] = N1·…·Nj` (`prefix[0] = I`).
+    prefix: Vec<Matrix4<f64>>,
+    /// `suffix[j] = Nj+1·…·Nd` (`suffix[d] = I`).
+    suffix: Vec<Matrix4<f64>>,
+    /// The composed raw Jacobian, 12 × n column-major.
+    columns: Vec<f64>,
+}
+
+impl JacobianWorkspace {
+    /// An empty workspace; it grows on first use.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sizes every buffer for `n` joints in `d` blocks of at most `k_max` joints (growing only).
+    fn prepare(&mut self, n: usize, d: usize, k_max: usize) {
+        fn at_least<T: Clone>(v: &mut Vec<T>, len: usize, fill: T) {
+            if v.len() < len {
+                v.resize(len, fill);
+            }
+        }
+        at_least(&mut self.raw, 12 * k_max, 0.0);
+        at_least(&mut self.values, d, Matrix4::zeros());
+        at_least(&mut self.derivs, n, Matrix4::zeros());
+        at_least(&mut self.prefix, d + 1, Matrix4::zeros());
+        at_least(&mut self.suffix, d + 1, Matrix4::zeros());
+        self.columns.resize(12 * n, 0.0);
     }
 }
 

@@ -2,14 +2,14 @@
 //! within the joint ranges, multi-start from a seeded RNG.
 
 use kinedec_lie::Se3;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix6xX};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::blocks::check_inside;
 use crate::learn::uniform_in;
 use crate::model::PoseModel;
-use crate::{CoreError, Decomposed, Result};
+use crate::{CoreError, Decomposed, JacobianWorkspace, PoseJacobian, Result};
 
 /// What the IK matches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -93,7 +93,9 @@ pub struct IkSolution {
 }
 
 struct Residual {
-    r: DVector<f64>,
+    /// The weighted residual, `rows` entries (3 or 6) used.
+    r: [f64; 6],
+    rows: usize,
     cost: f64,
     pos: f64,
     rot: f64,
@@ -102,20 +104,27 @@ struct Residual {
 fn residual(pose: &Se3, target: &Se3, o: &IkOptions) -> Residual {
     let ep = target.translation() - pose.translation();
     let eo = kinedec_lie::so3::log(&(target.rotation() * pose.rotation().transpose()));
-    let r = match o.mode {
-        IkMode::Position => DVector::from_column_slice(&[ep.x, ep.y, ep.z]) * o.position_weight,
-        IkMode::Pose => DVector::from_column_slice(&[
-            eo.x * o.orientation_weight,
-            eo.y * o.orientation_weight,
-            eo.z * o.orientation_weight,
-            ep.x * o.position_weight,
-            ep.y * o.position_weight,
-            ep.z * o.position_weight,
-        ]),
+    let (r, rows) = match o.mode {
+        IkMode::Position => {
+            let w = o.position_weight;
+            ([ep.x * w, ep.y * w, ep.z * w, 0.0, 0.0, 0.0], 3)
+        }
+        IkMode::Pose => (
+            [
+                eo.x * o.orientation_weight,
+                eo.y * o.orientation_weight,
+                eo.z * o.orientation_weight,
+                ep.x * o.position_weight,
+                ep.y * o.position_weight,
+                ep.z * o.position_weight,
+            ],
+            6,
+        ),
     };
     Residual {
-        cost: r.norm_squared(),
+        cost: r[..rows].iter().map(|v| v * v).sum(),
         r,
+        rows,
         pos: ep.norm(),
         rot: pose.rotation_angle(target),
     }
@@ -132,44 +141,109 @@ fn clamp(q: &mut [f64], ranges: &[(f64, f64)]) {
     }
 }
 
+/// The buffers of one IK solve, sized once for `n` joints and `rows` residual rows and reused
+/// by every iteration and start: the iterations allocate nothing.
+struct Scratch {
+    jac_ws: JacobianWorkspace,
+    jac: PoseJacobian,
+    /// The weighted Jacobian (`rows × n`), its transpose, `JᵀJ`, `Jᵀr`, the residual.
+    j: DMatrix<f64>,
+    jt: DMatrix<f64>,
+    jtj: DMatrix<f64>,
+    g: DVector<f64>,
+    r: DVector<f64>,
+    /// The damped matrix (factored in place), the step, the free joints, the trial point.
+    a: DMatrix<f64>,
+    step: DVector<f64>,
+    free: Vec<bool>,
+    q_new: Vec<f64>,
+}
+
+impl Scratch {
+    fn new(n: usize, rows: usize) -> Self {
+        Self {
+            jac_ws: JacobianWorkspace::new(),
+            jac: PoseJacobian {
+                pose: Se3::identity(),
+                jacobian: Matrix6xX::zeros(n),
+            },
+            j: DMatrix::zeros(rows, n),
+            jt: DMatrix::zeros(n, rows),
+            jtj: DMatrix::zeros(n, n),
+            g: DVector::zeros(n),
+            r: DVector::zeros(rows),
+            a: DMatrix::zeros(n, n),
+            step: DVector::zeros(n),
+            free: vec![true; n],
+            q_new: vec![0.0; n],
+        }
+    }
+}
+
 /// The damped Gauss–Newton step `(JᵀJ + λ·(diag JᵀJ + 10⁻⁹)) δ = Jᵀr` over the joints marked
-/// `free` (the others get `δ = 0`); `None` when the damped matrix is not positive definite.
+/// `free` (the others get `δ = 0`) into `step`; `false` when the damped matrix is not positive
+/// definite. The held joints' rows and columns are replaced by those of the identity and their
+/// right-hand side by 0, which gives the free joints exactly the reduced system's solution
+/// (the Cholesky factor's free entries only gain exact zeros) without resizing anything. `a`
+/// is scratch of `jtj`'s size.
 fn damped_step(
     jtj: &DMatrix<f64>,
     g: &DVector<f64>,
     lambda: f64,
     free: &[bool],
-) -> Option<DVector<f64>> {
-    let idx: Vec<usize> = (0..free.len()).filter(|&i| free[i]).collect();
-    let m = idx.len();
-    let mut a = DMatrix::from_fn(m, m, |r, c| jtj[(idx[r], idx[c])]);
-    for i in 0..m {
-        a[(i, i)] += lambda * (jtj[(idx[i], idx[i])] + 1e-9);
+    a: &mut DMatrix<f64>,
+    step: &mut DVector<f64>,
+) -> bool {
+    let n = free.len();
+    if a.shape() != (n, n) {
+        *a = DMatrix::zeros(n, n);
     }
-    let rhs = DVector::from_fn(m, |r, _| g[idx[r]]);
-    let reduced = a.cholesky()?.solve(&rhs);
-    let mut step = DVector::zeros(free.len());
-    for (k, &i) in idx.iter().enumerate() {
-        step[i] = reduced[k];
+    for c in 0..n {
+        for r in 0..n {
+            a[(r, c)] = if free[r] && free[c] {
+                jtj[(r, c)]
+            } else if r == c {
+                1.0
+            } else {
+                0.0
+            };
+        }
+        if free[c] {
+            a[(c, c)] += lambda * (jtj[(c, c)] + 1e-9);
+        }
+        step[c] = if free[c] { g[c] } else { 0.0 };
     }
-    Some(step)
+    let factored = std::mem::replace(a, DMatrix::zeros(0, 0));
+    let Some(chol) = factored.cholesky() else {
+        return false;
+    };
+    chol.solve_mut(step);
+    *a = chol.unpack();
+    true
 }
 
 /// The step at `q` with the joints that sit on a bound and would leave it held there: a
 /// joint is held when it is at a bound and the step pushes it outwards, and the step is solved
 /// again without it until no free joint at a bound pushes outwards (an active set). Clamping
 /// the full step instead would keep the other joints' components computed as if the held
-/// joint moved, which is no descent direction and stalls the solve at the limits.
+/// joint moved, which is no descent direction and stalls the solve at the limits. The step
+/// goes to `step`; `false` when a damped matrix is not positive definite.
+#[allow(clippy::too_many_arguments)]
 fn bounded_step(
     jtj: &DMatrix<f64>,
     g: &DVector<f64>,
     lambda: f64,
     q: &[f64],
     ranges: &[(f64, f64)],
-) -> Option<DVector<f64>> {
-    let mut free = vec![true; q.len()];
+    free: &mut [bool],
+    a: &mut DMatrix<f64>,
+    step: &mut DVector<f64>,
+) -> bool {
+    free.fill(true);
     loop {
-        let step = damped_step(jtj, g, lambda, &free)?;
+        if !damped_step(jtj, g, lambda, free, a, step) {
+            return false;
+        }
         let mut held = false;
         for (i, &(lo, hi)) in ranges.iter().enumerate() {
             if free[i] && ((q[i] <= lo && step[i] < 0.0) || (q[i] >= hi && step[i] > 0.0)) {
@@ -178,10 +252,11 @@ fn bounded_step(
             }
         }
         if !held {
-            return Some(step);
+            return true;
         }
         if !free.contains(&true) {
-            return Some(DVector::zeros(q.len()));
+            step.fill(0.0);
+            return true;
         }
     }
 }
@@ -193,44 +268,63 @@ fn solve_from<M: PoseModel>(
     target: &Se3,
     o: &IkOptions,
     mut q: Vec<f64>,
+    sc: &mut Scratch,
 ) -> Result<(Vec<f64>, Residual, usize)> {
     let n = model.dof();
     let ranges = model.ranges();
     clamp(&mut q, ranges);
     let mut lambda = o.damping;
-    let mut jac = model.jacobian(&q)?;
-    let mut res = residual(&jac.pose, target, o);
+    model.jacobian_with(&mut sc.jac_ws, &q, &mut sc.jac)?;
+    let mut res = residual(&sc.jac.pose, target, o);
     let mut iterations = 0;
     while iterations < o.max_iterations && !converged(&res, o) {
         iterations += 1;
-        let rows = res.r.len();
-        let j = DMatrix::from_fn(rows, n, |r, c| {
-            let (row, w) = match o.mode {
-                IkMode::Position => (3 + r, o.position_weight),
-                IkMode::Pose if r < 3 => (r, o.orientation_weight),
-                IkMode::Pose => (r, o.position_weight),
-            };
-            jac.get(row, c) * w
-        });
-        let jtj = j.transpose() * &j;
-        let g = j.transpose() * &res.r;
+        let rows = res.rows;
+        for c in 0..n {
+            for r in 0..rows {
+                let (row, w) = match o.mode {
+                    IkMode::Position => (3 + r, o.position_weight),
+                    IkMode::Pose if r < 3 => (r, o.orientation_weight),
+                    IkMode::Pose => (r, o.position_weight),
+                };
+                sc.j[(r, c)] = sc.jac.get(row, c) * w;
+            }
+        }
+        for (dst, &v) in sc.r.iter_mut().zip(&res.r[..rows]) {
+            *dst = v;
+        }
+        sc.j.transpose_to(&mut sc.jt);
+        sc.jtj.gemm(1.0, &sc.jt, &sc.j, 0.0);
+        sc.g.gemm(1.0, &sc.jt, &sc.r, 0.0);
         let mut improved = false;
         while lambda < 1e10 {
-            let Some(step) = bounded_step(&jtj, &g, lambda, &q, ranges) else {
+            if !bounded_step(
+                &sc.jtj,
+                &sc.g,
+                lambda,
+                &q,
+                ranges,
+                &mut sc.free,
+                &mut sc.a,
+                &mut sc.step,
+            ) {
                 lambda *= 4.0;
                 continue;
-            };
-            let mut q_new: Vec<f64> = q.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
-            clamp(&mut q_new, ranges);
-            let pose = model.predict(&q_new)?;
+            }
+            for ((dst, a), b) in sc.q_new.iter_mut().zip(&q).zip(sc.step.iter()) {
+                *dst = a + b;
+            }
+            clamp(&mut sc.q_new, ranges);
+            let pose = model.predict(&sc.q_new)?;
             let r_new = residual(&pose, target, o);
             if r_new.cost < res.cost {
-                let moved = q_new
+                let moved = sc
+                    .q_new
                     .iter()
                     .zip(&q)
                     .map(|(a, b)| (a - b).abs())
                     .fold(0.0, f64::max);
-                q = q_new;
+                q.copy_from_slice(&sc.q_new);
                 res = r_new;
                 lambda = (lambda / 3.0).max(1e-12);
                 improved = moved > 1e-15;
@@ -241,7 +335,7 @@ fn solve_from<M: PoseModel>(
         if !improved {
             break;
         }
-        jac = model.jacobian(&q)?;
+        model.jacobian_with(&mut sc.jac_ws, &q, &mut sc.jac)?;
     }
     Ok((q, res, iterations))
 }
@@ -282,6 +376,11 @@ pub fn solve_ik<M: PoseModel>(
         }
         None => crate::blocks::middle(model.ranges()),
     };
+    let rows = match options.mode {
+        IkMode::Position => 3,
+        IkMode::Pose => 6,
+    };
+    let mut scratch = Scratch::new(model.dof(), rows);
     let mut best: Option<(Vec<f64>, Residual)> = None;
     let mut iterations = 0;
     let mut tried = 0;
@@ -291,7 +390,7 @@ pub fn solve_ik<M: PoseModel>(
         } else {
             uniform_in(model.ranges(), rng)
         };
-        let (q, res, it) = solve_from(model, target, options, q0)?;
+        let (q, res, it) = solve_from(model, target, options, q0, &mut scratch)?;
         iterations += it;
         tried += 1;
         let done = converged(&res, options);
@@ -457,14 +556,18 @@ mod tests {
         let jtj = DMatrix::identity(3, 3);
         let g = DVector::from_column_slice(&[0.5, 0.5, -0.25]);
         let ranges = [(-1.0, 1.0); 3];
-        let step = bounded_step(&jtj, &g, 0.0, &[1.0, -1.0, 0.0], &ranges).expect("step");
+        let (mut free, mut a, mut step) = ([true; 3], DMatrix::zeros(3, 3), DVector::zeros(3));
+        let mut solve = |q: &[f64], step: &mut DVector<f64>| {
+            bounded_step(&jtj, &g, 0.0, q, &ranges, &mut free, &mut a, step)
+        };
+        assert!(solve(&[1.0, -1.0, 0.0], &mut step));
         assert!((step[0]).abs() < 1e-12, "{step}");
         assert!(
             (step[1] - 0.5).abs() < 1e-6 && (step[2] + 0.25).abs() < 1e-6,
             "{step}"
         );
         // All joints held: no step, not an error.
-        let step = bounded_step(&jtj, &g, 0.0, &[1.0, 1.0, -1.0], &ranges).expect("step");
+        assert!(solve(&[1.0, 1.0, -1.0], &mut step));
         assert_eq!(step.norm(), 0.0);
     }
 

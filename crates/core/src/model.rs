@@ -79,6 +79,30 @@ pub trait PoseModel: Send + Sync {
     /// The raw 12-vector and its 12 × k Jacobian at `q`.
     fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian>;
 
+    /// [`PoseModel::jacobian_raw`] into caller-owned buffers, for query loops that must not
+    /// allocate: the raw value into `value` and the 12 × k Jacobian **row-major** into
+    /// `jacobian` (length `12·k`, entry `(r, c)` at `r·k + c`, as
+    /// [`RawJacobian::from_row_major`] reads it). The default calls
+    /// [`PoseModel::jacobian_raw`] and copies; learners that can evaluate in place override it.
+    fn jacobian_raw_into(&self, q: &[f64], value: &mut Vec12, jacobian: &mut [f64]) -> Result<()> {
+        let rj = self.jacobian_raw(q)?;
+        let k = rj.dof();
+        if jacobian.len() != 12 * k {
+            return Err(CoreError::WrongLength {
+                what: "raw Jacobian buffer".into(),
+                got: jacobian.len(),
+                expected: 12 * k,
+            });
+        }
+        *value = rj.value;
+        for (r, row) in jacobian.chunks_exact_mut(k.max(1)).enumerate().take(12) {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = rj.jacobian[(r, c)];
+            }
+        }
+        Ok(())
+    }
+
     /// Raw predictions for many inputs; the default loops over [`PoseModel::predict_raw`].
     fn predict_raw_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vec12>> {
         qs.iter()
@@ -170,6 +194,9 @@ impl<M: PoseModel + ?Sized> PoseModel for Box<M> {
     }
     fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
         (**self).jacobian_raw(q)
+    }
+    fn jacobian_raw_into(&self, q: &[f64], value: &mut Vec12, jacobian: &mut [f64]) -> Result<()> {
+        (**self).jacobian_raw_into(q, value, jacobian)
     }
     fn predict_raw_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vec12>> {
         (**self).predict_raw_batch(qs)

@@ -57,27 +57,39 @@ pub(crate) fn block_matrices(
             rj.dof()
         )));
     }
+    let mut derivs = vec![Matrix4::zeros(); k];
+    let value = block_matrices_into(projection, &rj.value, |c| rj.column(c), &mut derivs)?;
+    Ok((value, derivs))
+}
+
+/// [`block_matrices`] without allocating: `column(c)` gives `∂value/∂q_c`, the derivative
+/// matrices go to `derivs` (one per input), the value matrix is returned.
+pub(crate) fn block_matrices_into(
+    projection: OutputProjection,
+    value: &Vec12,
+    column: impl Fn(usize) -> Vec12,
+    derivs: &mut [Matrix4<f64>],
+) -> Result<Matrix4<f64>> {
     match projection {
-        OutputProjection::None => Ok((
-            raw_affine(&rj.value),
-            (0..k).map(|c| raw_derivative(&rj.column(c))).collect(),
-        )),
+        OutputProjection::None => {
+            for (c, dm) in derivs.iter_mut().enumerate() {
+                *dm = raw_derivative(&column(c));
+            }
+            Ok(raw_affine(value))
+        }
         _ => {
             let p = projection.pose_projection();
-            let value = to_pose(&rj.value, p)?.to_homogeneous();
-            let m3 = raw_rotation(&rj.value);
-            let derivs = (0..k)
-                .map(|c| {
-                    let col = rj.column(c);
-                    let mut dm = Matrix4::zeros();
-                    dm.fixed_view_mut::<3, 3>(0, 0)
-                        .copy_from(&p.derivative(&m3, &raw_rotation(&col)));
-                    dm.fixed_view_mut::<3, 1>(0, 3)
-                        .copy_from(&raw_translation(&col));
-                    dm
-                })
-                .collect();
-            Ok((value, derivs))
+            let pose = to_pose(value, p)?.to_homogeneous();
+            let m3 = raw_rotation(value);
+            for (c, dm) in derivs.iter_mut().enumerate() {
+                let col = column(c);
+                *dm = Matrix4::zeros();
+                dm.fixed_view_mut::<3, 3>(0, 0)
+                    .copy_from(&p.derivative(&m3, &raw_rotation(&col)));
+                dm.fixed_view_mut::<3, 1>(0, 3)
+                    .copy_from(&raw_translation(&col));
+            }
+            Ok(pose)
         }
     }
 }

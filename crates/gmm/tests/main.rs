@@ -4,6 +4,7 @@
 //! file here is not declared below. Run one file's tests with
 //! `cargo test -p kinedec-gmm --test integration <file>::`.
 
+mod alloc_count;
 mod density;
 mod em;
 mod errors;

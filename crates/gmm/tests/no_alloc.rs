@@ -1,62 +1,11 @@
 //! GMR queries through a caller-owned [`GmrWorkspace`] allocate nothing once the workspace has
-//! grown, and give the same bits as the allocating calls. A counting global allocator (this test
-//! binary's) counts the allocations of the calling thread only, so tests running in parallel on
-//! other threads do not disturb the count.
+//! grown, and give the same bits as the allocating calls. The counting global allocator of this test
+//! binary (`alloc_count`) counts the calling thread's allocations only.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
+use crate::alloc_count::allocations_in;
 use kinedec_gmm::{CovarianceType, Gmm, GmrWorkspace};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-
-thread_local! {
-    /// Allocations (and reallocations) made by this thread.
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-/// The system allocator, counting per thread.
-struct Counting;
-
-// A global allocator is an `unsafe` trait; this one only forwards to `System` and counts.
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged; the caller upholds `GlobalAlloc::alloc`'s contract.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: as `alloc`.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: as `alloc`; `ptr` and `layout` come from this allocator.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: as `alloc`; `ptr` and `layout` come from this allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn count() {
-    // `try_with`: no count (and no panic) while the thread's locals are being torn down. The
-    // const-initialised `Cell` needs no lazy registration, so counting allocates nothing.
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-/// Allocations this thread makes while running `f`.
-fn allocations_in(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.with(Cell::get);
-    f();
-    ALLOCATIONS.with(Cell::get) - before
-}
 
 /// A mixture of `k` components over 5 dimensions (diagonally dominant covariances).
 fn mixture(k: usize) -> Gmm {

@@ -100,6 +100,13 @@ impl PoseModel for AnyModel {
             AnyModel::Gauged(m) => m.jacobian_raw(q),
         }
     }
+    fn jacobian_raw_into(&self, q: &[f64], value: &mut Vec12, jacobian: &mut [f64]) -> Result<()> {
+        match self {
+            AnyModel::Psom(m) => m.jacobian_raw_into(q, value, jacobian),
+            AnyModel::Gmm(m) => m.jacobian_raw_into(q, value, jacobian),
+            AnyModel::Gauged(m) => m.jacobian_raw_into(q, value, jacobian),
+        }
+    }
     fn predict_raw_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vec12>> {
         match self {
             AnyModel::Psom(m) => m.predict_raw_batch(qs),

@@ -414,6 +414,12 @@ impl PoseModel for PsomModel {
         RawJacobian::from_row_major(value, &jacobian)
     }
 
+    /// In place, with this thread's PSOM workspace: no allocation once it has grown.
+    fn jacobian_raw_into(&self, q: &[f64], value: &mut Vec12, jacobian: &mut [f64]) -> Result<()> {
+        check_input(q, self.dof())?;
+        with_workspace(|ws| self.psom.jacobian_with(ws, q, value, jacobian)).map_err(psom_err)
+    }
+
     fn predict_raw_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vec12>> {
         let k = self.dof();
         let mut points = Vec::with_capacity(qs.len() * k);

@@ -5,5 +5,9 @@
 //! `cargo test -p kinedec-learners --test integration <file>::`.
 
 mod adapters;
+// The counting global allocator of `kinedec-gmm`'s tests (one allocator, two test binaries).
+#[path = "../../gmm/tests/alloc_count.rs"]
+mod alloc_count;
 mod least_squares;
+mod no_alloc;
 mod reference;
