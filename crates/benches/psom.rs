@@ -269,7 +269,16 @@ fn report() {
             psom.jacobian_batch_with(&mut jws, &pts, &mut vj, &mut jj)
                 .expect("jac")
         });
-        println!("  jacobian_batch split k = {ks}: {:.1} ms", t * 1e3);
+        jws1.set_split(Some(ks));
+        let cpu = best_cpu(1, || {
+            psom.jacobian_batch_with(&mut jws1, &pts, &mut vj, &mut jj)
+                .expect("jac")
+        })
+        .filter(|_| backend == "faer")
+        .map_or(String::new(), |c| {
+            format!(", single thread CPU {:.1} ms", c * 1e3)
+        });
+        println!("  jacobian_batch split k = {ks}: {:.1} ms{cpu}", t * 1e3);
     }
     println!(
         "single point 5^8 x 12: eval {:.2} ms, jacobian {:.2} ms ({:.2}x), hessian {:.2} ms ({:.2}x)",
