@@ -16,7 +16,7 @@
 //! same generic code, so one binary uses AVX-512 where the CPU has it.
 //!
 //! Every path is bit-identical to every other and to the single-configuration [`StepKernel::fk`]
-//! (which *is* the one-lane instantiation): each lane performs the same IEEE operations in
+//! (the same step code on `pulp::Scalar`): each lane performs the same IEEE operations in
 //! the same order — multiplies and adds kept separate (pulp's `mul_f64s`/`add_f64s`; Rust
 //! never contracts them into FMA, which baseline x86-64 does not have) — whatever the width.
 //! The tests run every path the CPU has on thousands of random configurations and compare
@@ -281,12 +281,23 @@ impl StepKernel {
     }
 
     /// The end-effector frame of one configuration; `q.len()` must equal the number of
-    /// steps. This is the one-lane instantiation of the batch kernel, so it equals every
-    /// pose of [`StepKernel::fk_batch`] bit for bit.
+    /// steps. The same operations as one lane of the batch kernel, so it equals every pose
+    /// of [`StepKernel::fk_batch`] bit for bit.
     #[inline]
     pub fn fk(&self, q: &[f64]) -> Affine {
         debug_assert_eq!(q.len(), self.steps.len());
-        self.eval(pulp::Scalar::new(), q).lane(0)
+        // The one-lane instance of `eval`'s operations, joint by joint: the phases only
+        // reorder independent work, which pays across lanes and costs latency here.
+        let simd = pulp::Scalar::new();
+        let mut t = Frame::<pulp::Scalar>::splat(simd, &self.pre);
+        for (step, &qi) in self.steps.iter().zip(q) {
+            let scd = step.sin_cos_d(simd, qi);
+            t.step(simd, self.form, step, scd);
+        }
+        match &self.post {
+            Some(post) => t.mul(simd, post).lane(0),
+            None => t.lane(0),
+        }
     }
 
     /// `pre · Π steps · post` for `S::F64_LANES` configurations, row-major in `qs`.
