@@ -5,12 +5,14 @@ use kinedec_core::{
     LearnerSpec, PoseModel, RawJacobian, Result, TrainingSize, check_input, uniform_in,
 };
 use kinedec_gmm::{
-    Conditional, CovarianceType, Gmm, GmmParams, SelectionCriterion, select_components,
+    Conditional, CovarianceType, Gmm, GmmParams, GmrWorkspace, SelectionCriterion,
+    select_components,
 };
 use kinedec_lie::Vec12;
 use kinedec_psom::{Axis, Grid};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
 
 use crate::LearnerError;
 use crate::error::{gmm_err, psom_err};
@@ -318,6 +320,20 @@ impl GmmModel {
     }
 }
 
+thread_local! {
+    /// Per-thread GMR scratch, so single-point queries do not allocate.
+    static GMR_WORKSPACE: RefCell<GmrWorkspace> = RefCell::new(GmrWorkspace::new());
+}
+
+/// Runs `f` with this thread's GMR workspace.
+fn with_gmr_workspace<T>(f: impl FnOnce(&mut GmrWorkspace) -> T) -> T {
+    GMR_WORKSPACE.with(|ws| match ws.try_borrow_mut() {
+        Ok(mut ws) => f(&mut ws),
+        // Re-entrant use (not expected): fall back to a fresh workspace.
+        Err(_) => f(&mut GmrWorkspace::new()),
+    })
+}
+
 fn to12(v: &[f64]) -> Result<Vec12> {
     if v.len() != 12 {
         return Err(LearnerError::BadData(format!("GMR returned {} outputs", v.len())).into());
@@ -330,9 +346,21 @@ impl PoseModel for GmmModel {
         self.inputs
     }
 
+    /// With this thread's GMR workspace: no allocation once it has grown.
     fn predict_raw(&self, q: &[f64]) -> Result<Vec12> {
         check_input(q, self.inputs)?;
-        to12(&self.conditional()?.predict(q).map_err(gmm_err)?)
+        let conditional = self.conditional()?;
+        let mut out = [0.0; 12];
+        with_gmr_workspace(|ws| conditional.predict_into(ws, q, &mut out)).map_err(gmm_err)?;
+        Ok(out)
+    }
+
+    /// With this thread's GMR workspace: no allocation once it has grown.
+    fn jacobian_raw_into(&self, q: &[f64], value: &mut Vec12, jacobian: &mut [f64]) -> Result<()> {
+        check_input(q, self.inputs)?;
+        let conditional = self.conditional()?;
+        with_gmr_workspace(|ws| conditional.predict_with_jacobian_into(ws, q, value, jacobian))
+            .map_err(gmm_err)
     }
 
     fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
