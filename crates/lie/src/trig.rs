@@ -130,21 +130,25 @@ fn sin_cos_reduced<S: pulp::Simd>(simd: S, x: S::f64s) -> (S::f64s, S::f64s) {
         ),
     );
     let cos_r = add(sub(k(1.0), mul(k(0.5), z)), mul(mul(z, z), cos_poly));
-    // Quadrant k mod 4: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s). Integer masks, no
-    // selects (which the one-lane instance would compile to unpredictable branches):
-    // `0 − (k & 1)` is all ones for an odd quadrant, `(0 − (k & 2)) & sign` the sign bit when
-    // bit 1 of k is set.
-    let u = |v: u64| simd.splat_u64s(v);
-    let bits = |v| simd.transmute_u64s_f64s(v);
-    let (sin_bits, cos_bits) = (bits(sin_r), bits(cos_r));
-    let swap = simd.sub_u64s(u(0), simd.and_u64s(quadrant, u(1)));
-    let exchange = simd.and_u64s(simd.xor_u64s(sin_bits, cos_bits), swap);
-    let sign = |k| simd.and_u64s(simd.sub_u64s(u(0), simd.and_u64s(k, u(2))), u(SIGN_BIT));
-    let sin_sign = sign(quadrant);
-    let cos_sign = sign(simd.add_u64s(quadrant, u(1)));
-    let s = simd.xor_u64s(simd.xor_u64s(sin_bits, exchange), sin_sign);
-    let c = simd.xor_u64s(simd.xor_u64s(cos_bits, exchange), cos_sign);
-    (simd.transmute_f64s_u64s(s), simd.transmute_f64s_u64s(c))
+    // Quadrant k mod 4: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s).
+    let bit = |v: S::u64s, m: u64| {
+        let m = simd.splat_u64s(m);
+        simd.equal_u64s(simd.and_u64s(v, m), m)
+    };
+    let swap = bit(quadrant, 1);
+    let (s, c) = (
+        simd.select_f64s(swap, cos_r, sin_r),
+        simd.select_f64s(swap, sin_r, cos_r),
+    );
+    let sign_if = |negate, v| {
+        let sign = simd.select_u64s(negate, simd.splat_u64s(SIGN_BIT), simd.splat_u64s(0));
+        simd.transmute_f64s_u64s(simd.xor_u64s(simd.transmute_u64s_f64s(v), sign))
+    };
+    let one = simd.splat_u64s(1);
+    (
+        sign_if(bit(quadrant, 2), s),
+        sign_if(bit(simd.add_u64s(quadrant, one), 2), c),
+    )
 }
 
 /// `(sin x, cos x)`: [`sin_cos_simd`] on one lane (`pulp::Scalar`).
