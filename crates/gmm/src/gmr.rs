@@ -248,13 +248,13 @@ impl Conditional {
     fn eval(&self, ws: &mut GmrWorkspace, x: &[f64], all_means: bool) {
         let (dx, dy, k) = (self.input_dim(), self.output_dim(), self.k);
         ws.prepare(k, dx, dy);
-        let GmrWorkspace {
-            h: logp,
-            diff,
-            m,
-            mean,
-            ..
-        } = ws;
+        // Slices, not the vectors: the loops below then index plain memory of known length.
+        let (logp, diff, m, mean) = (
+            &mut ws.h[..],
+            &mut ws.diff[..],
+            &mut ws.m[..],
+            &mut ws.mean[..],
+        );
         for c in 0..k {
             let dc = &mut diff[c * dx..(c + 1) * dx];
             for ((o, &xv), &mu) in dc.iter_mut().zip(x).zip(&self.mu_x[c * dx..(c + 1) * dx]) {
