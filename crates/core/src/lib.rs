@@ -94,8 +94,8 @@ mod refine;
 pub use atomic::write_atomic;
 pub use blocks::{Blocks, check_inside, check_ranges, middle};
 pub use decomposed::{
-    Decomposed, DecomposedParts, DecompositionKind, JacobianWorkspace, MODEL_FORMAT,
-    MODEL_VERSION, MODEL_VERSION_OLDEST, PoseJacobian,
+    Decomposed, DecomposedParts, DecompositionKind, JacobianWorkspace, MODEL_FORMAT, MODEL_VERSION,
+    MODEL_VERSION_OLDEST, PoseJacobian,
 };
 pub use error::{CoreError, Result};
 pub use eval::{
