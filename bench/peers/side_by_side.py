@@ -410,14 +410,22 @@ def timer(run, per=1):
     return timed
 
 
+# Seconds to wait before each timed task. OpenBLAS's worker threads (numpy's, scikit-learn's)
+# spin-wait for a while after every call instead of sleeping; on a 2-core machine they would
+# take a core from whichever task runs next, in this process or in kinedec's.
+SETTLE = 0.5
+
+
 def interleaved(tasks, reps, warm_up=True):
     """Runs every task once (a warm-up, unless told not to), then `reps` rounds of every task
-    in turn; returns each task's median and all its repetitions."""
+    in turn, each after a pause of SETTLE seconds; returns each task's median and all its
+    repetitions."""
     for run in tasks.values() if warm_up else ():
         run()
     runs = {name: [] for name in tasks}
     for _ in range(reps):
         for name, run in tasks.items():
+            time.sleep(SETTLE)
             runs[name].append(run())
     return {name: statistics.median(v) for name, v in runs.items()}, runs
 
