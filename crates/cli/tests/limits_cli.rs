@@ -4,35 +4,14 @@
 
 use crate::common;
 
-use std::path::Path;
-
 use common::{run_bad, run_ok};
 use kinedec_dh::presets;
 use serde_json::{Value, json};
 
-/// Writes the 5-joint paper arm to `dir/arm.json` and learns an exact model `dir/m.json`.
-fn arm_and_model(dir: &Path) {
-    let arm = presets::paper_arm(5).unwrap();
-    std::fs::write(dir.join("arm.json"), arm.to_json_string()).unwrap();
-    run_ok(
-        &[
-            "learn",
-            "--robot",
-            "arm.json",
-            "--learner",
-            "psom-trig",
-            "--out",
-            "m.json",
-        ],
-        dir,
-    );
-}
-
 #[test]
 fn learning_beyond_the_memory_budget_is_refused_naming_the_size() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::paper_arm_workspace();
     let d = dir.path();
-    arm_and_model(d);
     // 100⁴ nodes × 12 × 8 bytes per block: far beyond any machine.
     run_bad(
         &[
@@ -70,9 +49,8 @@ fn learning_beyond_the_memory_budget_is_refused_naming_the_size() {
 
 #[test]
 fn a_huge_test_set_is_refused_before_allocating() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::paper_arm_workspace();
     let d = dir.path();
-    arm_and_model(d);
     run_bad(
         &[
             "eval",
@@ -105,9 +83,8 @@ fn a_huge_test_set_is_refused_before_allocating() {
 
 #[test]
 fn adapt_skips_and_counts_an_outlier_beyond_the_threshold() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::paper_arm_workspace();
     let d = dir.path();
-    arm_and_model(d);
     // Observations of the true arm at 12 joint vectors; row 4 is moved 10 m away.
     let moves: Vec<Vec<f64>> = (0..12)
         .map(|i| {
@@ -194,9 +171,8 @@ fn a_grid_of_one_node_per_joint_is_refused_in_the_users_numbering() {
 
 #[test]
 fn a_full_disk_on_stdout_is_one_line_and_status_2_in_every_subcommand() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::paper_arm_workspace();
     let d = dir.path();
-    arm_and_model(d);
     std::fs::write(d.join("q.json"), "[[0, 0, 0, 0, 0]]").unwrap();
     std::fs::write(
         d.join("t.json"),
