@@ -28,19 +28,26 @@ const NOISE: ObservationNoise = ObservationNoise {
 
 /// Mean position error (m) on 300 seeded configurations, and the movements spent.
 fn learn_and_score(refine: Option<RefineOptions>, seed: u64) -> (usize, f64) {
-    let robot = presets::paper_arm(8).expect("preset");
-    let truth = robot.clone();
-    let mut sim = SimulatedRobot::with_noise(robot, NOISE, seed).expect("noise");
-    let limits = sim.limits();
     let mut options = LearnOptions::new(Blocks::paper_rule(8, 8).expect("blocks"))
         .prefix_mode(PrefixMode::PerSample);
     if let Some(r) = refine {
         options = options.refine(r);
     }
     let spec = PsomSpec::trigonometric(3).least_squares(PsomSamples::Random(250));
+    learn_noisy_and_score(&options, &spec, seed)
+}
+
+/// Learns the 8-DOF paper arm under tracker noise ([`NOISE`], stream `seed`) with `options` and
+/// one `spec` for every block; the movements made and the mean position error (m) on 300
+/// uniform configurations.
+fn learn_noisy_and_score(options: &LearnOptions, spec: &PsomSpec, seed: u64) -> (usize, f64) {
+    let robot = presets::paper_arm(8).expect("preset");
+    let truth = robot.clone();
+    let mut sim = SimulatedRobot::with_noise(robot, NOISE, seed).expect("noise");
+    let limits = sim.limits();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let model: Decomposed<PsomModel> =
-        learn(&mut sim, std::slice::from_ref(&spec), &options, &mut rng).expect("learn");
+        learn(&mut sim, std::slice::from_ref(spec), options, &mut rng).expect("learn");
     let mut test_rng = Xoshiro256PlusPlus::seed_from_u64(99);
     let configs = uniform_configs(&limits, 300, &mut test_rng).expect("configs");
     let stats = evaluate(&model, |q| Ok(truth.fk(q).expect("finite")), &configs).expect("eval");
@@ -88,20 +95,10 @@ fn refinement_of_a_noise_free_exact_model_stays_exact() {
 /// from 1200 random movements per block, the reference movement observed `k` times and
 /// averaged on SE(3); and the movements made.
 fn fixed_prefix_error(k: usize, seed: u64) -> (usize, f64) {
-    let robot = presets::paper_arm(8).expect("preset");
-    let truth = robot.clone();
-    let mut sim = SimulatedRobot::with_noise(robot, NOISE, seed).expect("noise");
-    let limits = sim.limits();
     let options =
         LearnOptions::new(Blocks::from_sizes(&[4, 4]).expect("blocks")).reference_observations(k);
     let spec = PsomSpec::trigonometric(3).least_squares(PsomSamples::Random(1200));
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let model: Decomposed<PsomModel> =
-        learn(&mut sim, std::slice::from_ref(&spec), &options, &mut rng).expect("learn");
-    let mut test_rng = Xoshiro256PlusPlus::seed_from_u64(99);
-    let configs = uniform_configs(&limits, 300, &mut test_rng).expect("configs");
-    let stats = evaluate(&model, |q| Ok(truth.fk(q).expect("finite")), &configs).expect("eval");
-    (model.samples(), stats.position_mean)
+    learn_noisy_and_score(&options, &spec, seed)
 }
 
 #[test]
