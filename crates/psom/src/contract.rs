@@ -175,8 +175,8 @@ impl Tables<'_> {
 /// (length m), `∂/∂sⱼ` into `jac[o·n + j]`, `∂²/∂sᵢ∂s_k` into `hess[(o·n + i)·n + k]`.
 ///
 /// Runs compiled for the widest vector instructions this CPU has (pulp's runtime dispatch:
-/// AVX2 where present, else the baseline). No fused multiply-adds are formed (Rust never
-/// contracts `a * b + c`), so every path gives the same bits.
+/// AVX-512 or AVX2 where present, else the baseline). No fused multiply-adds are formed (Rust
+/// never contracts `a * b + c`), so every path gives the same bits.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn contract_full(
     x: &[f64],
