@@ -9,6 +9,12 @@
 //! the mean iteration count are printed first), and one GMR query 8 → 12 on a K = 64 mixture
 //! through the caller-owned workspace (the allocation-free path; `kinedec-gmm`'s tests count its
 //! allocations). Targets: `predict` ≤ 1 µs, `jacobian` ≤ 3 µs, IK ≤ 100 µs per target.
+//!
+//! Also measured: the machine's ceiling for this work ("ceiling: …"), the least any exact
+//! evaluation of the two blocks must do — read each of their 2 × 7500 weights (120 KB, more
+//! than L1, so from L2) once and multiply-add it with one basis value (`predict`'s first
+//! contraction stage) or two (value and derivative: `jacobian`'s), in AVX-512 fused
+//! multiply-adds where the CPU has them (pulp's runtime dispatch), nothing else.
 
 use std::hint::black_box;
 
@@ -72,10 +78,120 @@ fn ik_options(start: &[f64]) -> IkOptions {
     o
 }
 
+/// Nodes on the slowest axis of a 5⁴ block, and the weights behind each of them (5³ · 12).
+const ROWS: usize = 5;
+const ROW_LEN: usize = 1500;
+
+/// The ceiling kernel: `out[r·ROW_LEN + e] = Σᵢ bases[r][i] · block[i·ROW_LEN + e]` for each of
+/// the two blocks in turn (the first contraction stage of a single-point evaluation, which reads
+/// every weight once), register-blocked four vectors wide (then one vector, then single elements), fused
+/// multiply-adds.
+struct Stream<'a, const R: usize> {
+    blocks: [&'a [f64]; 2],
+    bases: [[f64; ROWS]; R],
+    out: &'a mut [f64],
+}
+
+// Index loops over the parallel basis and accumulator arrays read better than zipped iterators.
+#[allow(clippy::needless_range_loop)]
+impl<const R: usize> pulp::WithSimd for Stream<'_, R> {
+    type Output = f64;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> f64 {
+        let width = 4 * S::F64_LANES;
+        let mut check = 0.0;
+        for block in self.blocks {
+            let mut e = 0;
+            while e + width <= ROW_LEN {
+                let mut acc = [[simd.splat_f64s(0.0); 4]; R];
+                for i in 0..ROWS {
+                    let x = S::as_simd_f64s(&block[i * ROW_LEN + e..i * ROW_LEN + e + width]).0;
+                    for r in 0..R {
+                        let b = simd.splat_f64s(self.bases[r][i]);
+                        for u in 0..4 {
+                            acc[r][u] = simd.mul_add_f64s(b, x[u], acc[r][u]);
+                        }
+                    }
+                }
+                for r in 0..R {
+                    let dst = &mut self.out[r * ROW_LEN + e..r * ROW_LEN + e + width];
+                    S::as_mut_simd_f64s(dst).0.copy_from_slice(&acc[r]);
+                }
+                e += width;
+            }
+            while e + S::F64_LANES <= ROW_LEN {
+                let mut acc = [simd.splat_f64s(0.0); R];
+                for i in 0..ROWS {
+                    let x = S::as_simd_f64s(&block[i * ROW_LEN + e..][..S::F64_LANES]).0[0];
+                    for r in 0..R {
+                        acc[r] = simd.mul_add_f64s(simd.splat_f64s(self.bases[r][i]), x, acc[r]);
+                    }
+                }
+                for r in 0..R {
+                    S::as_mut_simd_f64s(&mut self.out[r * ROW_LEN + e..][..S::F64_LANES]).0[0] =
+                        acc[r];
+                }
+                e += S::F64_LANES;
+            }
+            for e in e..ROW_LEN {
+                for r in 0..R {
+                    let mut v = 0.0;
+                    for i in 0..ROWS {
+                        v = self.bases[r][i].mul_add(block[i * ROW_LEN + e], v);
+                    }
+                    self.out[r * ROW_LEN + e] = v;
+                }
+            }
+            check += self.out[0] + self.out[R * ROW_LEN - 1];
+        }
+        check
+    }
+}
+
+/// The ceiling benches: two separate 60 KB weight blocks, like the model's two PSOMs.
+fn ceiling(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>) {
+    let mut rng = seeded_rng(4);
+    let blocks: Vec<Vec<f64>> = (0..2)
+        .map(|_| {
+            (0..ROWS * ROW_LEN)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect()
+        })
+        .collect();
+    let basis: [f64; ROWS] = std::array::from_fn(|i| 0.1 * (i as f64 + 1.0));
+    let mut out = vec![0.0; 2 * ROW_LEN];
+    let arch = pulp::Arch::new();
+    g.bench_function(
+        "ceiling: stream 120 KB with FMA, 1 basis (predict floor)",
+        |b| {
+            b.iter(|| {
+                arch.dispatch(Stream::<1> {
+                    blocks: [&blocks[0], &blocks[1]],
+                    bases: [black_box(basis)],
+                    out: &mut out,
+                })
+            })
+        },
+    );
+    g.bench_function(
+        "ceiling: stream 120 KB with FMA, 2 bases (jacobian floor)",
+        |b| {
+            b.iter(|| {
+                arch.dispatch(Stream::<2> {
+                    blocks: [&blocks[0], &blocks[1]],
+                    bases: [black_box(basis), black_box(basis)],
+                    out: &mut out,
+                })
+            })
+        },
+    );
+}
+
 fn latency(c: &mut Criterion) {
     let model = paper_model();
     let q = uniform_configs(model.ranges(), 1, &mut seeded_rng(1)).expect("configs")[0].clone();
     let mut g = c.benchmark_group("latency");
+    ceiling(&mut g);
     g.bench_function("predict 4+4 5^4 (8 DOF)", |b| {
         b.iter(|| model.predict(black_box(&q)).expect("predict"))
     });
