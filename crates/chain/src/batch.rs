@@ -9,24 +9,30 @@
 //! Batch FK evaluates many configurations of one chain: the same operations on different
 //! numbers, the textbook case for SIMD. The kernel keeps one configuration per vector lane
 //! (structure of arrays: the 12 entries of the running frame are 12 vectors), so a step costs
-//! one vectorised `sin_cos` ([`kinedec_lie::trig::sin_cos_simd`], most of the work) and 48
-//! multiplies and adds for 8 (AVX-512), 4 (AVX2) or 1 (baseline) configurations at once. The
-//! instruction set is chosen at run time ([`SimdPath::selected`]): the build targets baseline
-//! x86-64, and the wide paths are compiled as pulp's `#[target_feature]` instantiations of the
-//! same generic code, so one binary uses AVX-512 where the CPU has it.
+//! one vectorised `sin_cos` ([`kinedec_lie::trig::sin_cos_simd`], most of the work) and 30
+//! operations (24 of them fused multiply-adds) for 8 (AVX-512), 4 (AVX2) or 1 (baseline)
+//! configurations at once. The instruction set is chosen at run time ([`SimdPath::selected`]):
+//! the build targets baseline x86-64, and the wide paths are compiled as pulp's
+//! `#[target_feature]` instantiations of the same generic code, so one binary uses AVX-512
+//! where the CPU has it.
 //!
 //! Every path is bit-identical to every other and to the single-configuration [`StepKernel::fk`]
 //! (the same step code on `pulp::Scalar`): each lane performs the same IEEE operations in
-//! the same order — multiplies and adds kept separate (pulp's `mul_f64s`/`add_f64s`; Rust
-//! never contracts them into FMA, which baseline x86-64 does not have) — whatever the width.
-//! The tests run every path the CPU has on thousands of random configurations and compare
-//! bits.
+//! the same order, whatever the width. A fused multiply-add (`a·b + c`, one rounding) gives the
+//! same bits everywhere: a hardware instruction on AVX2 and AVX-512, `f64::mul_add` on one lane
+//! — which is why single-configuration FK runs as one-lane code compiled inside the selected
+//! path's `#[target_feature]` function (there `f64::mul_add` is one instruction; in plain
+//! baseline x86-64 code it is a call to libm's `fma`). The tests run every path the CPU has on
+//! thousands of random configurations and compare bits.
 //!
-//! A block of lanes is evaluated in two phases, [`JOINTS_PER_PHASE`] joints at a time: first
-//! every joint's `sin_cos` (independent of each other, so they overlap in the pipeline), then
-//! the chain of frame updates (a dependency chain through the 12 frame vectors). Large
-//! batches are split across rayon's threads in fixed-size tasks; since every path and every
-//! split gives the same bits, the result does not depend on the thread count.
+//! A task transposes its joint values into a stack scratch ([`CHUNK_CONFIGS`] configurations
+//! at a time, one row per joint), so that each joint's lanes are one aligned vector load, and
+//! evaluates two vectors of configurations at once: the frame updates of a step are a
+//! dependency chain through the 12 frame vectors, and two independent chains keep the vector
+//! units busy through each other's latency (the `sin_cos` of the next joints, which depend on
+//! nothing, overlap with both). Large batches are split across rayon's threads in fixed-size
+//! tasks; since every path and every split gives the same bits, the result does not depend on
+//! the thread count.
 
 use std::sync::OnceLock;
 
@@ -39,9 +45,12 @@ use rayon::prelude::*;
 const PARALLEL_MIN_CONFIGS: usize = 4096;
 /// Configurations per rayon task (a multiple of every lane count).
 const CONFIGS_PER_TASK: usize = 1024;
-/// Joints whose `sin_cos` are computed together before their frame updates: enough for the
-/// `sin_cos` of one phase to overlap, a fixed stack buffer whatever the number of joints.
-pub const JOINTS_PER_PHASE: usize = 8;
+/// Configurations a task transposes into its stack scratch at a time (a multiple of twice
+/// every lane count).
+pub const CHUNK_CONFIGS: usize = 64;
+/// The stack scratch's size in joint values: [`CHUNK_CONFIGS`] configurations of up to 32
+/// joints (16 KB). Longer chains transpose fewer configurations at a time.
+const SCRATCH_VALUES: usize = CHUNK_CONFIGS * 32;
 /// The environment variable that forces a [`SimdPath`] (`baseline`, `avx2` or `avx512`),
 /// for benchmarks; read once per process.
 pub const SIMD_PATH_VAR: &str = "KINEDEC_FK_SIMD";
@@ -140,18 +149,32 @@ struct Frame<S: Simd> {
 impl<S: Simd> Frame<S> {
     #[inline(always)]
     fn splat(simd: S, t: &Affine) -> Self {
-        Frame {
-            c: t.c.map(|col| col.map(|v| simd.splat_f64s(v))),
-            p: t.p.map(|v| simd.splat_f64s(v)),
+        // Loops, not `array::map`: a closure is compiled as a function of its own, without
+        // the instruction set of the `#[target_feature]` function this code is inlined into
+        // (unless the optimiser happens to inline it), and so are `map`'s internals.
+        let zero = simd.splat_f64s(0.0);
+        let mut f = Frame {
+            c: [[zero; 3]; 3],
+            p: [zero; 3],
+        };
+        for i in 0..3 {
+            for j in 0..3 {
+                f.c[j][i] = simd.splat_f64s(t.c[j][i]);
+            }
+            f.p[i] = simd.splat_f64s(t.p[i]);
         }
+        f
     }
 
-    /// `self ← self · A` in `form`, with `[sin θ, cos θ, d]` per lane.
+    /// `self ← self · A` in `form`, with `[sin θ, cos θ, d]` per lane: ten operations per
+    /// row, eight of them fused multiply-adds (`a·b ± c` rounded once, the same bits on every
+    /// path).
     #[inline(always)]
     fn step(&mut self, simd: S, form: StepForm, step: &DhStep, [s, c, d]: [S::f64s; 3]) {
         let mul = |a, b| simd.mul_f64s(a, b);
-        let add = |a, b| simd.add_f64s(a, b);
-        let sub = |a, b| simd.sub_f64s(a, b);
+        // `a·b + c` and `c − a·b`, each rounded once.
+        let fma = |a, b, c| simd.mul_add_f64s(a, b, c);
+        let fnma = |a, b, c| simd.negate_mul_add_f64s(a, b, c);
         let ca = simd.splat_f64s(step.cos_alpha);
         let sa = simd.splat_f64s(step.sin_alpha);
         let a = simd.splat_f64s(step.a);
@@ -159,19 +182,19 @@ impl<S: Simd> Frame<S> {
         for i in 0..3 {
             match form {
                 StepForm::Standard => {
-                    let u = add(mul(c, x[i]), mul(s, y[i]));
-                    let v = sub(mul(c, y[i]), mul(s, x[i]));
-                    self.p[i] = add(self.p[i], add(mul(a, u), mul(d, z[i])));
+                    let u = fma(c, x[i], mul(s, y[i]));
+                    let v = fnma(s, x[i], mul(c, y[i]));
+                    self.p[i] = fma(a, u, fma(d, z[i], self.p[i]));
                     self.c[0][i] = u;
-                    self.c[1][i] = add(mul(ca, v), mul(sa, z[i]));
-                    self.c[2][i] = sub(mul(ca, z[i]), mul(sa, v));
+                    self.c[1][i] = fma(ca, v, mul(sa, z[i]));
+                    self.c[2][i] = fnma(sa, v, mul(ca, z[i]));
                 }
                 StepForm::Modified => {
-                    let w1 = add(mul(ca, y[i]), mul(sa, z[i]));
-                    let w2 = sub(mul(ca, z[i]), mul(sa, y[i]));
-                    self.p[i] = add(self.p[i], add(mul(a, x[i]), mul(d, w2)));
-                    self.c[0][i] = add(mul(c, x[i]), mul(s, w1));
-                    self.c[1][i] = sub(mul(c, w1), mul(s, x[i]));
+                    let w1 = fma(ca, y[i], mul(sa, z[i]));
+                    let w2 = fnma(sa, y[i], mul(ca, z[i]));
+                    self.p[i] = fma(a, x[i], fma(d, w2, self.p[i]));
+                    self.c[0][i] = fma(c, x[i], mul(s, w1));
+                    self.c[1][i] = fnma(s, x[i], mul(c, w1));
                     self.c[2][i] = w2;
                 }
             }
@@ -184,20 +207,23 @@ impl<S: Simd> Frame<S> {
     /// `self · g`, in [`Affine::mul`]'s order of operations.
     #[inline(always)]
     fn mul(&self, simd: S, g: &Affine) -> Self {
-        let apply = |v: &[f64; 3]| -> [S::f64s; 3] {
-            std::array::from_fn(|i| {
-                let [c0, c1, c2] = [self.c[0][i], self.c[1][i], self.c[2][i]];
+        // `self.c · v` per row for v = each column of `g`, then its translation; products
+        // summed left to right. Loops, no closures (see `splat`).
+        let mut f = *self;
+        for i in 0..3 {
+            let [c0, c1, c2] = [self.c[0][i], self.c[1][i], self.c[2][i]];
+            let dot = |v: &[f64; 3]| {
                 let t0 = simd.mul_f64s(c0, simd.splat_f64s(v[0]));
                 let t1 = simd.mul_f64s(c1, simd.splat_f64s(v[1]));
                 let t2 = simd.mul_f64s(c2, simd.splat_f64s(v[2]));
                 simd.add_f64s(simd.add_f64s(t0, t1), t2)
-            })
-        };
-        let q = apply(&g.p);
-        Frame {
-            c: [apply(&g.c[0]), apply(&g.c[1]), apply(&g.c[2])],
-            p: std::array::from_fn(|i| simd.add_f64s(q[i], self.p[i])),
+            };
+            f.c[0][i] = dot(&g.c[0]);
+            f.c[1][i] = dot(&g.c[1]);
+            f.c[2][i] = dot(&g.c[2]);
+            f.p[i] = simd.add_f64s(dot(&g.p), self.p[i]);
         }
+        f
     }
 
     /// Lane `l` as an [`Affine`].
@@ -268,73 +294,87 @@ impl StepKernel {
     /// without `post` — `q.len() + 1` frames. `q.len()` must equal the number of steps.
     pub fn frames(&self, q: &[f64]) -> Vec<Affine> {
         debug_assert_eq!(q.len(), self.steps.len());
-        let simd = pulp::Scalar::new();
-        let mut t = Frame::<pulp::Scalar>::splat(simd, &self.pre);
-        let mut frames = Vec::with_capacity(q.len() + 1);
-        frames.push(t.lane(0));
-        for (step, &qi) in self.steps.iter().zip(q) {
-            let scd = step.sin_cos_d(simd, qi);
-            t.step(simd, self.form, step, scd);
-            frames.push(t.lane(0));
-        }
-        frames
+        SimdPath::selected()
+            .dispatch(OneLane {
+                kernel: self,
+                q,
+                frames: true,
+            })
+            .1
     }
 
     /// The end-effector frame of one configuration; `q.len()` must equal the number of
     /// steps. The same operations as one lane of the batch kernel, so it equals every pose
-    /// of [`StepKernel::fk_batch`] bit for bit.
+    /// of [`StepKernel::fk_batch`] bit for bit. Runs as one-lane code compiled for
+    /// [`SimdPath::selected`], where the fused multiply-adds are single instructions.
     #[inline]
     pub fn fk(&self, q: &[f64]) -> Affine {
         debug_assert_eq!(q.len(), self.steps.len());
-        // The one-lane instance of `eval`'s operations, joint by joint: the phases only
-        // reorder independent work, which pays across lanes and costs latency here.
+        SimdPath::selected()
+            .dispatch(OneLane {
+                kernel: self,
+                q,
+                frames: false,
+            })
+            .0
+    }
+
+    /// [`StepKernel::fk`] (and, if `frames`, every frame before `post`) in whatever
+    /// instruction-set context it is inlined into.
+    #[inline(always)]
+    fn fk_one_lane(&self, q: &[f64], frames: bool) -> (Affine, Vec<Affine>) {
+        // The one-lane instance of `eval`'s operations, joint by joint.
         let simd = pulp::Scalar::new();
         let mut t = Frame::<pulp::Scalar>::splat(simd, &self.pre);
+        let mut all = Vec::with_capacity(if frames { q.len() + 1 } else { 0 });
+        if frames {
+            all.push(t.lane(0));
+        }
         for (step, &qi) in self.steps.iter().zip(q) {
             let scd = step.sin_cos_d(simd, qi);
             t.step(simd, self.form, step, scd);
-        }
-        match &self.post {
-            Some(post) => t.mul(simd, post).lane(0),
-            None => t.lane(0),
-        }
-    }
-
-    /// `pre · Π steps · post` for `S::F64_LANES` configurations, row-major in `qs`.
-    #[inline(always)]
-    fn eval<S: Simd>(&self, simd: S, qs: &[f64]) -> Frame<S> {
-        let dof = self.steps.len();
-        let mut t = Frame::splat(simd, &self.pre);
-        for (phase, steps) in self.steps.chunks(JOINTS_PER_PHASE).enumerate() {
-            // The phase's joint values as one vector per joint (a transpose of the rows).
-            let j0 = phase * JOINTS_PER_PHASE;
-            let q: [S::f64s; JOINTS_PER_PHASE] = std::array::from_fn(|k| {
-                let mut v = simd.splat_f64s(0.0);
-                if k < steps.len() {
-                    let lanes: &mut [f64] =
-                        pulp::bytemuck::cast_slice_mut(std::slice::from_mut(&mut v));
-                    let column = qs.iter().skip(j0 + k).step_by(dof);
-                    for (vl, &ql) in lanes.iter_mut().zip(column) {
-                        *vl = ql;
-                    }
-                }
-                v
-            });
-            // Every `sin_cos` of the phase first: they do not depend on each other or on the
-            // frame, so they overlap in the pipeline; then the chain of frame updates.
-            let scd: [[S::f64s; 3]; JOINTS_PER_PHASE] =
-                std::array::from_fn(|k| match steps.get(k) {
-                    Some(step) => step.sin_cos_d(simd, q[k]),
-                    None => [q[k]; 3],
-                });
-            for (step, scd) in steps.iter().zip(&scd) {
-                t.step(simd, self.form, step, *scd);
+            if frames {
+                all.push(t.lane(0));
             }
         }
-        match &self.post {
-            Some(post) => t.mul(simd, post),
-            None => t,
+        let end = match &self.post {
+            Some(post) => t.mul(simd, post).lane(0),
+            None => t.lane(0),
+        };
+        (end, all)
+    }
+
+    /// `pre · Π steps · post` for `G` vectors of `S::F64_LANES` configurations: joint `k`
+    /// of vector `g` is `soa[k * stride + first + g * lanes..][..lanes]`. The `G` vectors'
+    /// operations are interleaved (independent dependency chains). Every joint vector is
+    /// also folded into `finite` (`q · 0 + finite`: NaN from the first non-finite value on).
+    #[inline(always)]
+    fn eval<S: Simd, const G: usize>(
+        &self,
+        simd: S,
+        soa: &[f64],
+        stride: usize,
+        first: usize,
+        finite: &mut S::f64s,
+    ) -> [Frame<S>; G] {
+        let lanes = S::F64_LANES;
+        let zero = simd.splat_f64s(0.0);
+        let mut t = [Frame::splat(simd, &self.pre); G];
+        for (k, step) in self.steps.iter().enumerate() {
+            let row = &soa[k * stride + first..k * stride + first + G * lanes];
+            for (g, t) in t.iter_mut().enumerate() {
+                let q = simd.partial_load_f64s(&row[g * lanes..(g + 1) * lanes]);
+                *finite = simd.mul_add_f64s(q, zero, *finite);
+                let scd = step.sin_cos_d(simd, q);
+                t.step(simd, self.form, step, scd);
+            }
         }
+        if let Some(post) = &self.post {
+            for t in &mut t {
+                *t = t.mul(simd, post);
+            }
+        }
+        t
     }
 
     /// FK of many configurations on [`SimdPath::selected`]: `qs` is row-major, `out.len()`
@@ -357,18 +397,15 @@ impl StepKernel {
         let dof = self.steps.len();
         debug_assert_eq!(qs.len(), out.len() * dof);
         let path = path.supported();
-        // Each task checks its own joint values just before evaluating them, while they are
-        // in cache: a separate pass over the whole batch first cost a tenth of the time.
-        let task = |start: usize, qs: &[f64], out: &mut [Se3]| match first_non_finite(qs) {
-            Some(k) => Err(start + k),
-            None => {
-                path.dispatch(Batch {
-                    kernel: self,
-                    qs,
-                    out,
-                });
-                Ok(())
-            }
+        // Each task checks its own joint values while it evaluates them (a separate pass over
+        // the whole batch first cost a tenth of the time).
+        let task = |start: usize, qs: &[f64], out: &mut [Se3]| {
+            path.dispatch(Batch {
+                kernel: self,
+                qs,
+                out,
+            })
+            .map_err(|k| start + k)
         };
         if out.len() >= PARALLEL_MIN_CONFIGS {
             qs.par_chunks(CONFIGS_PER_TASK * dof)
@@ -390,9 +427,10 @@ impl StepKernel {
     }
 }
 
-/// The index of the first non-finite entry of `qs`, if any: the check batch FK needs before
-/// the kernel, written so the compiler vectorises the common all-finite pass (a plain
-/// `position` loop exits early and stays scalar, about a tenth of a batch's time).
+/// The index of the first non-finite entry of `qs`, if any, written so the compiler
+/// vectorises the common all-finite pass (a plain `position` loop exits early and stays
+/// scalar). Batch FK folds the check into its kernel and calls this only for the
+/// configurations left after the last whole vector and to locate a value it found.
 pub fn first_non_finite(qs: &[f64]) -> Option<usize> {
     // `v · 0` is ±0 for a finite `v` and NaN otherwise; eight sums the compiler keeps in
     // vector registers.
@@ -411,8 +449,9 @@ pub fn first_non_finite(qs: &[f64]) -> Option<usize> {
     }
 }
 
-/// One batch on one instruction set: full vectors of configurations, then the rest one by
-/// one.
+/// One batch on one instruction set: chunks of [`CHUNK_CONFIGS`] configurations transposed
+/// into a stack scratch, evaluated two vectors at a time, then one, then one by one; the
+/// error is the index in `qs` of the first non-finite joint value.
 struct Batch<'a> {
     kernel: &'a StepKernel,
     qs: &'a [f64],
@@ -420,22 +459,92 @@ struct Batch<'a> {
 }
 
 impl WithSimd for Batch<'_> {
-    type Output = ();
+    type Output = Result<(), usize>;
 
     #[inline(always)]
-    fn with_simd<S: Simd>(self, simd: S) {
+    fn with_simd<S: Simd>(self, simd: S) -> Result<(), usize> {
         let Batch { kernel, qs, out } = self;
         let lanes = S::F64_LANES;
         let dof = kernel.steps.len();
-        let mut q_blocks = qs.chunks_exact(lanes * dof);
-        let mut out_blocks = out.chunks_exact_mut(lanes);
-        for (q, poses) in (&mut q_blocks).zip(&mut out_blocks) {
-            kernel.eval(simd, q).write_lanes(poses);
+        // Configurations per chunk: as many as the scratch holds, whole pairs of vectors.
+        let chunk = (SCRATCH_VALUES / dof.max(1)).min(CHUNK_CONFIGS) / (2 * lanes) * (2 * lanes);
+        let mut finite = simd.splat_f64s(0.0);
+        let mut soa = [0.0f64; SCRATCH_VALUES];
+        let mut done = 0;
+        if chunk > 0 {
+            for (rows, poses) in qs
+                .chunks_exact(chunk * dof)
+                .zip(out.chunks_exact_mut(chunk))
+            {
+                transpose(rows, dof, &mut soa[..chunk * dof]);
+                for (pair, poses) in poses.chunks_exact_mut(2 * lanes).enumerate() {
+                    let [a, b] =
+                        kernel.eval::<S, 2>(simd, &soa, chunk, pair * 2 * lanes, &mut finite);
+                    let (pa, pb) = poses.split_at_mut(lanes);
+                    a.write_lanes(pa);
+                    b.write_lanes(pb);
+                }
+                done += chunk;
+            }
+            // The rest, fewer than a chunk: whole vectors, then one by one.
+            let rest = out.len() - done;
+            let vectors = rest / lanes;
+            let n = vectors * lanes;
+            transpose(&qs[done * dof..(done + n) * dof], dof, &mut soa[..n * dof]);
+            for (v, poses) in out[done..done + vectors * lanes]
+                .chunks_exact_mut(lanes)
+                .enumerate()
+            {
+                let [t] = kernel.eval::<S, 1>(simd, &soa, vectors * lanes, v * lanes, &mut finite);
+                t.write_lanes(poses);
+            }
+            done += vectors * lanes;
         }
-        let rest = q_blocks.remainder().chunks_exact(dof);
-        for (q, pose) in rest.zip(out_blocks.into_remainder()) {
-            *pose = kernel.fk(q).to_se3();
+        let single = first_non_finite(&qs[done * dof..]);
+        for (q, pose) in qs[done * dof..].chunks_exact(dof).zip(&mut out[done..]) {
+            *pose = kernel.fk_one_lane(q, false).0.to_se3();
         }
+        let lanes_finite: &[f64] = pulp::bytemuck::cast_slice(std::slice::from_ref(&finite));
+        if lanes_finite.iter().all(|v| v.is_finite()) {
+            match single {
+                None => Ok(()),
+                Some(k) => Err(done * dof + k),
+            }
+        } else {
+            // A chunk held a non-finite value: find the first (rare; scalar).
+            Err(first_non_finite(qs).unwrap_or(0))
+        }
+    }
+}
+
+/// `rows` (row-major, `dof` values per row) into `soa`, one row of `rows.len() / dof` values
+/// per joint.
+#[inline(always)]
+fn transpose(rows: &[f64], dof: usize, soa: &mut [f64]) {
+    let n = rows.len() / dof;
+    if n == 0 {
+        return;
+    }
+    for (l, row) in rows.chunks_exact(dof).enumerate() {
+        for (k, &v) in row.iter().enumerate() {
+            soa[k * n + l] = v;
+        }
+    }
+}
+
+/// One configuration on one instruction set: [`StepKernel::fk`] and [`StepKernel::frames`].
+struct OneLane<'a> {
+    kernel: &'a StepKernel,
+    q: &'a [f64],
+    frames: bool,
+}
+
+impl WithSimd for OneLane<'_> {
+    type Output = (Affine, Vec<Affine>);
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) -> Self::Output {
+        self.kernel.fk_one_lane(self.q, self.frames)
     }
 }
 
@@ -600,11 +709,12 @@ pub(crate) mod tests {
 
     #[test]
     fn every_available_path_equals_single_fk_bit_for_bit_on_random_kernels() {
-        // Both forms, 1 to 19 joints (one and several sin_cos phases), prismatic steps,
-        // general products, with and without `post`; 4096 + 13 configurations each (rayon
-        // tasks and a remainder shorter than a vector).
+        // Both forms, 1 to 130 joints (33 and 130: chains longer than the stack scratch's
+        // 32 joints, transposed in smaller chunks or, at 130 on AVX-512, one by one),
+        // prismatic steps, general products, with and without `post`; 4096 + 13
+        // configurations each (rayon tasks, chunks, and a remainder shorter than a vector).
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(15);
-        for (case, dof) in [1, 2, 7, 8, 9, 19].into_iter().enumerate() {
+        for (case, dof) in [1, 2, 7, 8, 9, 19, 33, 130].into_iter().enumerate() {
             for form in [StepForm::Standard, StepForm::Modified] {
                 let steps = (0..dof)
                     .map(|j| random_step(&mut rng, case % 2 == 1 && j % 3 == 1))

@@ -6,9 +6,13 @@
 //! The forward-kinematics kernel (`kinedec_chain::batch`, which `kinedec-dh` uses too) evaluates
 //! one `sin_cos` per revolute joint and configuration, and it is most of that kernel's work;
 //! `f64::sin_cos` is a libm call that cannot be vectorised. [`sin_cos_simd`] is plain
-//! arithmetic in pulp's operations — multiplies and adds kept separate, never fused, in the
-//! same order for every width — so the AVX-512, AVX2 and baseline instantiations agree bit for
-//! bit, lane by lane, with [`sin_cos`] (which is the one-lane instantiation, `pulp::Scalar`).
+//! arithmetic in pulp's operations, in the same order for every width, with fused
+//! multiply-adds (`a·b + c` rounded once: the reduction and both Horner polynomials are chains
+//! of them). A fused multiply-add is exact arithmetic followed by one IEEE rounding wherever it
+//! runs — a hardware instruction on AVX2 and AVX-512, `f64::mul_add` on one lane — so the
+//! AVX-512, AVX2 and baseline instantiations agree bit for bit, lane by lane, with [`sin_cos`]
+//! (the one-lane instantiation, `pulp::Scalar`). Fusing halves the instruction count of the
+//! polynomials against separate multiplies and adds.
 //!
 //! ```
 //! let (s, c) = kinedec_lie::trig::sin_cos(0.5);
@@ -91,45 +95,27 @@ fn sin_cos_beyond_limit<S: pulp::Simd>(
 fn sin_cos_reduced<S: pulp::Simd>(simd: S, x: S::f64s) -> (S::f64s, S::f64s) {
     let k = |v: f64| simd.splat_f64s(v);
     let mul = |a, b| simd.mul_f64s(a, b);
-    let add = |a, b| simd.add_f64s(a, b);
-    let sub = |a, b| simd.sub_f64s(a, b);
-    let shifted = add(mul(x, k(FRAC_2_PI)), k(ROUNDING_MAGIC));
+    // `a·b + c` with one rounding (hardware FMA on the wide paths, `f64::mul_add` on one lane).
+    let fma = |a, b, c| simd.mul_add_f64s(a, b, c);
+    let shifted = fma(x, k(FRAC_2_PI), k(ROUNDING_MAGIC));
     // The integer k = round(x·2/π) sits in the low mantissa bits of `shifted`.
     let quadrant = simd.transmute_u64s_f64s(shifted);
-    let n = sub(shifted, k(ROUNDING_MAGIC));
-    let r = sub(
-        sub(sub(x, mul(n, k(PIO2_1))), mul(n, k(PIO2_2))),
-        mul(n, k(PIO2_3)),
-    );
+    let n = simd.sub_f64s(shifted, k(ROUNDING_MAGIC));
+    let r = fma(n, k(-PIO2_3), fma(n, k(-PIO2_2), fma(n, k(-PIO2_1), x)));
     let z = mul(r, r);
-    let sin_poly = add(
-        k(S1),
-        mul(
-            z,
-            add(
-                k(S2),
-                mul(
-                    z,
-                    add(k(S3), mul(z, add(k(S4), mul(z, add(k(S5), mul(z, k(S6))))))),
-                ),
-            ),
-        ),
+    let horner = |c: [f64; 6]| {
+        let mut acc = k(c[5]);
+        for &ci in c[..5].iter().rev() {
+            acc = fma(acc, z, k(ci));
+        }
+        acc
+    };
+    let sin_r = fma(mul(r, z), horner([S1, S2, S3, S4, S5, S6]), r);
+    let cos_r = fma(
+        mul(z, z),
+        horner([C1, C2, C3, C4, C5, C6]),
+        fma(k(-0.5), z, k(1.0)),
     );
-    let sin_r = add(r, mul(mul(r, z), sin_poly));
-    let cos_poly = add(
-        k(C1),
-        mul(
-            z,
-            add(
-                k(C2),
-                mul(
-                    z,
-                    add(k(C3), mul(z, add(k(C4), mul(z, add(k(C5), mul(z, k(C6))))))),
-                ),
-            ),
-        ),
-    );
-    let cos_r = add(sub(k(1.0), mul(k(0.5), z)), mul(mul(z, z), cos_poly));
     // Quadrant k mod 4: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s).
     let bit = |v: S::u64s, m: u64| {
         let m = simd.splat_u64s(m);
@@ -151,10 +137,24 @@ fn sin_cos_reduced<S: pulp::Simd>(simd: S, x: S::f64s) -> (S::f64s, S::f64s) {
     )
 }
 
-/// `(sin x, cos x)`: [`sin_cos_simd`] on one lane (`pulp::Scalar`).
-#[inline(always)]
+/// `(sin x, cos x)`: [`sin_cos_simd`] on one lane (`pulp::Scalar`), compiled for the best
+/// instruction set this CPU has (so that its fused multiply-adds are single instructions; a
+/// baseline x86-64 build would otherwise call libm's `fma`). Bit-identical to every lane of
+/// every [`sin_cos_simd`] instantiation.
+#[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    sin_cos_simd(pulp::Scalar::new(), x)
+    pulp::Arch::new().dispatch(OneLane(x))
+}
+
+/// [`sin_cos`]'s operation: the one-lane kernel inside pulp's dispatch.
+struct OneLane(f64);
+
+impl pulp::WithSimd for OneLane {
+    type Output = (f64, f64);
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> (f64, f64) {
+        sin_cos_simd(pulp::Scalar::new(), self.0)
+    }
 }
 
 #[cfg(test)]
