@@ -56,6 +56,9 @@ PSOM_TOLERANCE = 1e-9
 # (full, quick) sizes; the full run takes a few minutes on a 2-core machine.
 SIZES = {
     "fk_batch": (100_000, 20_000),  # configurations per batch call (kinedec, numpy)
+    # kinedec's batch calls per timed run, back to back: one call of 100k takes about 1 ms,
+    # short enough for waking rayon's second thread to show; numpy's one call takes ~90 ms.
+    "fk_batch_repeats": (20, 20),
     "fk_calls": (2_000, 300),  # single calls per timed run
     "rtb_batch": (2_000, 300),  # roboticstoolbox batch size (it is slow per configuration)
     "pin_batch": (20_000, 2_000),  # Pinocchio's loop over a batch
@@ -571,7 +574,8 @@ def fk_comparison(kd, data_dir, size, rng, arm, chain, rtb_model, pin_model, kd_
         "pinocchio": timer(loop(pin_call, qs_calls), calls),
     }
     batch = {
-        "kinedec": kd.timer("fk_batch", kd_id, qname, per=size["fk_batch"]),
+        "kinedec": kd.timer("fk_batch", kd_id, qname, size["fk_batch_repeats"],
+                            per=size["fk_batch"] * size["fk_batch_repeats"]),
         "numpy": timer(lambda: numpy_fk(chain, q), size["fk_batch"]),
         "roboticstoolbox": timer(lambda: rtb_fkine(q[few]), size["rtb_batch"]),
         "pinocchio": timer(loop(pin_call, qs_pin), size["pin_batch"]),

@@ -14,7 +14,7 @@
 //! | `preset ID NAME` | robot ID is the DH preset NAME; answers its DH JSON |
 //! | `urdf ID FILE BASE TIP` | robot ID is the URDF chain BASE → TIP |
 //! | `fk_single ID Q COUNT` | `fk` called on the first COUNT configurations of Q, one by one |
-//! | `fk_batch ID Q` | `fk_batch` of all of Q into a kept buffer |
+//! | `fk_batch ID Q [REPEATS]` | `fk_batch` of all of Q into a kept buffer, REPEATS (default 1) times back to back (one timed run) |
 //! | `fk_write ID Q FILE` | writes `fk_batch`'s poses (4 × 4 row-major each) to FILE |
 //! | `psom ID DIMS NODES LO HI OUTPUTS W` | map ID: equidistant grid, node-major weights W |
 //! | `psom_eval ID P` / `psom_jacobian ID P` | `eval_batch_with` / `jacobian_batch_with` at P |
@@ -152,12 +152,14 @@ impl Server {
         Ok((map, pts, pts.len() / map.dims()))
     }
 
-    fn fk_batch(&mut self, id: &str, name: &str) -> Result<Value, Failure> {
+    fn fk_batch(&mut self, id: &str, name: &str, repeats: usize) -> Result<Value, Failure> {
         let mut out = std::mem::take(&mut self.poses);
         let (arm, qs, count) = self.configurations(id, name)?;
         out.resize(count, Se3::identity());
         let start = Instant::now();
-        arm.fk_batch(qs, &mut out)?;
+        for _ in 0..repeats {
+            arm.fk_batch(qs, &mut out)?;
+        }
         let answer = seconds(start);
         self.poses = out;
         Ok(answer)
@@ -221,9 +223,10 @@ impl Server {
                 }
                 Ok(seconds(start))
             }
-            ["fk_batch", id, name] => self.fk_batch(id, name),
+            ["fk_batch", id, name] => self.fk_batch(id, name, 1),
+            ["fk_batch", id, name, repeats] => self.fk_batch(id, name, parse(repeats, "repeats")?),
             ["fk_write", id, name, file] => {
-                self.fk_batch(id, name)?;
+                self.fk_batch(id, name, 1)?;
                 write_f64(
                     file,
                     self.poses
