@@ -610,7 +610,9 @@ def fk_comparison(kd, data_dir, size, rng, arm, chain, rtb_model, pin_model, kd_
             })
 
 
-def psom_comparison(kd, data_dir, size, rng, peak, figures, agreement):
+def psom_comparison(kd, data_dir, size, rng, peak, figures, agreement, kd_blas=None):
+    """PSOM evaluation and Jacobians against numpy's grouped GEMM; with `kd_blas` (a `peers`
+    binary built with `--features openblas`) kinedec's OpenBLAS backend too."""
     q, dims, n, m = size["psom_nodes"], size["psom_dims"], size["psom_points"], 12
     lo, hi = -0.8, 0.8
     nodes = np.linspace(lo, hi, q)
@@ -620,6 +622,12 @@ def psom_comparison(kd, data_dir, size, rng, peak, figures, agreement):
     write(data_dir, kd, "psom_points", points)
     splits = kd("psom", "map", dims, q, lo, hi, m, "psom_weights")
     k = psom_split(q, dims, m)
+    if kd_blas:
+        write(data_dir, kd_blas, "psom_weights", weights)
+        write(data_dir, kd_blas, "psom_points", points)
+        kd_blas("psom", "map", dims, q, lo, hi, m, "psom_weights")
+        blas_values = data_dir / "psom_values_openblas.f64"
+        kd_blas("psom_write", "map", "psom_points", blas_values, data_dir / "psom_jacobians_openblas.f64")
     values_file, jac_file = data_dir / "psom_values.f64", data_dir / "psom_jacobians.f64"
     kd("psom_write", "map", "psom_points", values_file, jac_file)
     ours = np.fromfile(values_file, dtype="<f8").reshape(n, m)
@@ -633,10 +641,13 @@ def psom_comparison(kd, data_dir, size, rng, peak, figures, agreement):
     scale = float(np.max(np.abs(ours_jac[few])))
     diffs = {"values": float(np.max(np.abs(theirs - ours))),
              "jacobians_first_50_relative": float(np.max(np.abs(jac - ours_jac[few]))) / scale}
+    if kd_blas:
+        diffs["values_openblas_backend"] = float(np.max(np.abs(
+            theirs - np.fromfile(blas_values, dtype="<f8").reshape(n, m))))
     agreement["psom"] = diffs
     progress(f"psom {q}^{dims} x {m} at {n}: max |numpy − kinedec| {diffs['values']:.1e}, "
              f"Jacobian (relative) {diffs['jacobians_first_50_relative']:.1e}")
-    if not (diffs["values"] <= PSOM_TOLERANCE and diffs["jacobians_first_50_relative"] <= PSOM_TOLERANCE):
+    if not all(v <= PSOM_TOLERANCE for v in diffs.values()):
         sys.exit(f"psom: numpy and kinedec differ by more than {PSOM_TOLERANCE}: {diffs}")
 
     # the GEMM alone, on prebuilt Kronecker rows, for numpy's GEMM rate
@@ -648,14 +659,18 @@ def psom_comparison(kd, data_dir, size, rng, peak, figures, agreement):
     gemm_n = size["gemm"]
     square = np.fromfunction(lambda i, j: ((i * 7 + j * 3) % 11) * 0.1, (gemm_n, gemm_n))
     progress("timing psom and gemm ...")
-    median, runs = interleaved({
+    tasks = {
         "kinedec eval_batch": kd.timer("psom_eval", "map", "psom_points"),
         "numpy grouped GEMM": timer(lambda: numpy_psom(weights, nodes, points, k)),
         "kinedec jacobian_batch": kd.timer("psom_jacobian", "map", "psom_points"),
         "numpy B@W alone": timer(lambda: kron @ w_matrix),
         "faer square": kd.timer("gemm", gemm_n),
         "numpy square": timer(lambda: square @ square),
-    }, size["reps"])
+    }
+    if kd_blas:
+        tasks["kinedec (OpenBLAS) eval_batch"] = kd_blas.timer("psom_eval", "map", "psom_points")
+        tasks["kinedec (OpenBLAS) jacobian_batch"] = kd_blas.timer("psom_jacobian", "map", "psom_points")
+    median, runs = interleaved(tasks, size["reps"])
     fma = weights.size * n
     rate = lambda s: fma / s / 1e9  # noqa: E731
     shape = f"{q}^{dims} x {m} at {n} points"
@@ -678,6 +693,27 @@ def psom_comparison(kd, data_dir, size, rng, peak, figures, agreement):
         "kinedec_split": splits["jacobian_batch_split"],
         "runs": {key: runs[key] for key in ("kinedec jacobian_batch", "kinedec eval_batch")},
     })
+    if kd_blas:
+        figures.append({
+            "work": f"PSOM eval, {shape}, kinedec built with `--features openblas`", "peer": "numpy",
+            "peer_api": "the same grouped GEMM",
+            "unit": "s", "kinedec": median["kinedec (OpenBLAS) eval_batch"], "peer_value": median["numpy grouped GEMM"],
+            "ratio": median["numpy grouped GEMM"] / median["kinedec (OpenBLAS) eval_batch"],
+            "kinedec_gfma_s": rate(median["kinedec (OpenBLAS) eval_batch"]),
+            "peer_gfma_s": rate(median["numpy grouped GEMM"]), "target": TARGETS["psom_eval_numpy"],
+            "kinedec_peak_fraction": rate(median["kinedec (OpenBLAS) eval_batch"]) / peak,
+            "peer_peak_fraction": rate(median["numpy grouped GEMM"]) / peak,
+            "runs": {key: runs[key] for key in ("kinedec (OpenBLAS) eval_batch", "numpy grouped GEMM")},
+        })
+        figures.append({
+            "work": f"PSOM jacobian_batch, {shape}, kinedec built with `--features openblas`",
+            "peer": "kinedec (OpenBLAS) eval_batch", "peer_api": "same map and points",
+            "unit": "s", "kinedec": median["kinedec (OpenBLAS) jacobian_batch"],
+            "peer_value": median["kinedec (OpenBLAS) eval_batch"],
+            "ratio": median["kinedec (OpenBLAS) jacobian_batch"] / median["kinedec (OpenBLAS) eval_batch"],
+            "ratio_is_time_ratio": True, "target": TARGETS["psom_jacobian_over_eval"],
+            "runs": {key: runs[key] for key in ("kinedec (OpenBLAS) jacobian_batch", "kinedec (OpenBLAS) eval_batch")},
+        })
     sq = lambda s: gemm_n ** 3 / s / 1e9  # noqa: E731
     figures.append({
         "work": f"square GEMM {gemm_n}^3", "peer": "numpy (BLAS)", "peer_api": "a @ a",
@@ -818,6 +854,9 @@ def main():
     parser.add_argument("--seed", type=int, default=15)
     parser.add_argument("--reps", type=int, help="repetitions per figure (default 5, quick 3)")
     parser.add_argument("--peers-bin", help="kinedec's `peers` binary (default: built with cargo)")
+    parser.add_argument("--peers-bin-openblas",
+                        help="a `peers` binary built with `--features openblas` (kinedec's optional OpenBLAS "
+                             "backend): adds its PSOM rows")
     parser.add_argument("--out", default=str(REPO / "target" / "peers" / "side_by_side.json"),
                         help="the JSON file of every figure (default target/peers/side_by_side.json)")
     parser.add_argument("--urdf", nargs=3, metavar=("FILE", "BASE", "TIP"),
@@ -846,6 +885,13 @@ def main():
     info = machine()
     kd = Kinedec(binary)
     info["kinedec_threads"] = kd("info")["threads"]
+    kd_blas = None
+    if args.peers_bin_openblas:
+        kd_blas = Kinedec(args.peers_bin_openblas)
+        backend = kd_blas("info").get("psom_backend")
+        if backend != "openblas":
+            sys.exit(f"--peers-bin-openblas {args.peers_bin_openblas}: its PSOM backend is {backend}, "
+                     "not openblas (build it with --features openblas)")
     # one generator per comparison, so that --only leaves the others' data unchanged
     rng = {part: np.random.default_rng([args.seed, i]) for i, part in enumerate(("paper", "urdf", "psom", "em"))}
     figures, agreement = [], {}
@@ -873,10 +919,12 @@ def main():
                           figures, agreement)
 
         if "psom" in args.only:
-            psom_comparison(kd, data_dir, size, rng["psom"], info["fma_peak_gfma_s"], figures, agreement)
+            psom_comparison(kd, data_dir, size, rng["psom"], info["fma_peak_gfma_s"], figures, agreement, kd_blas)
         if "em" in args.only:
             em_comparison(kd, data_dir, size, rng["em"], figures, agreement)
     kd.close()
+    if kd_blas:
+        kd_blas.close()
 
     for f in figures:
         f["target_met"] = target_met(f)

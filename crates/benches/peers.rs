@@ -22,7 +22,7 @@
 //! | `gemm N` | faer's square `N³` product on all threads (the machine's GEMM rate) |
 //! | `gmm_init D K SEED DATA PREFIX` | k-means++ start of `GmmParams` (full), to PREFIX.{weights,means,covariances} |
 //! | `em D ITERS DATA PREFIX` | EM (`tol = 0`) from the start at PREFIX; seconds and mean log-likelihood |
-//! | `info` | rayon threads |
+//! | `info` | rayon threads and the PSOM batch backend (`faer`, or `openblas` with the feature) |
 
 use std::collections::HashMap;
 use std::io::{BufRead, Write};
@@ -314,7 +314,10 @@ impl Server {
                     "reseeded": report.reseeded,
                 }))
             }
-            ["info"] => Ok(json!({ "threads": rayon::current_num_threads() })),
+            ["info"] => Ok(json!({
+                "threads": rayon::current_num_threads(),
+                "psom_backend": BatchWorkspace::backend(),
+            })),
             _ => Err(format!("unknown command {:?}", words.join(" ")).into()),
         }
     }
