@@ -170,7 +170,15 @@ impl<S: Simd> Frame<S> {
     /// row, eight of them fused multiply-adds (`a·b ± c` rounded once, the same bits on every
     /// path).
     #[inline(always)]
-    fn step(&mut self, simd: S, form: StepForm, step: &DhStep, [s, c, d]: [S::f64s; 3]) {
+    /// `GENERAL`: whether the chain has general products (`false` compiles their branch out,
+    /// which keeps the loop of plain DH chains free of their registers).
+    fn step<const GENERAL: bool>(
+        &mut self,
+        simd: S,
+        form: StepForm,
+        step: &DhStep,
+        [s, c, d]: [S::f64s; 3],
+    ) {
         let mul = |a, b| simd.mul_f64s(a, b);
         // `a·b + c` and `c − a·b`, each rounded once.
         let fma = |a, b, c| simd.mul_add_f64s(a, b, c);
@@ -178,13 +186,18 @@ impl<S: Simd> Frame<S> {
         let ca = simd.splat_f64s(step.cos_alpha);
         let sa = simd.splat_f64s(step.sin_alpha);
         let a = simd.splat_f64s(step.a);
+        // `p + a·u + d·w` as fused multiply-adds; a term whose constant is exactly zero (a
+        // fixed `d` or an `a` of 0, common in DH tables) only adds ±0 and is skipped, which
+        // can change nothing but the sign of a zero entry, on every path alike.
+        let skip_d = step.rotary && step.d == 0.0;
+        let skip_a = step.a == 0.0;
         let [x, y, z] = self.c;
         for i in 0..3 {
             match form {
                 StepForm::Standard => {
                     let u = fma(c, x[i], mul(s, y[i]));
                     let v = fnma(s, x[i], mul(c, y[i]));
-                    self.p[i] = fma(a, u, fma(d, z[i], self.p[i]));
+                    self.p[i] = moved(simd, self.p[i], [a, d], [u, z[i]], [skip_a, skip_d]);
                     self.c[0][i] = u;
                     self.c[1][i] = fma(ca, v, mul(sa, z[i]));
                     self.c[2][i] = fnma(sa, v, mul(ca, z[i]));
@@ -192,14 +205,14 @@ impl<S: Simd> Frame<S> {
                 StepForm::Modified => {
                     let w1 = fma(ca, y[i], mul(sa, z[i]));
                     let w2 = fnma(sa, y[i], mul(ca, z[i]));
-                    self.p[i] = fma(a, x[i], fma(d, w2, self.p[i]));
+                    self.p[i] = moved(simd, self.p[i], [a, d], [x[i], w2], [skip_a, skip_d]);
                     self.c[0][i] = fma(c, x[i], mul(s, w1));
                     self.c[1][i] = fnma(s, x[i], mul(c, w1));
                     self.c[2][i] = w2;
                 }
             }
         }
-        if let Some(g) = &step.then {
+        if GENERAL && let Some(g) = &step.then {
             *self = self.mul(simd, g);
         }
     }
@@ -207,21 +220,13 @@ impl<S: Simd> Frame<S> {
     /// `self · g`, in [`Affine::mul`]'s order of operations.
     #[inline(always)]
     fn mul(&self, simd: S, g: &Affine) -> Self {
-        // `self.c · v` per row for v = each column of `g`, then its translation; products
-        // summed left to right. Loops, no closures (see `splat`).
         let mut f = *self;
         for i in 0..3 {
-            let [c0, c1, c2] = [self.c[0][i], self.c[1][i], self.c[2][i]];
-            let dot = |v: &[f64; 3]| {
-                let t0 = simd.mul_f64s(c0, simd.splat_f64s(v[0]));
-                let t1 = simd.mul_f64s(c1, simd.splat_f64s(v[1]));
-                let t2 = simd.mul_f64s(c2, simd.splat_f64s(v[2]));
-                simd.add_f64s(simd.add_f64s(t0, t1), t2)
-            };
-            f.c[0][i] = dot(&g.c[0]);
-            f.c[1][i] = dot(&g.c[1]);
-            f.c[2][i] = dot(&g.c[2]);
-            f.p[i] = simd.add_f64s(dot(&g.p), self.p[i]);
+            let row = [self.c[0][i], self.c[1][i], self.c[2][i]];
+            f.c[0][i] = dot3(simd, row, &g.c[0]);
+            f.c[1][i] = dot3(simd, row, &g.c[1]);
+            f.c[2][i] = dot3(simd, row, &g.c[2]);
+            f.p[i] = simd.add_f64s(dot3(simd, row, &g.p), self.p[i]);
         }
         f
     }
@@ -256,6 +261,40 @@ impl<S: Simd> Frame<S> {
             }
             .to_se3();
         }
+    }
+}
+
+/// `row · v` (the products summed left to right), for [`Frame::mul`]. A function, not a
+/// closure: a closure is compiled as a function of its own, without the instruction set of the
+/// `#[target_feature]` function its caller is inlined into, unless the optimiser inlines it.
+#[inline(always)]
+fn dot3<S: Simd>(simd: S, row: [S::f64s; 3], v: &[f64; 3]) -> S::f64s {
+    let t0 = simd.mul_f64s(row[0], simd.splat_f64s(v[0]));
+    let t1 = simd.mul_f64s(row[1], simd.splat_f64s(v[1]));
+    let t2 = simd.mul_f64s(row[2], simd.splat_f64s(v[2]));
+    simd.add_f64s(simd.add_f64s(t0, t1), t2)
+}
+
+/// `p + a·u + d·w` as fused multiply-adds (`[a, d]`, `[u, w]`), skipping a term whose constant
+/// is exactly zero (`skip = [a == 0, fixed d == 0]`, common in DH tables): it would only add
+/// ±0, so skipping it can change nothing but the sign of a zero entry, on every path alike.
+#[inline(always)]
+fn moved<S: Simd>(
+    simd: S,
+    p: S::f64s,
+    [a, d]: [S::f64s; 2],
+    [u, w]: [S::f64s; 2],
+    skip: [bool; 2],
+) -> S::f64s {
+    let p = if skip[1] {
+        p
+    } else {
+        simd.mul_add_f64s(d, w, p)
+    };
+    if skip[0] {
+        p
+    } else {
+        simd.mul_add_f64s(a, u, p)
     }
 }
 
@@ -332,7 +371,7 @@ impl StepKernel {
         }
         for (step, &qi) in self.steps.iter().zip(q) {
             let scd = step.sin_cos_d(simd, qi);
-            t.step(simd, self.form, step, scd);
+            t.step::<true>(simd, self.form, step, scd);
             if frames {
                 all.push(t.lane(0));
             }
@@ -349,7 +388,7 @@ impl StepKernel {
     /// operations are interleaved (independent dependency chains). Every joint vector is
     /// also folded into `finite` (`q · 0 + finite`: NaN from the first non-finite value on).
     #[inline(always)]
-    fn eval<S: Simd, const G: usize>(
+    fn eval<S: Simd, const G: usize, const GENERAL: bool>(
         &self,
         simd: S,
         soa: &[f64],
@@ -366,7 +405,7 @@ impl StepKernel {
                 let q = simd.partial_load_f64s(&row[g * lanes..(g + 1) * lanes]);
                 *finite = simd.mul_add_f64s(q, zero, *finite);
                 let scd = step.sin_cos_d(simd, q);
-                t.step(simd, self.form, step, scd);
+                t.step::<GENERAL>(simd, self.form, step, scd);
             }
         }
         if let Some(post) = &self.post {
@@ -463,6 +502,18 @@ impl WithSimd for Batch<'_> {
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) -> Result<(), usize> {
+        if self.kernel.steps.iter().any(DhStep::has_general_product) {
+            self.run::<S, true>(simd)
+        } else {
+            self.run::<S, false>(simd)
+        }
+    }
+}
+
+impl Batch<'_> {
+    /// [`WithSimd::with_simd`] for a chain with (`GENERAL`) or without general products.
+    #[inline(always)]
+    fn run<S: Simd, const GENERAL: bool>(self, simd: S) -> Result<(), usize> {
         let Batch { kernel, qs, out } = self;
         let lanes = S::F64_LANES;
         let dof = kernel.steps.len();
@@ -478,8 +529,13 @@ impl WithSimd for Batch<'_> {
             {
                 transpose(rows, dof, &mut soa[..chunk * dof]);
                 for (pair, poses) in poses.chunks_exact_mut(2 * lanes).enumerate() {
-                    let [a, b] =
-                        kernel.eval::<S, 2>(simd, &soa, chunk, pair * 2 * lanes, &mut finite);
+                    let [a, b] = kernel.eval::<S, 2, GENERAL>(
+                        simd,
+                        &soa,
+                        chunk,
+                        pair * 2 * lanes,
+                        &mut finite,
+                    );
                     let (pa, pb) = poses.split_at_mut(lanes);
                     a.write_lanes(pa);
                     b.write_lanes(pb);
@@ -495,7 +551,13 @@ impl WithSimd for Batch<'_> {
                 .chunks_exact_mut(lanes)
                 .enumerate()
             {
-                let [t] = kernel.eval::<S, 1>(simd, &soa, vectors * lanes, v * lanes, &mut finite);
+                let [t] = kernel.eval::<S, 1, GENERAL>(
+                    simd,
+                    &soa,
+                    vectors * lanes,
+                    v * lanes,
+                    &mut finite,
+                );
                 t.write_lanes(poses);
             }
             done += vectors * lanes;
@@ -694,10 +756,16 @@ pub(crate) mod tests {
 
     fn random_step(rng: &mut Xoshiro256PlusPlus, general: bool) -> DhStep {
         let mut u = || rng.random_range(-1.0..1.0);
+        // A length of exactly 0 a third of the time (the kernel skips its term).
+        let mut length = || {
+            let v: f64 = u();
+            if v.abs() < 1.0 / 3.0 { 0.0 } else { 0.5 * v }
+        };
+        let (d, a) = (length(), length());
         let step = if u() > -0.6 {
-            DhStep::rotary(u(), 0.5 * u(), 0.5 * u(), 3.0 * u())
+            DhStep::rotary(u(), d, a, 3.0 * u())
         } else {
-            DhStep::prismatic(0.2 * u(), 3.0 * u(), 0.5 * u(), 3.0 * u())
+            DhStep::prismatic(0.2 * u(), 3.0 * u(), a, 3.0 * u())
         };
         if general {
             let g = Se3::from_rotation_x(u()) * Se3::from_translation([u(), u(), u()].into());
