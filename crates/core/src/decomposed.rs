@@ -552,19 +552,34 @@ impl<M: PoseModel> Decomposed<M> {
             ws.values[j] = block_matrices_into(proj, &value, column, &mut ws.derivs[r.clone()])
                 .map_err(|e| e.in_block(j))?;
         }
-        // Prefix and suffix products.
+        // Prefix and suffix products; the identity at either end is never multiplied (nor is
+        // `suffix[0]`, the whole product, formed: only `suffix[1..=d]` is used).
         ws.prefix[0] = Matrix4::identity();
         for j in 0..d {
-            ws.prefix[j + 1] = ws.prefix[j] * ws.values[j];
+            ws.prefix[j + 1] = if j == 0 {
+                ws.values[0]
+            } else {
+                ws.prefix[j] * ws.values[j]
+            };
         }
         ws.suffix[d] = Matrix4::identity();
-        for j in (0..d).rev() {
-            ws.suffix[j] = ws.values[j] * ws.suffix[j + 1];
+        for j in (1..d).rev() {
+            ws.suffix[j] = if j + 1 == d {
+                ws.values[j]
+            } else {
+                ws.values[j] * ws.suffix[j + 1]
+            };
         }
         for (j, r) in self.block_ranges().enumerate() {
             for col in r {
-                let full = to_vec12(&(ws.prefix[j] * ws.derivs[col] * ws.suffix[j + 1]));
-                ws.columns[12 * col..12 * (col + 1)].copy_from_slice(&full);
+                let mut m = ws.derivs[col];
+                if j > 0 {
+                    m = ws.prefix[j] * m;
+                }
+                if j + 1 < d {
+                    m *= ws.suffix[j + 1];
+                }
+                ws.columns[12 * col..12 * (col + 1)].copy_from_slice(&to_vec12(&m));
             }
         }
         Ok(to_vec12(&ws.prefix[d]))
