@@ -636,8 +636,14 @@ mod tests {
     #[test]
     fn the_full_contraction_gives_the_same_bits_on_every_path_and_the_plain_sum_to_1e_14() {
         // 3 × 5 × 2 with 7 outputs: every stage has a tail shorter than a register block; 5⁴ with
-        // 12 outputs: the paper's block.
-        for (shape, m) in [(vec![3usize, 5, 2], 7), (vec![5usize; 4], 12)] {
+        // 12 outputs: the paper's block; one dimension, and 8 or 9 nodes (the row loops not
+        // unrolled).
+        for (shape, m) in [
+            (vec![3usize, 5, 2], 7),
+            (vec![5usize; 4], 12),
+            (vec![9usize], 3),
+            (vec![8usize, 2, 3], 5),
+        ] {
             let x = values(shape.iter().product::<usize>() * m, 5);
             let mut data = Vec::new();
             let mut offsets = Vec::new();
@@ -668,6 +674,17 @@ mod tests {
                     [val, jac, hess].concat()
                 };
                 let base = run(pulp::Arch::Scalar);
+                // The value has the bits of the staged contraction, one dimension at a time.
+                let mut cur = x.clone();
+                for j in 0..n {
+                    cur = reference(&cur, tables.get(j, 0), cur.len() / shape[j]);
+                }
+                assert!(
+                    cur.iter()
+                        .zip(&base[..m])
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "shape {shape:?}, {order:?}: staged value"
+                );
                 for_every_path(|path, arch| {
                     assert!(
                         run(arch)

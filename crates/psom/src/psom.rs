@@ -356,6 +356,108 @@ impl Psom {
 mod tests {
     use super::*;
     use crate::Axis;
+    use rand::{RngExt, SeedableRng};
+
+    /// The plain reference of [`Psom::eval`] and [`Psom::jacobian`]: the unfused sum over every
+    /// node of `Πⱼ lⱼ(sⱼ)·w` (one factor replaced by `lⱼ′` for `∂/∂sⱼ`), from the basis
+    /// functions themselves, with the sum of the terms' magnitudes (the scale of rounding).
+    fn plain(psom: &Psom, s: &[f64]) -> Vec<(f64, f64)> {
+        let (grid, m, n) = (psom.grid(), psom.outputs(), psom.dims());
+        let (mut l, mut d1) = (Vec::new(), Vec::new());
+        for (j, ax) in grid.axes().iter().enumerate() {
+            let q = ax.nodes;
+            let (mut a, mut b, mut c) = (vec![0.0; q], vec![0.0; q], vec![0.0; q]);
+            basis::jets(
+                ax.kind,
+                grid.coords(j),
+                grid.denoms(j),
+                s[j],
+                &mut a,
+                &mut b,
+                &mut c,
+            );
+            l.push(a);
+            d1.push(b);
+        }
+        // Entry `o` is the value, entry `m + o·n + j` the derivative along `j`.
+        let mut out = vec![(0.0, 0.0); m + m * n];
+        for a in 0..grid.len() {
+            let mut idx = vec![0; n];
+            let mut rest = a;
+            for j in (0..n).rev() {
+                idx[j] = rest % grid.axes()[j].nodes;
+                rest /= grid.axes()[j].nodes;
+            }
+            let h: f64 = (0..n).map(|j| l[j][idx[j]]).product();
+            let dh: Vec<f64> = (0..n)
+                .map(|k| {
+                    (0..n)
+                        .map(|j| if j == k { d1[j][idx[j]] } else { l[j][idx[j]] })
+                        .product()
+                })
+                .collect();
+            for o in 0..m {
+                let w = psom.weights()[a * m + o];
+                out[o].0 += h * w;
+                out[o].1 += (h * w).abs();
+                for k in 0..n {
+                    let e = &mut out[m + o * n + k];
+                    e.0 += dh[k] * w;
+                    e.1 += (dh[k] * w).abs();
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn eval_and_jacobian_match_the_plain_sum_on_random_maps_to_1e_13() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(15);
+        for case in 0..40 {
+            let dims = 1 + case % 4;
+            let axes: Vec<Axis> = (0..dims)
+                .map(|_| {
+                    let lo = rng.random_range(-2.0..0.0);
+                    let hi = lo + rng.random_range(0.5..3.0);
+                    match rng.random_range(0..3) {
+                        0 => Axis::equidistant(lo, hi, rng.random_range(2..=8)),
+                        1 => Axis::chebyshev(lo, hi, rng.random_range(2..=8)),
+                        _ => Axis::trigonometric(lo, hi, [3, 5, 7][rng.random_range(0..3)]),
+                    }
+                })
+                .collect();
+            let outputs = rng.random_range(1..=13);
+            let grid = Grid::new(axes.clone()).unwrap();
+            let psom = Psom::from_fn(grid, outputs, |_, o| {
+                o.iter_mut().for_each(|v| *v = rng.random_range(-1.0..1.0))
+            })
+            .unwrap();
+            let mut ws = Workspace::new();
+            for _ in 0..5 {
+                // Inside the box and up to a tenth of each range beyond it.
+                let s: Vec<f64> = axes
+                    .iter()
+                    .map(|a| {
+                        let pad = 0.1 * (a.hi - a.lo);
+                        rng.random_range(a.lo - pad..=a.hi + pad)
+                    })
+                    .collect();
+                let want = plain(&psom, &s);
+                let mut val = vec![0.0; outputs];
+                psom.eval_with(&mut ws, &s, &mut val).unwrap();
+                let (mut v2, mut jac) = (vec![0.0; outputs], vec![0.0; outputs * dims]);
+                psom.jacobian_with(&mut ws, &s, &mut v2, &mut jac).unwrap();
+                let got: Vec<f64> = val.iter().chain(&jac).copied().collect();
+                let jac_values = v2.iter().zip(&want);
+                for (i, (&g, &(w, scale))) in got.iter().zip(&want).chain(jac_values).enumerate() {
+                    assert!(
+                        (g - w).abs() <= 1e-13 * scale,
+                        "case {case}, entry {i}: {g} vs {w} (scale {scale})"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn weights_past_isize_max_bytes_are_an_error_not_a_panic() {
