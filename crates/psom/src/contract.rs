@@ -461,13 +461,16 @@ fn contract_full_inline<S: Simd>(
 
 /// Buffer length (each of the two ping-pong buffers) needed by [`contract_full`].
 pub(crate) fn buffer_len(shape: &[usize], m: usize, order: Order) -> usize {
-    let mut s_len: usize = shape.iter().product::<usize>() * m;
-    let mut best = 0;
-    for (j, &q) in shape.iter().enumerate() {
-        s_len /= q;
+    // After contracting dimensions 0..=j each live tensor has Π_{k>j} q_k · m elements: suffix
+    // products from the last dimension, no division (this runs once per single-point query,
+    // where the divisions were half of `Psom::run`'s own time).
+    let mut s_len = m;
+    let mut best = m;
+    for j in (0..shape.len()).rev() {
         best = best.max(slot_count(order, j + 1) * s_len);
+        s_len *= shape[j];
     }
-    best.max(m)
+    best
 }
 
 #[cfg(test)]
