@@ -14,7 +14,9 @@
 //! multiply-add is correctly rounded wherever it runs (one vector instruction with AVX2 or
 //! AVX-512, `f64::mul_add` in the baseline and in the tails), so every path and every block
 //! width gives the same bits. Against the unfused sum `b₀·x₀ + b₁·x₁ + …` the result differs
-//! only by rounding (the fused form rounds once per term instead of twice).
+//! only by rounding (the fused form rounds once per term instead of twice). On a CPU without
+//! FMA instructions (none of pulp's vector paths apply there) `f64::mul_add` is the C library's
+//! `fma`: the same bits, at the cost of a call per multiply-add.
 
 use pulp::Simd;
 
