@@ -572,7 +572,7 @@ impl ComponentMStep<'_> {
                     let rows = dm.as_chunks::<LANES>().0;
                     for a0 in (0..d).step_by(2) {
                         for b0 in (0..=a0 + 1).step_by(4) {
-                            let acc = tile_2x4(fma, rows, a0, b0, steps);
+                            let acc = fma.tile_2x4(rows, a0, b0, steps);
                             for (t, v) in acc.iter().enumerate() {
                                 let cell = &mut sums[(a0 + t / 4) * dp + b0 + t % 4];
                                 *cell = fma.add(*cell, *v);
@@ -612,6 +612,18 @@ trait Fma: Copy {
     fn fma(self, a: [f64; LANES], b: [f64; LANES], c: [f64; LANES]) -> [f64; LANES];
     /// `a + b` lane by lane.
     fn add(self, a: [f64; LANES], b: [f64; LANES]) -> [f64; LANES];
+    /// The covariance tile [`tile_2x4`]; an instruction set may run its lanes in another
+    /// order of registers, each lane's sums unchanged.
+    #[inline(always)]
+    fn tile_2x4(
+        self,
+        rows: &[[f64; LANES]],
+        a0: usize,
+        b0: usize,
+        steps: usize,
+    ) -> [[f64; LANES]; 8] {
+        tile_2x4(self, rows, a0, b0, steps)
+    }
 }
 
 /// [`Fma`] lane by lane (`f64::mul_add`).
@@ -647,6 +659,52 @@ impl Fma for pulp::x86::V3 {
         let [a0, a1]: [pulp::f64x4; 2] = pulp::cast(a);
         let [b0, b1]: [pulp::f64x4; 2] = pulp::cast(b);
         pulp::cast([self.add_f64x4(a0, b0), self.add_f64x4(a1, b1)])
+    }
+    /// The tile in two passes, lanes 0–3 and then 4–7: its 8 sums of 8 lanes at once are 16
+    /// of AVX2's 16 registers, and their spills had made the M-step twice the E-step's time
+    /// (`perf annotate` on a Zen 3 EPYC). One pass holds 8 sums and the 6 inputs.
+    #[inline(always)]
+    fn tile_2x4(
+        self,
+        rows: &[[f64; LANES]],
+        a0: usize,
+        b0: usize,
+        steps: usize,
+    ) -> [[f64; LANES]; 8] {
+        const STRIDE: usize = CHUNK / LANES;
+        let half: &[[pulp::f64x4; 2]] = pulp::bytemuck::cast_slice(rows);
+        let (xa0, xa1) = (
+            &half[a0 * STRIDE..][..steps],
+            &half[(a0 + 1) * STRIDE..][..steps],
+        );
+        let (xb0, xb1) = (
+            &half[b0 * STRIDE..][..steps],
+            &half[(b0 + 1) * STRIDE..][..steps],
+        );
+        let (xb2, xb3) = (
+            &half[(b0 + 2) * STRIDE..][..steps],
+            &half[(b0 + 3) * STRIDE..][..steps],
+        );
+        let mut out = [[[0.0; 4]; 2]; 8];
+        for h in 0..2 {
+            let mut acc = [self.splat_f64x4(0.0); 8];
+            for t in 0..steps {
+                let (a0v, a1v) = (xa0[t][h], xa1[t][h]);
+                let (b0v, b1v, b2v, b3v) = (xb0[t][h], xb1[t][h], xb2[t][h], xb3[t][h]);
+                acc[0] = self.mul_add_f64x4(a0v, b0v, acc[0]);
+                acc[1] = self.mul_add_f64x4(a0v, b1v, acc[1]);
+                acc[2] = self.mul_add_f64x4(a0v, b2v, acc[2]);
+                acc[3] = self.mul_add_f64x4(a0v, b3v, acc[3]);
+                acc[4] = self.mul_add_f64x4(a1v, b0v, acc[4]);
+                acc[5] = self.mul_add_f64x4(a1v, b1v, acc[5]);
+                acc[6] = self.mul_add_f64x4(a1v, b2v, acc[6]);
+                acc[7] = self.mul_add_f64x4(a1v, b3v, acc[7]);
+            }
+            for (o, v) in out.iter_mut().zip(acc) {
+                o[h] = pulp::cast(v);
+            }
+        }
+        pulp::cast(out)
     }
 }
 
@@ -898,13 +956,13 @@ mod tests {
         {
             if let Some(v3) = pulp::x86::V3::try_new() {
                 assert_eq!(
-                    bits(&flat(tile_2x4(v3, &rows, 0, 2, steps))),
+                    bits(&flat(v3.tile_2x4(&rows, 0, 2, steps))),
                     bits(&portable)
                 );
             }
             if let Some(v4) = pulp::x86::V4::try_new() {
                 assert_eq!(
-                    bits(&flat(tile_2x4(v4, &rows, 0, 2, steps))),
+                    bits(&flat(v4.tile_2x4(&rows, 0, 2, steps))),
                     bits(&portable)
                 );
             }
