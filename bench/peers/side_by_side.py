@@ -417,6 +417,8 @@ def timer(run, per=1):
 # spin-wait for a while after every call instead of sleeping; on a 2-core machine they would
 # take a core from whichever task runs next, in this process or in kinedec's.
 SETTLE = 0.5
+# rounds of the FMA peak loop per thread (12 vector FMAs each: about 0.1 s at 3 GHz with 4 lanes)
+FMA_PEAK_ITERS = 50_000_000
 
 
 def interleaved(tasks, reps, warm_up=True):
@@ -463,8 +465,9 @@ def machine():
         "avx512f": "avx512f" in flags,
         "fma": "fma" in flags,
         "f64_lanes": lanes,
-        # two FMA units per core assumed (the wide Xeons and recent desktop cores)
-        "fma_peak_gfma_s": cores * mhz / 1e3 * lanes * 2,
+        # at the reported clock, two FMA units per core assumed; a CPU that boosts runs faster,
+        # so the fractions use the measured peak (`fma_peak` below) instead
+        "nominal_fma_peak_gfma_s": cores * mhz / 1e3 * lanes * 2,
         "load_average": os.getloadavg(),
         "python": platform.python_version(),
         "numpy": np.__version__,
@@ -820,7 +823,8 @@ def markdown(figures, info, quick):
     lines = [
         f"Machine: {info['cpu']}, {info['cores']} cores at {info['mhz']:.0f} MHz, "
         f"{'AVX-512' if info['avx512f'] else 'AVX2' if info['avx2'] else 'SSE'} "
-        f"(FMA peak {peak:.1f} GFMA/s = {info['cores']} × {info['mhz'] / 1e3:.2f} GHz × "
+        f"(FMA peak {peak:.1f} GFMA/s measured on all cores; nominal "
+        f"{info['nominal_fma_peak_gfma_s']:.1f} = {info['cores']} × {info['mhz'] / 1e3:.2f} GHz × "
         f"{info['f64_lanes']} lanes × 2 units); Python {info['python']}, numpy {info['numpy']} "
         f"({info['numpy_blas']}), {info['rustc']}, commit {str(info['commit'])[:10]}"
         f"{' (modified tree)' if info['tree_modified'] else ''}"
@@ -885,6 +889,10 @@ def main():
     info = machine()
     kd = Kinedec(binary)
     info["kinedec_threads"] = kd("info")["threads"]
+    # the machine's FMA ceiling, measured: register-only FMA chains on every thread at once, the
+    # best of 5 runs (the clock a loaded core actually runs at, which /proc/cpuinfo does not give)
+    peaks = [kd("fma_peak", FMA_PEAK_ITERS)["gfma_s"] for _ in range(5)]
+    info["fma_peak_gfma_s"], info["fma_peak_runs"] = max(peaks), peaks
     kd_blas = None
     if args.peers_bin_openblas:
         kd_blas = Kinedec(args.peers_bin_openblas)

@@ -20,6 +20,7 @@
 //! | `psom_eval ID P` / `psom_jacobian ID P` | `eval_batch_with` / `jacobian_batch_with` at P |
 //! | `psom_write ID P VALUES JACOBIANS` | writes both outputs at P |
 //! | `gemm N` | faer's square `N³` product on all threads (the machine's GEMM rate) |
+//! | `fma_peak ITERS` | every rayon thread at once runs ITERS rounds of 12 independent vector FMAs in registers (the machine's FMA peak); seconds, `gfma_s`, `lanes` |
 //! | `gmm_init D K SEED DATA PREFIX` | k-means++ start of `GmmParams` (full), to PREFIX.{weights,means,covariances} |
 //! | `em D ITERS DATA PREFIX` | EM (`tol = 0`) from the start at PREFIX; seconds and mean log-likelihood |
 //! | `info` | rayon threads and the PSOM batch backend (`faer`, or `openblas` with the feature) |
@@ -41,6 +42,34 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde_json::{Value, json};
 
 type Failure = Box<dyn std::error::Error>;
+
+/// Independent FMA chains of the peak loop: at least latency × units (4 × 2 on the x86 cores
+/// measured), and with the two constants within AVX2's 16 vector registers.
+const FMA_CHAINS: usize = 12;
+
+/// The machine's fused multiply-add ceiling on one thread: [`FMA_CHAINS`] chains of
+/// `acc = acc·b + c` in registers, at the widest instruction set pulp dispatches to. Answers
+/// the lanes per vector and a checksum that keeps the loop from being optimised away.
+struct FmaPeak {
+    iters: usize,
+}
+
+impl pulp::WithSimd for FmaPeak {
+    type Output = (usize, f64);
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> (usize, f64) {
+        let (b, c) = (simd.splat_f64s(0.999_999), simd.splat_f64s(1e-9));
+        let mut acc = [simd.splat_f64s(1.0); FMA_CHAINS];
+        for _ in 0..self.iters {
+            for a in &mut acc {
+                *a = simd.mul_add_f64s(*a, b, c);
+            }
+        }
+        let sum = acc.iter().map(|&a| simd.reduce_sum_f64s(a)).sum();
+        (S::F64_LANES, sum)
+    }
+}
 
 /// A robot of either kinematics crate, each driven through its own public API.
 enum Arm {
@@ -256,6 +285,23 @@ impl Server {
                 self.psom_eval(id, name, false)?;
                 write_f64(values, self.values.iter().copied())?;
                 Ok(json!({ "values": self.values.len() }))
+            }
+            ["fma_peak", iters] => {
+                let iters: usize = parse(iters, "iters")?;
+                let arch = pulp::Arch::new();
+                let start = Instant::now();
+                let runs = rayon::broadcast(|_| arch.dispatch(FmaPeak { iters }));
+                let seconds = start.elapsed().as_secs_f64();
+                let lanes = runs.first().map_or(1, |r| r.0);
+                let checksum: f64 = std::hint::black_box(runs.iter().map(|r| r.1).sum());
+                let fmas = (runs.len() * iters * FMA_CHAINS * lanes) as f64;
+                Ok(json!({
+                    "seconds": seconds,
+                    "gfma_s": fmas / seconds / 1e9,
+                    "lanes": lanes,
+                    "threads": runs.len(),
+                    "finite": checksum.is_finite(),
+                }))
             }
             ["gemm", n] => {
                 let n: usize = parse(n, "n")?;
