@@ -122,19 +122,27 @@ impl DhStep {
         self.then.is_some()
     }
 
-    /// `(sin θ, cos θ, d)` of the step at joint values `q` (one per lane).
+    /// `t ← t · step(q)` at joint values `q` (one per lane). Each branch makes its own call
+    /// of [`Frame::step`]: a `(sin θ, cos θ, d)` chosen by the branch and passed on went
+    /// through the stack (a store and a reload per joint, seen in `perf annotate`).
     #[inline(always)]
-    fn sin_cos_d<S: Simd>(&self, simd: S, q: S::f64s) -> [S::f64s; 3] {
+    fn apply<S: Simd, const GENERAL: bool>(
+        &self,
+        simd: S,
+        form: StepForm,
+        t: &mut Frame<S>,
+        q: S::f64s,
+    ) {
         let x = simd.add_f64s(q, simd.splat_f64s(self.offset));
         if self.rotary {
             let (s, c) = sin_cos_simd(simd, x);
-            [s, c, simd.splat_f64s(self.d)]
+            t.step::<GENERAL>(simd, form, self, [s, c, simd.splat_f64s(self.d)]);
         } else {
-            [
+            let (s, c) = (
                 simd.splat_f64s(self.sin_theta),
                 simd.splat_f64s(self.cos_theta),
-                x,
-            ]
+            );
+            t.step::<GENERAL>(simd, form, self, [s, c, x]);
         }
     }
 }
@@ -370,8 +378,7 @@ impl StepKernel {
             all.push(t.lane(0));
         }
         for (step, &qi) in self.steps.iter().zip(q) {
-            let scd = step.sin_cos_d(simd, qi);
-            t.step::<true>(simd, self.form, step, scd);
+            step.apply::<_, true>(simd, self.form, &mut t, qi);
             if frames {
                 all.push(t.lane(0));
             }
@@ -404,8 +411,7 @@ impl StepKernel {
             for (g, t) in t.iter_mut().enumerate() {
                 let q = simd.partial_load_f64s(&row[g * lanes..(g + 1) * lanes]);
                 *finite = simd.mul_add_f64s(q, zero, *finite);
-                let scd = step.sin_cos_d(simd, q);
-                t.step::<GENERAL>(simd, self.form, step, scd);
+                step.apply::<S, GENERAL>(simd, self.form, t, q);
             }
         }
         if let Some(post) = &self.post {
@@ -502,10 +508,16 @@ impl WithSimd for Batch<'_> {
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) -> Result<(), usize> {
-        if self.kernel.steps.iter().any(DhStep::has_general_product) {
-            self.run::<S, true>(simd)
-        } else {
-            self.run::<S, false>(simd)
+        // Two vectors at once only where the 32 vector registers of AVX-512 hold both frames:
+        // with AVX2's 16 the second frame spills, and one vector at a time measured 1.2x
+        // faster (Zen 3 EPYC, one core).
+        let general = self.kernel.steps.iter().any(DhStep::has_general_product);
+        let wide = S::F64_LANES >= 8;
+        match (general, wide) {
+            (true, true) => self.run::<S, true, 2>(simd),
+            (false, true) => self.run::<S, false, 2>(simd),
+            (true, false) => self.run::<S, true, 1>(simd),
+            (false, false) => self.run::<S, false, 1>(simd),
         }
     }
 }
@@ -513,12 +525,12 @@ impl WithSimd for Batch<'_> {
 impl Batch<'_> {
     /// [`WithSimd::with_simd`] for a chain with (`GENERAL`) or without general products.
     #[inline(always)]
-    fn run<S: Simd, const GENERAL: bool>(self, simd: S) -> Result<(), usize> {
+    fn run<S: Simd, const GENERAL: bool, const G: usize>(self, simd: S) -> Result<(), usize> {
         let Batch { kernel, qs, out } = self;
         let lanes = S::F64_LANES;
         let dof = kernel.steps.len();
         // Configurations per chunk: as many as the scratch holds, whole pairs of vectors.
-        let chunk = (SCRATCH_VALUES / dof.max(1)).min(CHUNK_CONFIGS) / (2 * lanes) * (2 * lanes);
+        let chunk = (SCRATCH_VALUES / dof.max(1)).min(CHUNK_CONFIGS) / (G * lanes) * (G * lanes);
         let mut finite = simd.splat_f64s(0.0);
         let mut soa = [0.0f64; SCRATCH_VALUES];
         let mut done = 0;
@@ -528,17 +540,17 @@ impl Batch<'_> {
                 .zip(out.chunks_exact_mut(chunk))
             {
                 transpose(rows, dof, &mut soa[..chunk * dof]);
-                for (pair, poses) in poses.chunks_exact_mut(2 * lanes).enumerate() {
-                    let [a, b] = kernel.eval::<S, 2, GENERAL>(
+                for (group, poses) in poses.chunks_exact_mut(G * lanes).enumerate() {
+                    let frames = kernel.eval::<S, G, GENERAL>(
                         simd,
                         &soa,
                         chunk,
-                        pair * 2 * lanes,
+                        group * G * lanes,
                         &mut finite,
                     );
-                    let (pa, pb) = poses.split_at_mut(lanes);
-                    a.write_lanes(pa);
-                    b.write_lanes(pb);
+                    for (t, poses) in frames.iter().zip(poses.chunks_exact_mut(lanes)) {
+                        t.write_lanes(poses);
+                    }
                 }
                 done += chunk;
             }
