@@ -70,24 +70,34 @@ pub fn sin_cos_simd<S: pulp::Simd>(simd: S, x: S::f64s) -> (S::f64s, S::f64s) {
 }
 
 /// Replaces the lanes of `(s, c)` whose |x| is not below the reduction limit with
-/// `f64::sin_cos`.
-#[cold]
-#[inline(never)]
-fn sin_cos_beyond_limit<S: pulp::Simd>(
-    x: S::f64s,
-    mut s: S::f64s,
-    mut c: S::f64s,
-) -> (S::f64s, S::f64s) {
-    let x: &[f64] = pulp::bytemuck::cast_slice(std::slice::from_ref(&x));
-    let s_lanes: &mut [f64] = pulp::bytemuck::cast_slice_mut(std::slice::from_mut(&mut s));
-    let c_lanes: &mut [f64] = pulp::bytemuck::cast_slice_mut(std::slice::from_mut(&mut c));
-    for ((&xl, sl), cl) in x.iter().zip(s_lanes).zip(c_lanes) {
+/// `f64::sin_cos`. Inlined, over lane arrays the optimiser keeps in registers, with only the
+/// scalar call out of line: a vector function of its own took and returned `(s, c)` through
+/// the stack, which cost every call a store and a reload (seen in `perf annotate` of batch
+/// FK), large argument or not.
+#[inline(always)]
+fn sin_cos_beyond_limit<S: pulp::Simd>(x: S::f64s, s: S::f64s, c: S::f64s) -> (S::f64s, S::f64s) {
+    let mut lanes: [[f64; 8]; 3] = [[0.0; 8]; 3];
+    for (dst, v) in lanes.iter_mut().zip([x, s, c]) {
+        dst[..S::F64_LANES].copy_from_slice(pulp::bytemuck::cast_slice(std::slice::from_ref(&v)));
+    }
+    let [xs, mut ss, mut cs] = lanes;
+    for l in 0..S::F64_LANES {
         // Not below the limit: large, infinite or NaN.
-        if xl.abs().partial_cmp(&REDUCTION_LIMIT) != Some(std::cmp::Ordering::Less) {
-            (*sl, *cl) = xl.sin_cos();
+        if xs[l].abs().partial_cmp(&REDUCTION_LIMIT) != Some(std::cmp::Ordering::Less) {
+            (ss[l], cs[l]) = std_sin_cos(xs[l]);
         }
     }
-    (s, c)
+    (
+        pulp::bytemuck::pod_read_unaligned(pulp::bytemuck::cast_slice(&ss[..S::F64_LANES])),
+        pulp::bytemuck::pod_read_unaligned(pulp::bytemuck::cast_slice(&cs[..S::F64_LANES])),
+    )
+}
+
+/// `f64::sin_cos`, out of line and cold (large, infinite or NaN arguments only).
+#[cold]
+#[inline(never)]
+fn std_sin_cos(x: f64) -> (f64, f64) {
+    x.sin_cos()
 }
 
 /// `(sin x, cos x)` without branches, valid for |x| < 2²⁰ (the caller falls back beyond).
