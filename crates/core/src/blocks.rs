@@ -130,7 +130,16 @@ impl Blocks {
 
     /// Joint index ranges of all blocks.
     pub fn ranges(&self) -> Vec<Range<usize>> {
-        (0..self.len()).map(|j| self.range(j)).collect()
+        self.ranges_iter().collect()
+    }
+
+    /// [`Blocks::ranges`] without collecting them (for query paths that allocate nothing).
+    pub fn ranges_iter(&self) -> impl Iterator<Item = Range<usize>> + '_ {
+        self.sizes.iter().scan(0, |start, &k| {
+            let r = *start..*start + k;
+            *start += k;
+            Some(r)
+        })
     }
 
     /// Checks that the blocks cover exactly `n` joints.

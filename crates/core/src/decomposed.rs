@@ -384,16 +384,6 @@ impl<M: PoseModel> Decomposed<M> {
         &mut self.models
     }
 
-    /// The blocks' joint ranges, in order, without collecting them (the query paths allocate
-    /// nothing).
-    fn block_ranges(&self) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
-        self.blocks.sizes().iter().scan(0, |start, &k| {
-            let r = *start..*start + k;
-            *start += k;
-            Some(r)
-        })
-    }
-
     fn check_q(&self, q: &[f64]) -> Result<()> {
         let n = self.dof();
         if q.len() != n {
@@ -417,12 +407,17 @@ impl<M: PoseModel> Decomposed<M> {
     /// Raw outputs of every block at `q` (unprojected).
     pub fn block_outputs_raw(&self, q: &[f64]) -> Result<Vec<Vec12>> {
         self.check_q(q)?;
+        self.raw_outputs(q).collect()
+    }
+
+    /// Each block's raw output at `q` in turn, without collecting them (`q` checked by the
+    /// caller; an error names its block).
+    fn raw_outputs<'a>(&'a self, q: &'a [f64]) -> impl Iterator<Item = Result<Vec12>> + 'a {
         self.models
             .iter()
-            .zip(self.blocks.ranges())
+            .zip(self.blocks.ranges_iter())
             .enumerate()
-            .map(|(j, (m, r))| m.predict_raw(&q[r]).map_err(|e| e.in_block(j)))
-            .collect()
+            .map(move |(j, (m, r))| m.predict_raw(&q[r]).map_err(|e| e.in_block(j)))
     }
 
     /// Projected outputs `N1(θ_B1), …, Nd(θ_Bd)` at `q` (with `None`, Gram–Schmidt).
@@ -447,9 +442,8 @@ impl<M: PoseModel> Decomposed<M> {
                 self.check_q(q)?;
                 let p = self.projection.pose_projection();
                 let mut acc = Se3::identity();
-                for (j, (m, r)) in self.models.iter().zip(self.block_ranges()).enumerate() {
-                    let v = m.predict_raw(&q[r]).map_err(|e| e.in_block(j))?;
-                    acc = acc * to_pose(&v, p).map_err(|e| e.in_block(j))?;
+                for (j, v) in self.raw_outputs(q).enumerate() {
+                    acc = acc * to_pose(&v?, p).map_err(|e| e.in_block(j))?;
                 }
                 Ok(acc)
             }
@@ -463,9 +457,8 @@ impl<M: PoseModel> Decomposed<M> {
             OutputProjection::None => {
                 self.check_q(q)?;
                 let mut acc = Se3::identity().to_vec12();
-                for (j, (m, r)) in self.models.iter().zip(self.block_ranges()).enumerate() {
-                    let v = m.predict_raw(&q[r]).map_err(|e| e.in_block(j))?;
-                    acc = compose_raw(&acc, &v);
+                for v in self.raw_outputs(q) {
+                    acc = compose_raw(&acc, &v?);
                 }
                 Ok(acc)
             }
@@ -541,7 +534,12 @@ impl<M: PoseModel> Decomposed<M> {
         let proj = self.projection;
         ws.prepare(n, d, self.blocks.sizes().iter().copied().max().unwrap_or(0));
         // Per block: value matrix (4×4) and derivative matrices per joint.
-        for (j, (m, r)) in self.models.iter().zip(self.block_ranges()).enumerate() {
+        for (j, (m, r)) in self
+            .models
+            .iter()
+            .zip(self.blocks.ranges_iter())
+            .enumerate()
+        {
             let k = r.len();
             let mut value = [0.0; 12];
             let raw = &mut ws.raw[..12 * k];
@@ -570,7 +568,7 @@ impl<M: PoseModel> Decomposed<M> {
                 ws.values[j] * ws.suffix[j + 1]
             };
         }
-        for (j, r) in self.block_ranges().enumerate() {
+        for (j, r) in self.blocks.ranges_iter().enumerate() {
             for col in r {
                 let mut m = ws.derivs[col];
                 if j > 0 {
