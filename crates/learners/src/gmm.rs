@@ -16,6 +16,7 @@ use std::cell::RefCell;
 
 use crate::LearnerError;
 use crate::error::{gmm_err, psom_err};
+use crate::scratch::with_scratch;
 use crate::size::{describe_grid, grid_len, mul3, per_joint};
 
 /// How many mixture components.
@@ -327,11 +328,7 @@ thread_local! {
 
 /// Runs `f` with this thread's GMR workspace.
 fn with_gmr_workspace<T>(f: impl FnOnce(&mut GmrWorkspace) -> T) -> T {
-    GMR_WORKSPACE.with(|ws| match ws.try_borrow_mut() {
-        Ok(mut ws) => f(&mut ws),
-        // Re-entrant use (not expected): fall back to a fresh workspace.
-        Err(_) => f(&mut GmrWorkspace::new()),
-    })
+    with_scratch(&GMR_WORKSPACE, f)
 }
 
 fn to12(v: &[f64]) -> Result<Vec12> {

@@ -70,6 +70,7 @@ mod error;
 mod gmm;
 mod local;
 mod psom;
+mod scratch;
 mod size;
 
 pub use any::{AnyModel, AnySpec};

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::LearnerError;
 use crate::error::psom_err;
+use crate::scratch::with_scratch;
 use crate::size::{describe_grid, grid_len, mul3, per_joint};
 
 /// Hyper-parameters of a PSOM block learner: node counts and axis kinds, per joint of the block
@@ -364,11 +365,7 @@ thread_local! {
 
 /// Runs `f` with this thread's PSOM workspace.
 fn with_workspace<T>(f: impl FnOnce(&mut Workspace) -> T) -> T {
-    WORKSPACE.with(|ws| match ws.try_borrow_mut() {
-        Ok(mut ws) => f(&mut ws),
-        // Re-entrant use (not expected): fall back to a fresh workspace.
-        Err(_) => f(&mut Workspace::new()),
-    })
+    with_scratch(&WORKSPACE, f)
 }
 
 /// A fitted PSOM with 12 outputs (the raw pose entries) over one block's joints.
