@@ -110,15 +110,17 @@ impl GmrWorkspace {
     /// Sizes the buffers for `k` components, `dx` inputs and `dy` outputs (growing only) and
     /// zeroes what the evaluation accumulates into.
     fn prepare(&mut self, k: usize, dx: usize, dy: usize) {
-        fn exactly(v: &mut Vec<f64>, len: usize) {
-            v.clear();
-            v.resize(len, 0.0);
-        }
-        exactly(&mut self.h, k);
-        exactly(&mut self.diff, k * dx);
-        exactly(&mut self.m, k * dy);
-        exactly(&mut self.mean, dy);
+        zeroed(&mut self.h, k);
+        zeroed(&mut self.diff, k * dx);
+        zeroed(&mut self.m, k * dy);
+        zeroed(&mut self.mean, dy);
     }
+}
+
+/// `v` as `len` zeros (reusing its capacity).
+fn zeroed(v: &mut Vec<f64>, len: usize) {
+    v.clear();
+    v.resize(len, 0.0);
 }
 
 impl Gmm {
@@ -408,10 +410,8 @@ impl Conditional {
         Self::check_out("Jacobian output", jac, dy * dx)?;
         self.eval(ws, x, false);
         let e = &mut *ws;
-        e.g.clear();
-        e.g.resize(k * dx, 0.0);
-        e.gbar.clear();
-        e.gbar.resize(dx, 0.0);
+        zeroed(&mut e.g, k * dx);
+        zeroed(&mut e.gbar, dx);
         for c in 0..k {
             if e.h[c] == 0.0 {
                 continue;
