@@ -22,6 +22,16 @@ pub enum IkMode {
     Pose,
 }
 
+impl IkMode {
+    /// Rows of the residual: 3 (position) or 6 (orientation, then position).
+    fn rows(self) -> usize {
+        match self {
+            IkMode::Position => 3,
+            IkMode::Pose => 6,
+        }
+    }
+}
+
 /// Options of [`solve_ik`]. Build with [`IkOptions::new`] and set fields.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -104,23 +114,21 @@ struct Residual {
 fn residual(pose: &Se3, target: &Se3, o: &IkOptions) -> Residual {
     let ep = target.translation() - pose.translation();
     let eo = kinedec_lie::so3::log(&(target.rotation() * pose.rotation().transpose()));
-    let (r, rows) = match o.mode {
+    let r = match o.mode {
         IkMode::Position => {
             let w = o.position_weight;
-            ([ep.x * w, ep.y * w, ep.z * w, 0.0, 0.0, 0.0], 3)
+            [ep.x * w, ep.y * w, ep.z * w, 0.0, 0.0, 0.0]
         }
-        IkMode::Pose => (
-            [
-                eo.x * o.orientation_weight,
-                eo.y * o.orientation_weight,
-                eo.z * o.orientation_weight,
-                ep.x * o.position_weight,
-                ep.y * o.position_weight,
-                ep.z * o.position_weight,
-            ],
-            6,
-        ),
+        IkMode::Pose => [
+            eo.x * o.orientation_weight,
+            eo.y * o.orientation_weight,
+            eo.z * o.orientation_weight,
+            ep.x * o.position_weight,
+            ep.y * o.position_weight,
+            ep.z * o.position_weight,
+        ],
     };
+    let rows = o.mode.rows();
     Residual {
         cost: r[..rows].iter().map(|v| v * v).sum(),
         r,
@@ -376,11 +384,7 @@ pub fn solve_ik<M: PoseModel>(
         }
         None => crate::blocks::middle(model.ranges()),
     };
-    let rows = match options.mode {
-        IkMode::Position => 3,
-        IkMode::Pose => 6,
-    };
-    let mut scratch = Scratch::new(model.dof(), rows);
+    let mut scratch = Scratch::new(model.dof(), options.mode.rows());
     let mut best: Option<(Vec<f64>, Residual)> = None;
     let mut iterations = 0;
     let mut tried = 0;
