@@ -26,11 +26,12 @@
 //! thousands of random configurations and compare bits.
 //!
 //! A task transposes its joint values into a stack scratch ([`CHUNK_CONFIGS`] configurations
-//! at a time, one row per joint), so that each joint's lanes are one aligned vector load, and
-//! evaluates two vectors of configurations at once: the frame updates of a step are a
-//! dependency chain through the 12 frame vectors, and two independent chains keep the vector
+//! at a time, one row per joint), so that each joint's lanes are one aligned vector load. With
+//! AVX-512 it evaluates two vectors of configurations at once: the frame updates of a step are
+//! a dependency chain through the 12 frame vectors, and two independent chains keep the vector
 //! units busy through each other's latency (the `sin_cos` of the next joints, which depend on
-//! nothing, overlap with both). Large batches are split across rayon's threads in fixed-size
+//! nothing, overlap with both); with the 16 registers of AVX2 and the baseline, one vector at a
+//! time (a second frame would spill). Large batches are split across rayon's threads in fixed-size
 //! tasks; since every path and every split gives the same bits, the result does not depend on
 //! the thread count.
 
@@ -123,8 +124,8 @@ impl DhStep {
     }
 
     /// `t ← t · step(q)` at joint values `q` (one per lane). Each branch makes its own call
-    /// of [`Frame::step`]: a `(sin θ, cos θ, d)` chosen by the branch and passed on went
-    /// through the stack (a store and a reload per joint, seen in `perf annotate`).
+    /// of [`Frame::step`] rather than choosing `(sin θ, cos θ, d)` for one call after it
+    /// (about 2 % faster on one Zen 3 core, near the noise).
     #[inline(always)]
     fn apply<S: Simd, const GENERAL: bool>(
         &self,
@@ -177,9 +178,9 @@ impl<S: Simd> Frame<S> {
     /// `self ← self · A` in `form`, with `[sin θ, cos θ, d]` per lane: ten operations per
     /// row, eight of them fused multiply-adds (`a·b ± c` rounded once, the same bits on every
     /// path).
-    #[inline(always)]
     /// `GENERAL`: whether the chain has general products (`false` compiles their branch out,
     /// which keeps the loop of plain DH chains free of their registers).
+    #[inline(always)]
     fn step<const GENERAL: bool>(
         &mut self,
         simd: S,
@@ -194,9 +195,7 @@ impl<S: Simd> Frame<S> {
         let ca = simd.splat_f64s(step.cos_alpha);
         let sa = simd.splat_f64s(step.sin_alpha);
         let a = simd.splat_f64s(step.a);
-        // `p + a·u + d·w` as fused multiply-adds; a term whose constant is exactly zero (a
-        // fixed `d` or an `a` of 0, common in DH tables) only adds ±0 and is skipped, which
-        // can change nothing but the sign of a zero entry, on every path alike.
+        // The terms of `p + a·u + d·w` whose constant is exactly zero (see `moved`).
         let skip_d = step.rotary && step.d == 0.0;
         let skip_a = step.a == 0.0;
         let [x, y, z] = self.c;
@@ -495,7 +494,8 @@ pub fn first_non_finite(qs: &[f64]) -> Option<usize> {
 }
 
 /// One batch on one instruction set: chunks of [`CHUNK_CONFIGS`] configurations transposed
-/// into a stack scratch, evaluated two vectors at a time, then one, then one by one; the
+/// into a stack scratch, evaluated two vectors at a time (AVX-512) or one (AVX2, baseline),
+/// then the rest one vector at a time, then one by one; the
 /// error is the index in `qs` of the first non-finite joint value.
 struct Batch<'a> {
     kernel: &'a StepKernel,
@@ -509,8 +509,8 @@ impl WithSimd for Batch<'_> {
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) -> Result<(), usize> {
         // Two vectors at once only where the 32 vector registers of AVX-512 hold both frames:
-        // with AVX2's 16 the second frame spills, and one vector at a time measured 1.2x
-        // faster (Zen 3 EPYC, one core).
+        // with AVX2's 16 the second frame spills, and one vector at a time measured 1.1x
+        // faster (Zen 3 EPYC, one core: 20.6 -> 23.0 M configurations/s).
         let general = self.kernel.steps.iter().any(DhStep::has_general_product);
         let wide = S::F64_LANES >= 8;
         match (general, wide) {
@@ -529,7 +529,7 @@ impl Batch<'_> {
         let Batch { kernel, qs, out } = self;
         let lanes = S::F64_LANES;
         let dof = kernel.steps.len();
-        // Configurations per chunk: as many as the scratch holds, whole pairs of vectors.
+        // Configurations per chunk: as many as the scratch holds, whole groups of `G` vectors.
         let chunk = (SCRATCH_VALUES / dof.max(1)).min(CHUNK_CONFIGS) / (G * lanes) * (G * lanes);
         let mut finite = simd.splat_f64s(0.0);
         let mut soa = [0.0f64; SCRATCH_VALUES];
