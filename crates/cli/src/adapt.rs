@@ -91,6 +91,9 @@ pub struct AdaptArgs {
 
 /// Runs `kinedec adapt`.
 pub fn run(args: AdaptArgs) -> Result<()> {
+    // `--out` may be the `--model` itself (an atomic update in place); nothing else read.
+    args.source.check_files(&[("--out", &args.out)], &[])?;
+    args.source.check_files(&[], &[("--model", &args.model)])?;
     let mut model = load_model(&args.model)?;
     // The robot, the movements to adapt on, the test set and, without a true model, the
     // observed test poses the errors are measured against.

@@ -56,6 +56,7 @@ pub struct EvalArgs {
 
 /// Runs `kinedec eval`.
 pub fn run(args: EvalArgs) -> Result<()> {
+    args.source.check_files(&[], &[("--model", &args.model)])?;
     let model = load_model(&args.model)?;
     if let Some(path) = &args.source.observations {
         // Recorded observations: the error on every row, no movement made.

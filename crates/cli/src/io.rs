@@ -2,7 +2,7 @@
 //! writing poses, and turning every failure into one `kinedec: error: …` line with status 2.
 
 use std::io::{BufWriter, IsTerminal, Read, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, anyhow, bail};
@@ -282,4 +282,72 @@ pub fn install_panic_hook() {
             one_line(&anyhow!("{info}"))
         );
     }));
+}
+
+/// What a path names, to tell whether two paths are one file: the device and inode of an
+/// existing file (after following links), or, for a file not yet written, its canonical
+/// directory and its name (links to it followed as far as they go).
+#[derive(Debug, PartialEq, Eq)]
+enum FileIdentity {
+    Inode(u64, u64),
+    Planned(PathBuf),
+}
+
+/// How many links [`identity`] follows from a path that does not exist yet.
+const MAX_LINKS: usize = 40;
+
+fn identity(path: &Path) -> Option<FileIdentity> {
+    use std::os::unix::fs::MetadataExt;
+    if let Ok(meta) = std::fs::metadata(path) {
+        return Some(FileIdentity::Inode(meta.dev(), meta.ino()));
+    }
+    // Not there (or a dangling link): resolve the links by hand, then the directory.
+    let mut at = path.to_path_buf();
+    for _ in 0..MAX_LINKS {
+        match std::fs::read_link(&at) {
+            Ok(target) => {
+                at = match at.parent() {
+                    Some(dir) => dir.join(target),
+                    None => target,
+                }
+            }
+            Err(_) => break,
+        }
+    }
+    let name = at.file_name()?.to_owned();
+    let dir = match at.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let dir = std::fs::canonicalize(dir).ok()?;
+    Some(FileIdentity::Planned(dir.join(name)))
+}
+
+/// Whether `a` and `b` name the same file, whatever the spelling (links, `./`, relative or
+/// absolute paths, hard links); a path naming nothing that can be written is the same as no
+/// other.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (identity(a), identity(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => false,
+    }
+}
+
+/// Refuses a file kinedec writes (`written`: the option and the path) that is the same file as
+/// one it reads or writes besides (`others`): writing a model over the record of a campaign, or
+/// appending movements to a model file, would destroy it.
+pub fn refuse_same_file(written: (&str, &Path), others: &[(&str, &Path)]) -> Result<()> {
+    let (option, path) = written;
+    if path == Path::new("-") {
+        return Ok(());
+    }
+    if let Some((other, other_path)) = others.iter().find(|(_, p)| same_file(path, p)) {
+        bail!(
+            "{option} {} is the same file as {other} {}: kinedec would overwrite it; give \
+             another file",
+            path.display(),
+            other_path.display()
+        );
+    }
+    Ok(())
 }

@@ -445,6 +445,9 @@ pub fn plan(args: LearnArgs) -> Result<()> {
     if args.source.driver.is_some() || args.source.observations.is_some() {
         bail!("plan needs --robot, --preset, --urdf or --dof, not a driver or observations");
     }
+    if let Some(out) = &args.out {
+        args.source.check_files(&[("--out", out)], &[])?;
+    }
     let text = plan_lines(&plan_movements(&args, limits, &rotary)?);
     match &args.out {
         Some(path) => kinedec_core::write_atomic(path, text.as_bytes())
@@ -464,6 +467,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
     let Some(out) = args.out.clone() else {
         bail!("--out FILE is required: where to write the model");
     };
+    args.source.check_files(&[("--out", &out)], &[])?;
     let noise = args.noise.as_deref().map(noise_from).transpose()?;
     // The noise stream must not replay the training-input stream: derive its seed.
     let noise_seed = ObservationNoise::stream_seed(args.seed);

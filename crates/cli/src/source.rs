@@ -12,12 +12,13 @@ use clap::Args;
 use kinedec_chain::{ObservationNoise, SerialChain, Simulated};
 use kinedec_dh::{DhRobot, presets};
 use kinedec_driver::{
-    DriverOptions, DriverRobot, Recorder, Replay, SyncPolicy, read_record, resume,
+    DriverOptions, DriverRobot, Ending, RecordFile, Recorder, Replay, SyncPolicy, read_record,
+    resume_from,
 };
 use kinedec_lie::Se3;
 use kinedec_robot::{Robot, RobotError};
 
-use crate::io::load_robot_file;
+use crate::io::{load_robot_file, refuse_same_file, same_file};
 
 /// The true kinematics of a robot kinedec simulates.
 #[derive(Debug, Clone)]
@@ -238,11 +239,23 @@ impl Robot for Base {
 }
 
 impl Base {
-    /// Ends the session: closes a driver and reports a bad exit.
+    /// Ends the session: closes a driver and reports a bad exit. A driver that had answered
+    /// everything but did not exit when its stdin was closed is killed with a warning: the run's
+    /// results stand (docs/DRIVER.md).
     fn finish(self) -> Result<()> {
         match self {
             Base::Sim(_) => Ok(()),
-            Base::Driver(d) => Ok((*d).finish()?),
+            Base::Driver(d) => {
+                let name = d.driver().to_owned();
+                if let Ending::Killed { grace_seconds } = (*d).finish()? {
+                    eprintln!(
+                        "kinedec: warning: driver {name} did not exit within {grace_seconds} s of \
+                         its stdin being closed and was killed; every movement had been \
+                         answered, so the results stand"
+                    );
+                }
+                Ok(())
+            }
         }
     }
 }
@@ -321,6 +334,37 @@ pub struct Opened {
 }
 
 impl SourceArgs {
+    /// Refuses a run that would write over a file it reads or writes besides (compared as
+    /// files, not spellings: [`crate::io::same_file`]): each of `written` (e.g. `--out`) against
+    /// the robot files, `--observations`, `--resume`, `--record`, `read` (e.g. `--model`) and
+    /// the others written; `--record` against all of those but `--resume` (appending to the
+    /// file being resumed is what `--resume` alone does).
+    pub fn check_files(&self, written: &[(&str, &Path)], read: &[(&str, &Path)]) -> Result<()> {
+        let mut inputs: Vec<(&str, &Path)> = [
+            ("--robot", &self.model.robot),
+            ("--urdf", &self.model.urdf),
+            ("--observations", &self.observations),
+        ]
+        .into_iter()
+        .filter_map(|(name, p)| p.as_deref().map(|p| (name, p)))
+        .chain(read.iter().copied())
+        .collect();
+        if let Some(record) = &self.record {
+            refuse_same_file(("--record", record), &inputs)?;
+        }
+        if let Some(resume) = &self.resume {
+            inputs.push(("--resume", resume));
+        }
+        if let Some(record) = &self.record {
+            inputs.push(("--record", record));
+        }
+        for &out in written {
+            refuse_same_file(out, &inputs)?;
+            inputs.push(out);
+        }
+        Ok(())
+    }
+
     /// Opens the robot to move: the simulated model (with `noise` seeded by `noise_seed`) or
     /// the driver, wrapped by `--record` / `--resume`. `--observations` is not a live robot.
     pub fn open(&self, noise: Option<ObservationNoise>, noise_seed: u64) -> Result<Opened> {
@@ -349,19 +393,27 @@ impl SourceArgs {
                 )
             }
         };
-        let live = match (&self.resume, &self.record) {
+        // `--record` naming the file being resumed is `--resume` alone.
+        let record = self
+            .record
+            .as_ref()
+            .filter(|r| !self.resume.as_ref().is_some_and(|from| same_file(r, from)));
+        let live = match (&self.resume, record) {
             (None, None) => Live::Plain(base),
             (None, Some(record)) => {
                 Live::Recorded(Recorder::append(record, base, SyncPolicy::EveryLine)?)
             }
             (Some(from), None) => {
-                let (robot, report) = resume(from, base, SyncPolicy::EveryLine)?;
-                report_resume(from, report.recorded, report.cut.as_ref());
+                // Read and told first: a cut last line is dropped from the file only after the
+                // user has been told, and a file that is not a record is left unchanged.
+                let recorded = read_record(from)?;
+                report_resume(from, &recorded);
+                let (robot, _) = resume_from(from, recorded, base, SyncPolicy::EveryLine)?;
                 Live::Resumed(robot)
             }
             (Some(from), Some(record)) => {
                 let recorded = read_record(from)?;
-                report_resume(from, recorded.observations.len(), recorded.cut.as_ref());
+                report_resume(from, &recorded);
                 let recorder = Recorder::append(record, base, SyncPolicy::EveryLine)?;
                 Live::Resumed(Replay::new(recorded.observations, recorder)?)
             }
@@ -370,19 +422,26 @@ impl SourceArgs {
     }
 }
 
-/// One stderr line on what a record file to resume from holds.
-fn report_resume(path: &Path, recorded: usize, cut: Option<&kinedec_driver::CutLine>) {
-    match cut {
-        Some(cut) => eprintln!(
-            "kinedec: resuming from {}: {recorded} recorded movements; dropped a cut last line \
-             (line {}, {} bytes)",
-            path.display(),
-            cut.line,
-            cut.bytes
-        ),
-        None => eprintln!(
-            "kinedec: resuming from {}: {recorded} recorded movements",
-            path.display()
-        ),
+/// One stderr line on what a record file to resume from holds: the movements, the repeated
+/// ones (agreeing, kept), and a cut last line about to be dropped.
+fn report_resume(path: &Path, record: &RecordFile) {
+    let mut line = format!(
+        "kinedec: resuming from {}: {} recorded movements",
+        path.display(),
+        record.observations.len()
+    );
+    if !record.repeats.is_empty() {
+        let rows: usize = record.repeats.iter().map(Vec::len).sum();
+        line += &format!(
+            "; {} movements recorded more than once ({rows} lines, agreeing; each replayed once)",
+            record.repeats.len()
+        );
     }
+    if let Some(cut) = &record.cut {
+        line += &format!(
+            "; dropping a cut last line from the file (line {}, {} bytes: {:?})",
+            cut.line, cut.bytes, cut.excerpt
+        );
+    }
+    eprintln!("{line}");
 }

@@ -6,6 +6,7 @@
 
 mod common;
 mod core_cli;
+mod data_loss;
 mod driver_cli;
 mod fk;
 mod hardening_cli;

@@ -72,6 +72,26 @@ impl DriverOptions {
     }
 }
 
+/// How a driver session ended ([`DriverRobot::finish`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Ending {
+    /// The driver process exited with status 0 after its stdin was closed (or the TCP
+    /// connection was shut down).
+    Exited,
+    /// The driver process did not exit within the grace period after its stdin was closed and
+    /// was killed. Every answer had arrived by then, so the session's results stand: this is
+    /// for a warning, not an error.
+    Killed {
+        /// The grace period it was given, seconds.
+        grace_seconds: f64,
+    },
+}
+
+/// How often a wait for a driver's line also checks whether the driver process has exited
+/// (a grandchild may keep its stdout open after it died).
+const EXIT_POLL: Duration = Duration::from_millis(50);
+
 /// What the reader thread delivers.
 enum Event {
     Line(String),
@@ -309,9 +329,9 @@ impl DriverRobot {
             movements: 0,
             broken: None,
         };
-        let line = match robot.lines.recv_timeout(options.move_timeout) {
+        let line = match robot.next_line(options.move_timeout) {
             Ok(Event::Line(line)) => line,
-            Ok(Event::Eof) => return Err(robot.ended(None)),
+            Ok(Event::Eof) | Err(RecvTimeoutError::Disconnected) => return Err(robot.ended(None)),
             Ok(Event::Failed(reason)) => {
                 return Err(DriverError::Io {
                     movement: None,
@@ -347,6 +367,31 @@ impl DriverRobot {
     /// The command or `tcp://` address, for messages.
     pub fn driver(&self) -> &str {
         &self.driver
+    }
+
+    /// The driver's next line within `timeout`. For a process, its exit is watched too: a
+    /// driver that died while a process it started keeps its stdout open ends the wait with
+    /// [`Event::Eof`] (reported with its exit status by [`Self::ended`]), not a timeout.
+    fn next_line(&mut self, timeout: Duration) -> Result<Event, RecvTimeoutError> {
+        let Link::Process { child, .. } = &mut self.link else {
+            return self.lines.recv_timeout(timeout);
+        };
+        let start = Instant::now();
+        loop {
+            let left = timeout.saturating_sub(start.elapsed());
+            match self.lines.recv_timeout(left.min(EXIT_POLL)) {
+                Err(RecvTimeoutError::Timeout) if !left.is_zero() => {
+                    if let Ok(Some(_)) = child.try_wait() {
+                        // Whatever it wrote before dying is in the pipe already.
+                        return match self.lines.recv_timeout(EXIT_POLL) {
+                            Err(RecvTimeoutError::Timeout) => Ok(Event::Eof),
+                            other => other,
+                        };
+                    }
+                }
+                other => return other,
+            }
+        }
     }
 
     /// The error for a driver whose output ended while waiting for `movement`.
@@ -437,7 +482,7 @@ impl DriverRobot {
                 reason: e.to_string(),
             });
         }
-        let answer = match self.lines.recv_timeout(self.options.move_timeout) {
+        let answer = match self.next_line(self.options.move_timeout) {
             Ok(Event::Line(line)) => line,
             Ok(Event::Eof) | Err(RecvTimeoutError::Disconnected) => {
                 return Err(self.ended(Some(id)));
@@ -472,13 +517,14 @@ impl DriverRobot {
     }
 
     /// Closes the connection (EOF on the driver's stdin) and, for a process, waits up to the
-    /// exit grace period for it to exit; reports a non-zero exit or a kill after the grace
-    /// period as an error.
-    pub fn finish(mut self) -> Result<(), DriverError> {
+    /// exit grace period for it to exit. A non-zero exit is an error; a driver still running
+    /// after the grace period is killed and reported as [`Ending::Killed`] (its answers all
+    /// came, so what was learned from them stands).
+    pub fn finish(mut self) -> Result<Ending, DriverError> {
         self.close()
     }
 
-    fn close(&mut self) -> Result<(), DriverError> {
+    fn close(&mut self) -> Result<Ending, DriverError> {
         match &mut self.link {
             Link::Process {
                 child,
@@ -489,7 +535,7 @@ impl DriverRobot {
                 let start = Instant::now();
                 loop {
                     match child.try_wait() {
-                        Ok(Some(status)) if status.success() => return Ok(()),
+                        Ok(Some(status)) if status.success() => return Ok(Ending::Exited),
                         Ok(Some(status)) => {
                             return Err(DriverError::Died {
                                 movement: None,
@@ -501,15 +547,21 @@ impl DriverRobot {
                         Ok(None) if start.elapsed() < self.options.exit_grace => {
                             thread::sleep(Duration::from_millis(10))
                         }
-                        Ok(None) | Err(_) => {
+                        Ok(None) => {
+                            let _ = child.kill();
+                            let _ = child.wait();
+                            return Ok(Ending::Killed {
+                                grace_seconds: self.options.exit_grace.as_secs_f64(),
+                            });
+                        }
+                        Err(e) => {
                             let _ = child.kill();
                             let _ = child.wait();
                             return Err(DriverError::Died {
                                 movement: None,
                                 driver: self.driver.clone(),
                                 status: format!(
-                                    "did not exit within {} s of its stdin being closed and was killed",
-                                    self.options.exit_grace.as_secs_f64()
+                                    "ended after its stdin was closed (its status is unknown: {e})"
                                 ),
                                 stderr_tail: stderr.tail(Duration::from_millis(100)),
                             });
@@ -519,7 +571,7 @@ impl DriverRobot {
             }
             Link::Tcp { stream, .. } => {
                 let _ = stream.shutdown(std::net::Shutdown::Both);
-                Ok(())
+                Ok(Ending::Exited)
             }
         }
     }

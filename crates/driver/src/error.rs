@@ -165,6 +165,63 @@ pub enum DriverError {
         /// What is wrong.
         reason: String,
     },
+    /// A file given as a record (`--resume`) does not start with a record line: it is some
+    /// other file (a model, a binary, a table) and was left unchanged.
+    #[error(
+        "{}:{line}: not a record file ({reason}); the file was left unchanged (a record's lines \
+         are {{\"move\":[…],\"pose\":[…]}}; a run killed during its very first movement leaves \
+         only a cut first line: delete the file to start afresh)",
+        .path.display()
+    )]
+    NotARecord {
+        /// The file.
+        path: PathBuf,
+        /// The first line that is not a record line, from 1.
+        line: usize,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// Two lines of a record or observation file hold the same movement (every joint within
+    /// [`crate::JOINT_MATCH`]) with measurements farther apart than the tolerance.
+    #[error(
+        "{}: lines {first} and {second} record the same movement (every joint within 1e-9) but \
+         disagree: {reason}",
+        .path.display()
+    )]
+    Disagree {
+        /// The file.
+        path: PathBuf,
+        /// The line of the movement's first row, from 1.
+        first: usize,
+        /// The line of the row disagreeing with it.
+        second: usize,
+        /// The distance and the tolerance.
+        reason: String,
+    },
+    /// An observation file holds more rows than the memory budget allows.
+    #[error(
+        "{}: {rows} {} of observations of {dof} joints need about {needed} bytes ({per_row} per \
+         row), more than the memory limit of {limit} bytes (--max-memory); split the file or \
+         raise the limit",
+        .path.display(),
+        if *.up_front { "lines" } else { "rows or more" }
+    )]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its line count (`up_front`) or the rows read when the budget ran out.
+        rows: u64,
+        /// Whether `rows` is the file's line count, counted before reading.
+        up_front: bool,
+        /// Joints per row.
+        dof: usize,
+        /// Bytes per row.
+        per_row: u64,
+        /// Bytes needed.
+        needed: u128,
+        /// The budget.
+        limit: u64,
+    },
     /// Movements of a plan have no observation in an observation file.
     #[error("{}", missing_message(.path, *.missing, *.planned, .first))]
     Missing {

@@ -38,22 +38,26 @@
 
 mod driver;
 mod error;
+mod lines;
 mod observations;
 mod plan;
 pub mod protocol;
 mod record;
+mod repeats;
 mod serve;
 
-pub use driver::{DriverOptions, DriverRobot, MAX_LINE_BYTES, STDERR_TAIL};
+pub use driver::{DriverOptions, DriverRobot, Ending, MAX_LINE_BYTES, STDERR_TAIL};
 pub use error::DriverError;
 pub use observations::{
-    MISSING_SHOWN, Observation, ObservationRobot, Observations, QUATERNION_TOLERANCE,
+    LoadOptions, MISSING_SHOWN, Observation, ObservationBudget, ObservationRobot, Observations,
+    QUATERNION_TOLERANCE,
 };
 pub use plan::{PlanRecorder, parse_plan, plan_lines};
 pub use record::{
     CutLine, RecordFile, Recorder, Replay, ResumeReport, SyncPolicy, parse_record_line,
-    read_record, record_line, resume,
+    read_record, read_record_with, record_line, resume, resume_from,
 };
+pub use repeats::{PoseTolerance, RepeatConflict, find_repeats};
 pub use serve::serve;
 
 /// Two joint vectors are the same movement when every joint differs by at most this (radians

@@ -11,17 +11,20 @@
 //! rejected; rotation matrices are checked like a driver's poses
 //! ([`crate::protocol::pose_from_parts`]).
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use kinedec_lie::{Matrix3, Se3, Vector3};
+use kinedec_lie::Se3;
 use kinedec_robot::{Robot, RobotError, check_joints};
-use nalgebra::{Quaternion, UnitQuaternion};
 
 use crate::error::show_joints;
-use crate::protocol::pose_from_parts;
-use crate::record::parse_record_line;
-use crate::{DriverError, JOINT_MATCH};
+use crate::repeats::find_repeats;
+use crate::{DriverError, JOINT_MATCH, PoseTolerance};
+
+mod csv;
+mod load;
+
+use load::Limits;
+pub use load::{LoadOptions, ObservationBudget};
 
 /// How many missing movements [`Observations::check_plan`] lists.
 pub const MISSING_SHOWN: usize = 5;
@@ -85,19 +88,39 @@ pub struct Observations {
     dof: usize,
     path: PathBuf,
     index: JointIndex,
+    repeats: Vec<Vec<usize>>,
 }
 
 impl Observations {
     /// Loads `path`: JSON lines in the record format when its first non-blank character is
-    /// `{`, CSV with a header otherwise.
+    /// `{`, CSV with a header otherwise; no memory budget, repeats checked against
+    /// [`PoseTolerance::DEFAULT`] ([`Self::load_with`]).
     pub fn load(path: impl AsRef<Path>) -> Result<Self, DriverError> {
+        Self::load_with(path, &LoadOptions::default())
+    }
+
+    /// Loads `path` as a stream (no line longer than [`crate::MAX_LINE_BYTES`]): with a budget,
+    /// a regular file's lines are counted first and a file whose rows would need more memory
+    /// than the budget is refused before any row is kept ([`DriverError::TooLarge`]). Rows of
+    /// the same movement are averaged when they agree within `options.tolerance`, an error
+    /// naming both lines when they do not ([`Self::repeats`]).
+    pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Self, DriverError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| DriverError::File {
-            path: path.to_path_buf(),
-            what: "cannot read the observation file",
-            source,
-        })?;
-        Self::parse(path, &text)
+        let (reader, lines, jsonl) = load::open(path)?;
+        let limits = Limits::new(options.budget, lines);
+        let (rows, lines) = if jsonl {
+            load::parse_jsonl(path, reader, &limits)?
+        } else {
+            csv::parse_csv(path, reader, &limits)?
+        };
+        Self::from_parts(path, rows, lines, &options.tolerance)
+    }
+
+    /// Bytes one kept row of `dof` joints takes, measured (docs/BENCHMARKS.md): the
+    /// observation, its joint vector on the heap, its line number and its index entry.
+    pub fn bytes_per_row(dof: usize) -> u64 {
+        let heap = (8 * dof as u64).div_ceil(16) * 16 + 16;
+        (std::mem::size_of::<Observation>() + std::mem::size_of::<usize>() + 16) as u64 + heap
     }
 
     /// Parses `text` (named `path` in messages), detecting the format like [`Self::load`].
@@ -111,17 +134,18 @@ impl Observations {
     }
 
     /// Observations given in memory (a caller's own arrays): `name` stands for the file in
-    /// messages and row `k` counts as its line `k + 1`. Errors as for a file: no rows, or rows
-    /// of different joint counts.
+    /// messages and row `k` counts as its line `k + 1`. Errors as for a file: no rows, rows
+    /// of different joint counts, or rows of one movement that disagree.
     pub fn from_rows(name: impl AsRef<Path>, rows: Vec<Observation>) -> Result<Self, DriverError> {
         let lines = (1..=rows.len()).collect();
-        Self::from_parts(name.as_ref(), rows, lines)
+        Self::from_parts(name.as_ref(), rows, lines, &PoseTolerance::DEFAULT)
     }
 
     fn from_parts(
         path: &Path,
-        rows: Vec<Observation>,
-        lines: Vec<usize>,
+        mut rows: Vec<Observation>,
+        mut lines: Vec<usize>,
+        tolerance: &PoseTolerance,
     ) -> Result<Self, DriverError> {
         let Some(first) = rows.first() else {
             return Err(DriverError::Invalid(format!(
@@ -140,6 +164,18 @@ impl Observations {
                 ),
             });
         }
+        let groups = find_repeats(
+            rows.len(),
+            |i| &rows[i].joints,
+            |a, b| tolerance.pose_disagreement(&rows[a].pose, &rows[b].pose),
+        )
+        .map_err(|c| DriverError::Disagree {
+            path: path.to_path_buf(),
+            first: lines[c.first],
+            second: lines[c.second],
+            reason: c.reason,
+        })?;
+        let repeats = merge_repeats(path, &mut rows, &mut lines, &groups)?;
         let index = JointIndex::new(&rows);
         Ok(Observations {
             rows,
@@ -147,6 +183,7 @@ impl Observations {
             dof,
             path: path.to_path_buf(),
             index,
+            repeats,
         })
     }
 
@@ -154,72 +191,22 @@ impl Observations {
     /// skipped).
     pub fn from_jsonl(path: impl AsRef<Path>, text: &str) -> Result<Self, DriverError> {
         let path = path.as_ref();
-        let mut rows = Vec::new();
-        let mut lines = Vec::new();
-        for (i, line) in text.lines().enumerate() {
-            if line.trim().is_empty() {
-                continue;
-            }
-            let obs = parse_record_line(line).map_err(|e| DriverError::Line {
-                path: path.to_path_buf(),
-                line: i + 1,
-                reason: e.to_string(),
-            })?;
-            rows.push(obs);
-            lines.push(i + 1);
-        }
-        Self::from_parts(path, rows, lines)
+        let (rows, lines) = load::parse_jsonl(path, text.as_bytes(), &Limits::NONE)?;
+        Self::from_parts(path, rows, lines, &PoseTolerance::DEFAULT)
     }
 
     /// Parses a CSV table with a header (see the module notes for the columns).
     pub fn from_csv(path: impl AsRef<Path>, text: &str) -> Result<Self, DriverError> {
         let path = path.as_ref();
-        let bad = |line: usize, reason: String| DriverError::Line {
-            path: path.to_path_buf(),
-            line,
-            reason,
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .from_reader(text.as_bytes());
-        let header = reader
-            .headers()
-            .map_err(|e| bad(1, format!("cannot read the CSV header: {e}")))?
-            .clone();
-        let layout = CsvLayout::from_header(header.iter()).map_err(|r| bad(1, r))?;
-        let mut rows = Vec::new();
-        let mut lines = Vec::new();
-        for record in reader.records() {
-            let record = record.map_err(|e| {
-                let line = e.position().map_or(0, |p| p.line() as usize);
-                bad(line, format!("cannot read the CSV row: {e}"))
-            })?;
-            let line = record.position().map_or(0, |p| p.line() as usize);
-            if record.iter().all(str::is_empty) {
-                continue;
-            }
-            if record.len() != header.len() {
-                return Err(bad(
-                    line,
-                    format!("{} columns, the header has {}", record.len(), header.len()),
-                ));
-            }
-            let mut values = Vec::with_capacity(record.len());
-            for (field, name) in record.iter().zip(header.iter()) {
-                let v: f64 = field
-                    .parse()
-                    .map_err(|_| bad(line, format!("column {name} = {field:?} is not a number")))?;
-                if !v.is_finite() {
-                    return Err(bad(line, format!("column {name} = {field} is not finite")));
-                }
-                values.push(v);
-            }
-            rows.push(layout.observation(&values).map_err(|r| bad(line, r))?);
-            lines.push(line);
-        }
-        Self::from_parts(path, rows, lines)
+        let (rows, lines) = csv::parse_csv(path, text.as_bytes(), &Limits::NONE)?;
+        Self::from_parts(path, rows, lines, &PoseTolerance::DEFAULT)
+    }
+
+    /// The movements the file held more than once, as the line numbers of their rows (in
+    /// file order, the groups by their first line): each group agreed within the tolerance and
+    /// is one averaged observation ([`Se3::mean`]) at its first line.
+    pub fn repeats(&self) -> &[Vec<usize>] {
+        &self.repeats
     }
 
     /// Number of joints.
@@ -297,110 +284,42 @@ impl Observations {
     }
 }
 
-/// Where the columns of a CSV observation table are.
-#[derive(Debug)]
-struct CsvLayout {
-    joints: Vec<usize>,
-    translation: [usize; 3],
-    rotation: PoseColumns,
-}
-
-#[derive(Debug)]
-enum PoseColumns {
-    Quaternion([usize; 4]),
-    Matrix([usize; 9]),
-}
-
-impl CsvLayout {
-    fn from_header<'a>(names: impl Iterator<Item = &'a str>) -> Result<Self, String> {
-        let mut at: HashMap<String, usize> = HashMap::new();
-        for (i, name) in names.enumerate() {
-            let key = name.trim().to_ascii_lowercase();
-            if at.insert(key.clone(), i).is_some() {
-                return Err(format!("column {key} appears twice in the header"));
-            }
-        }
-        let mut joints = Vec::new();
-        while let Some(&i) = at.get(&format!("q{}", joints.len() + 1)) {
-            joints.push(i);
-        }
-        if joints.is_empty() {
-            return Err("the header has no joint columns q1, q2, …".into());
-        }
-        let get = |name: &str| at.get(name).copied();
-        let translation = match (get("x"), get("y"), get("z")) {
-            (Some(x), Some(y), Some(z)) => [x, y, z],
-            _ => return Err("the header lacks the position columns x, y, z".into()),
-        };
-        let quat = ["qw", "qx", "qy", "qz"];
-        let mat = [
-            "r11", "r12", "r13", "r21", "r22", "r23", "r31", "r32", "r33",
-        ];
-        let has_q = quat.iter().filter(|n| at.contains_key(**n)).count();
-        let has_m = mat.iter().filter(|n| at.contains_key(**n)).count();
-        let rotation = match (has_q, has_m) {
-            (4, 0) => PoseColumns::Quaternion(quat.map(|n| at[n])),
-            (0, 9) => PoseColumns::Matrix(mat.map(|n| at[n])),
-            _ => {
-                return Err(
-                    "the orientation needs the columns qw, qx, qy, qz (unit quaternion) or r11 … r33 (rotation matrix), one set only"
-                        .into(),
-                );
-            }
-        };
-        let known = joints.len() + 3 + has_q + has_m;
-        if known != at.len() {
-            let mut unknown: Vec<&String> = at
-                .iter()
-                .filter(|(k, _)| {
-                    !(k.strip_prefix('q').is_some_and(|n| {
-                        n.parse::<usize>()
-                            .is_ok_and(|n| n >= 1 && n <= joints.len())
-                    }) || ["x", "y", "z"].contains(&k.as_str())
-                        || quat.contains(&k.as_str())
-                        || mat.contains(&k.as_str()))
-                })
-                .map(|(k, _)| k)
-                .collect();
-            unknown.sort();
-            return Err(format!(
-                "unknown column(s) {unknown:?} (joints must be q1 … q{} without gaps)",
-                joints.len()
-            ));
-        }
-        Ok(CsvLayout {
-            joints,
-            translation,
-            rotation,
-        })
+/// Replaces every group of rows of one movement by one row at the group's first row: the
+/// joints of that row, the mean of the poses. Returns the groups as line numbers.
+fn merge_repeats(
+    path: &Path,
+    rows: &mut Vec<Observation>,
+    lines: &mut Vec<usize>,
+    groups: &[Vec<usize>],
+) -> Result<Vec<Vec<usize>>, DriverError> {
+    if groups.is_empty() {
+        return Ok(Vec::new());
     }
-
-    fn observation(&self, v: &[f64]) -> Result<Observation, String> {
-        let joints = self.joints.iter().map(|&i| v[i]).collect();
-        let t = Vector3::new(
-            v[self.translation[0]],
-            v[self.translation[1]],
-            v[self.translation[2]],
-        );
-        let rotation = match &self.rotation {
-            PoseColumns::Quaternion([w, x, y, z]) => {
-                let q = Quaternion::new(v[*w], v[*x], v[*y], v[*z]);
-                let norm = q.norm();
-                if (norm - 1.0).abs() > QUATERNION_TOLERANCE {
-                    return Err(format!(
-                        "quaternion (qw, qx, qy, qz) = ({}, {}, {}, {}) has norm {norm}, must be 1 (within {QUATERNION_TOLERANCE:e})",
-                        v[*w], v[*x], v[*y], v[*z]
-                    ));
-                }
-                UnitQuaternion::from_quaternion(q)
-                    .to_rotation_matrix()
-                    .into_inner()
-            }
-            PoseColumns::Matrix(idx) => Matrix3::from_fn(|i, j| v[idx[3 * i + j]]),
-        };
-        let pose = pose_from_parts(rotation, t).map_err(|e| e.to_string())?;
-        Ok(Observation { joints, pose })
+    let mut keep = vec![true; rows.len()];
+    let mut as_lines = Vec::with_capacity(groups.len());
+    for g in groups {
+        let poses: Vec<Se3> = g.iter().map(|&i| rows[i].pose).collect();
+        rows[g[0]].pose = Se3::mean(&poses).map_err(|e| DriverError::Line {
+            path: path.to_path_buf(),
+            line: lines[g[0]],
+            reason: format!("cannot average the {} rows of this movement: {e}", g.len()),
+        })?;
+        for &i in &g[1..] {
+            keep[i] = false;
+        }
+        as_lines.push(g.iter().map(|&i| lines[i]).collect());
     }
+    let mut k = 0;
+    rows.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+    let mut k = 0;
+    lines.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+    Ok(as_lines)
 }
 
 /// Recorded observations behind the [`Robot`] trait: a request is answered by the first
@@ -485,6 +404,8 @@ impl Robot for ObservationRobot {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kinedec_lie::{Matrix3, Vector3};
+    use nalgebra::UnitQuaternion;
 
     fn csv(text: &str) -> Result<Observations, DriverError> {
         Observations::from_csv("obs.csv", text)
@@ -582,5 +503,96 @@ mod tests {
         assert!(robot.move_and_observe(&[0.3 + 2e-9, 0.5]).is_err());
         assert_eq!(robot.movements(), 1);
         assert_eq!(robot.unused().len(), 9);
+    }
+
+    #[test]
+    fn repeated_movements_are_averaged_or_refused_naming_both_lines() {
+        let head = "q1,q2,x,y,z,qw,qx,qy,qz\n";
+        let o = csv(&format!(
+            "{head}0.1,0.2,1.0,0,0,1,0,0,0\n0.3,0.2,5,0,0,1,0,0,0\n0.1,0.2,1.0004,0,0,1,0,0,0\n"
+        ))
+        .unwrap();
+        assert_eq!(o.len(), 2);
+        assert_eq!(o.repeats(), &[vec![2, 4]]);
+        assert!((o.rows()[0].pose.translation().x - 1.0002).abs() < 1e-12);
+        assert_eq!(o.line_of(1), Some(3));
+        let e = csv(&format!(
+            "{head}0.1,0.2,1.0,0,0,1,0,0,0\n0.3,0.2,5,0,0,1,0,0,0\n0.1,0.2,2.0,0,0,1,0,0,0\n"
+        ))
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "obs.csv: lines 2 and 4 record the same movement (every joint within 1e-9) but \
+             disagree: positions 1000.000 mm apart (the tolerance is 1.000 mm)"
+        );
+        let a = crate::record_line(&[0.1], &Se3::identity());
+        let b = crate::record_line(&[0.1], &Se3::from_rotation_z(0.5));
+        let e = Observations::from_jsonl("obs.jsonl", &format!("{a}\n\n{b}\n")).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("obs.jsonl: lines 1 and 3 record the same movement"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_table_without_its_header_says_so() {
+        let e = csv("-1.0,-1.0,0,0,0,1,0,0,0\n").unwrap_err().to_string();
+        assert!(
+            e.starts_with(
+                "obs.csv:1: the header row is missing: the first row holds numbers (-1.0, …)"
+            ),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_budget_is_checked_from_the_line_count_before_rows_are_kept() {
+        let dir = std::env::temp_dir().join(format!("kinedec-obs-budget-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("big.csv");
+        let mut text = String::from("q1,q2,x,y,z,qw,qx,qy,qz\n");
+        for i in 0..1000 {
+            text += &format!("{},0.5,{i},0,0,1,0,0,0\n", i as f64 * 1e-3);
+        }
+        std::fs::write(&path, &text).unwrap();
+        let per_row = Observations::bytes_per_row(2);
+        let options = |max_bytes| LoadOptions {
+            budget: Some(ObservationBudget {
+                max_bytes,
+                extra_bytes_per_row: 0,
+            }),
+            ..LoadOptions::default()
+        };
+        let ok = Observations::load_with(&path, &options(1001 * per_row)).unwrap();
+        assert_eq!(ok.len(), 1000);
+        let e = Observations::load_with(&path, &options(1000 * per_row)).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                DriverError::TooLarge {
+                    rows: 1001,
+                    up_front: true,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string()
+                .contains("1001 lines of observations of 2 joints"),
+            "{e}"
+        );
+        // A line beyond the cap is refused by the counting pass, whatever comes after.
+        let zeros = dir.join("zeros.csv");
+        let f = std::fs::File::create(&zeros).unwrap();
+        f.set_len(1 << 30).unwrap();
+        drop(f);
+        let e = Observations::load(&zeros).unwrap_err().to_string();
+        assert!(
+            e.contains("zeros.csv:1: the line is longer than 1048576 bytes"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

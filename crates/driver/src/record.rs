@@ -21,7 +21,12 @@ use serde_json::Value;
 
 use crate::DriverError;
 use crate::observations::{JointIndex, Observation};
+use crate::repeats::PoseTolerance;
+
+mod read;
+
 use crate::protocol::{ProtocolError, excerpt, pose_from_value};
+pub use read::{CutLine, RecordFile, read_record, read_record_with};
 
 /// When a [`Recorder`] forces its lines to disk.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -215,123 +220,6 @@ impl<R: Robot> Robot for Recorder<R> {
     }
 }
 
-/// A cut last line of a record file (what a kill in the middle of a write leaves), reported
-/// and ignored by [`read_record`].
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct CutLine {
-    /// Its line number, from 1.
-    pub line: usize,
-    /// Its length in bytes.
-    pub bytes: usize,
-    /// Its beginning, for the report.
-    pub excerpt: String,
-}
-
-/// A record file as read by [`read_record`].
-#[derive(Debug, Clone)]
-pub struct RecordFile {
-    /// The observations, in file order.
-    pub observations: Vec<Observation>,
-    /// The cut last line, if any (ignored).
-    pub cut: Option<CutLine>,
-    /// Bytes up to the end of the last good line (where appending must continue).
-    pub good_bytes: u64,
-}
-
-/// Reads a record file written by [`Recorder`].
-///
-/// Every line must be a record line, except the last one when it has no newline and does
-/// not parse: that is where a killed run stopped writing, and it is reported in
-/// [`RecordFile::cut`] and ignored. Any other bad line is an error naming it. A missing
-/// file reads as empty.
-pub fn read_record(path: impl AsRef<Path>) -> Result<RecordFile, DriverError> {
-    let path = path.as_ref();
-    let mut bytes = Vec::new();
-    match File::open(path) {
-        Ok(mut f) => {
-            f.read_to_end(&mut bytes)
-                .map_err(|source| DriverError::File {
-                    path: path.to_path_buf(),
-                    what: "cannot read the record file",
-                    source,
-                })?;
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-        Err(source) => {
-            return Err(DriverError::File {
-                path: path.to_path_buf(),
-                what: "cannot open the record file",
-                source,
-            });
-        }
-    }
-    parse_record(path, &bytes)
-}
-
-fn parse_record(path: &Path, bytes: &[u8]) -> Result<RecordFile, DriverError> {
-    let mut observations = Vec::new();
-    let mut cut = None;
-    let mut at = 0usize;
-    let mut good_bytes = 0u64;
-    let mut number = 0usize;
-    while at < bytes.len() {
-        number += 1;
-        let end = bytes[at..].iter().position(|&b| b == b'\n').map(|p| at + p);
-        let raw = &bytes[at..end.unwrap_or(bytes.len())];
-        let next = end.map_or(bytes.len(), |e| e + 1);
-        let text = std::str::from_utf8(raw);
-        let parsed = match text {
-            Ok(t) if t.trim().is_empty() => None,
-            Ok(t) => Some(parse_record_line(t.trim_end_matches('\r')).map_err(|e| e.to_string())),
-            Err(_) => Some(Err("the line is not UTF-8".to_owned())),
-        };
-        match parsed {
-            None => {}
-            Some(Ok(obs)) => {
-                if let Some(first) = observations.first() {
-                    let first: &Observation = first;
-                    if first.joints.len() != obs.joints.len() {
-                        return Err(DriverError::Line {
-                            path: path.to_path_buf(),
-                            line: number,
-                            reason: format!(
-                                "`move` has {} joints, earlier lines have {}",
-                                obs.joints.len(),
-                                first.joints.len()
-                            ),
-                        });
-                    }
-                }
-                observations.push(obs);
-            }
-            Some(Err(reason)) => {
-                if end.is_none() {
-                    cut = Some(CutLine {
-                        line: number,
-                        bytes: raw.len(),
-                        excerpt: excerpt(&String::from_utf8_lossy(raw)),
-                    });
-                    break;
-                }
-                return Err(DriverError::Line {
-                    path: path.to_path_buf(),
-                    line: number,
-                    reason,
-                });
-            }
-        }
-        at = next;
-        if end.is_some() || cut.is_none() {
-            good_bytes = at as u64;
-        }
-    }
-    Ok(RecordFile {
-        observations,
-        cut,
-        good_bytes,
-    })
-}
-
 /// A robot wrapper that answers movements from recorded observations and moves `inner` only
 /// for the others.
 ///
@@ -438,24 +326,40 @@ pub struct ResumeReport {
     pub recorded: usize,
     /// The cut last line that was dropped from the file, if any.
     pub cut: Option<CutLine>,
+    /// Movements recorded more than once (their repeats agreeing), as groups of observation
+    /// indices.
+    pub repeats: Vec<Vec<usize>>,
 }
 
-/// Resumes a recorded run: reads `path` (see [`read_record`]), drops a cut last line from the
-/// file, and returns `robot` wrapped so that recorded movements are replayed and new ones are
-/// made by `robot` and appended to `path`.
+/// Resumes a recorded run: reads `path` (see [`read_record`]; a file that is not a record is
+/// refused unchanged), drops a cut last line from the file, and returns `robot` wrapped so that
+/// recorded movements are replayed and new ones are made by `robot` and appended to `path`.
 pub fn resume<R: Robot>(
     path: impl AsRef<Path>,
     robot: R,
     sync: SyncPolicy,
 ) -> Result<(Replay<Recorder<R>>, ResumeReport), DriverError> {
     let path = path.as_ref();
-    let record = read_record(path)?;
+    let record = read_record_with(path, &PoseTolerance::DEFAULT)?;
+    resume_from(path, record, robot, sync)
+}
+
+/// [`resume`] from a record already read with [`read_record`] (so that a caller can tell the
+/// user about a cut last line before it is dropped from the file).
+pub fn resume_from<R: Robot>(
+    path: impl AsRef<Path>,
+    record: RecordFile,
+    robot: R,
+    sync: SyncPolicy,
+) -> Result<(Replay<Recorder<R>>, ResumeReport), DriverError> {
+    let path = path.as_ref();
     if record.cut.is_some() || needs_newline(path, record.good_bytes)? {
         repair(path, record.good_bytes, record.cut.is_some())?;
     }
     let report = ResumeReport {
         recorded: record.observations.len(),
         cut: record.cut,
+        repeats: record.repeats,
     };
     let recorder = Recorder::append(path, robot, sync)?;
     Ok((Replay::new(record.observations, recorder)?, report))
@@ -515,37 +419,5 @@ mod tests {
         let back = parse_record_line(&record_line(&q, &p)).unwrap();
         assert_eq!(back.joints, q);
         assert_eq!(back.pose, p);
-    }
-
-    #[test]
-    fn only_a_cut_last_line_is_tolerated() {
-        let a = record_line(&[0.0, 1.0], &pose(0.5));
-        let b = record_line(&[0.5, 1.0], &pose(0.25));
-        let whole = format!("{a}\n{b}\n");
-        let cut = format!("{a}\n{}", &b[..b.len() / 2]);
-        let p = Path::new("run.jsonl");
-        let r = parse_record(p, whole.as_bytes()).unwrap();
-        assert_eq!(
-            (r.observations.len(), r.cut.clone(), r.good_bytes),
-            (2, None, whole.len() as u64)
-        );
-        let r = parse_record(p, cut.as_bytes()).unwrap();
-        assert_eq!(r.observations.len(), 1);
-        assert_eq!(r.good_bytes, a.len() as u64 + 1);
-        let c = r.cut.unwrap();
-        assert_eq!((c.line, c.bytes), (2, b.len() / 2));
-        // The same damage before the last line is an error naming the line.
-        let middle = format!("{}\n{a}\n", &b[..b.len() / 2]);
-        let e = parse_record(p, middle.as_bytes()).unwrap_err();
-        assert!(e.to_string().starts_with("run.jsonl:1: "), "{e}");
-        // A last line without newline that parses is kept.
-        let r = parse_record(p, format!("{a}\n{b}").as_bytes()).unwrap();
-        assert_eq!((r.observations.len(), r.cut), (2, None));
-        let mixed = format!("{a}\n{}\n", record_line(&[0.5], &pose(0.25)));
-        let e = parse_record(p, mixed.as_bytes()).unwrap_err();
-        assert!(
-            e.to_string().contains("run.jsonl:2: `move` has 1 joints"),
-            "{e}"
-        );
     }
 }

@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 use kinedec_driver::protocol::{PoseError, ProtocolError};
-use kinedec_driver::{DriverError, DriverOptions, DriverRobot};
+use kinedec_driver::{DriverError, DriverOptions, DriverRobot, Ending};
 use kinedec_robot::{Robot, RobotError};
 
 fn script(mode: &str, good: usize) -> String {
@@ -189,4 +189,29 @@ fn the_robot_trait_checks_limits_before_sending_and_carries_the_message() {
         "{e:?}"
     );
     assert_eq!(robot.movements(), 1);
+}
+
+#[test]
+fn a_crash_is_reported_even_when_a_process_it_started_keeps_its_stdout_open() {
+    // The orphan holds the pipe for 30 s; the answer is the exit status, not the 5 s timeout.
+    let e = fault("orphan", 1, &options());
+    assert!(
+        matches!(&e, DriverError::Died { movement: Some(1), status, .. } if status == "exited with exit status: 3"),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("helper left running"), "{e}");
+}
+
+#[test]
+fn a_driver_that_stays_after_its_stdin_is_closed_is_killed_and_the_session_stands() {
+    let mut robot = DriverRobot::spawn(&script("linger", 3), &options()).unwrap();
+    for _ in 0..3 {
+        robot.request(&[0.1, 0.2]).unwrap();
+    }
+    assert_eq!(
+        robot.finish().unwrap(),
+        Ending::Killed { grace_seconds: 1.0 }
+    );
+    let robot = DriverRobot::spawn(&script("garbage", 3), &options()).unwrap();
+    assert_eq!(robot.finish().unwrap(), Ending::Exited);
 }

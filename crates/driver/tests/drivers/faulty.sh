@@ -1,6 +1,7 @@
 #!/bin/sh
 # A test driver for kinedec's fault handling: 2 joints; answers the identity pose to the
-# first GOOD movements, then misbehaves at movement GOOD as MODE says.
+# first GOOD movements, then misbehaves at movement GOOD as MODE says (orphan: dies leaving a
+# process that holds its stdout open; linger: never misbehaves, but stays after stdin closes).
 # usage: faulty.sh MODE GOOD
 mode=$1
 good=$2
@@ -25,7 +26,11 @@ while read -r line; do
       refuse) echo "{\"id\": $id, \"error\": \"no marker visible\"}" ;;
       sleep) sleep 30 ;;
       exit) echo 'servo 2: overcurrent, shutting down' >&2; exit 3 ;;
+      orphan) sleep 30 2>/dev/null & echo 'controller lost, helper left running' >&2; exit 3 ;;
     esac
   fi
   n=$((n + 1))
 done
+# linger: every movement answered, but the driver does not exit when its stdin is closed.
+[ "$mode" = linger ] && exec sleep 30
+exit 0
