@@ -129,21 +129,33 @@ impl<'a> Tree<'a> {
             .and_then(|&k| self.joints[k].parent.as_deref())
     }
 
-    /// Every link reaches a root in fewer steps than there are links.
+    /// Every link reaches a root. Linear in the links: each walk up stops at a link already
+    /// known to reach a root, and every link it passed is then known too (a walk per link to
+    /// the root would be quadratic in a long chain).
     fn check_acyclic(&self) -> Result<(), ChainError> {
+        let mut reaches_root: std::collections::HashSet<&str> =
+            std::collections::HashSet::with_capacity(self.links.len());
+        let mut walk: Vec<&str> = Vec::new();
         for &start in &self.links {
             let mut link = start;
-            for _ in 0..=self.links.len() {
+            walk.clear();
+            // Each link has one parent, so a walk longer than the links has gone round.
+            loop {
+                if reaches_root.contains(link) {
+                    break;
+                }
+                walk.push(link);
                 match self.parent_link(link) {
-                    Some(p) => link = p,
+                    Some(p) if walk.len() <= self.links.len() => link = p,
+                    Some(_) => {
+                        return Err(ChainError::Cycle {
+                            link: link.to_owned(),
+                        });
+                    }
                     None => break,
                 }
             }
-            if self.parent_link(link).is_some() {
-                return Err(ChainError::Cycle {
-                    link: link.to_owned(),
-                });
-            }
+            reaches_root.extend(walk.iter().copied());
         }
         Ok(())
     }

@@ -11,3 +11,4 @@ mod nonrigid;
 mod pinocchio;
 mod robots;
 mod urdf_errors;
+mod urdf_size;

@@ -11,8 +11,8 @@ use kinedec_robot::Robot;
 use serde_json::json;
 
 use crate::common::{
-    MemoryArgs, check_finite, check_model_robot, error_against, load_model, print_json, save_model,
-    test_configs,
+    MemoryArgs, check_finite, check_model_robot, error_against, load_model, load_observations,
+    print_json, save_model, test_configs,
 };
 use crate::source::SourceArgs;
 
@@ -101,7 +101,9 @@ pub fn run(args: AdaptArgs) -> Result<()> {
         Some(path) => {
             // Recorded observations: adapt on the rows in file order (at most --samples),
             // errors measured on every row's observed pose.
-            let observations = Observations::load(path)?;
+            // Kept per row besides: the joints and the pose copied below.
+            let extra = Observations::bytes_per_row(model.dof());
+            let observations = load_observations(path, &args.memory.budget(), extra)?;
             check_dof(&model, observations.dof(), &path.display().to_string())?;
             let rows: Vec<Vec<f64>> = observations
                 .rows()

@@ -4,19 +4,23 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use kinedec_core::{
     Decomposed, ErrorStats, MemoryBudget, evaluate, seeded_rng, uniform_configs_within,
 };
+use kinedec_driver::{LoadOptions, ObservationBudget, Observations};
 use kinedec_learners::AnyModel;
-use serde_json::Value;
+use kinedec_lie::Se3;
+use serde_json::{Value, json};
 
+use crate::io::{MAX_MODEL_FILE_BYTES, read_capped};
 use crate::source::Model;
 
 /// Loads and validates a model file written by `kinedec learn` or `kinedec adapt`.
 pub fn load_model(path: &Path) -> Result<Decomposed<AnyModel>> {
-    Ok(Decomposed::<AnyModel>::load(path)?)
+    let text = read_capped(path, MAX_MODEL_FILE_BYTES, "model file", b'{')?;
+    Decomposed::<AnyModel>::from_json(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
 }
 
 /// Saves a model to `path` atomically ([`kinedec_core::write_atomic`]): a failed or
@@ -163,4 +167,65 @@ pub fn print_json(v: &Value) -> Result<()> {
     writeln!(out, "{text}")
         .and_then(|()| out.flush())
         .context("cannot write to stdout")
+}
+
+/// Rows `eval --observations` predicts at a time: the error statistics need two numbers per
+/// row, the predictions only a chunk's worth.
+const EVAL_CHUNK: usize = 4096;
+
+/// Bytes per row `eval --observations` keeps besides the observations: the position and
+/// orientation errors and their sorted copies.
+const EVAL_BYTES_PER_ROW: u64 = 32;
+
+/// Loads `--observations FILE` as a stream within `budget` (the file's lines counted first, a
+/// file too large refused before its rows are kept), `extra_bytes_per_row` being what the
+/// command keeps per row besides.
+pub fn load_observations(
+    path: &Path,
+    budget: &MemoryBudget,
+    extra_bytes_per_row: u64,
+) -> Result<Observations> {
+    let options = LoadOptions {
+        budget: Some(ObservationBudget {
+            max_bytes: budget.bytes(),
+            extra_bytes_per_row,
+        }),
+        ..LoadOptions::default()
+    };
+    Ok(Observations::load_with(path, &options)?)
+}
+
+/// The `repeats` entry of a result: how many movements the observation file held more than
+/// once and in how many rows (each such movement's rows agreed and were averaged into one).
+pub fn repeats_json(observations: &Observations) -> Value {
+    let rows: usize = observations.repeats().iter().map(Vec::len).sum();
+    json!({
+        "movements": observations.repeats().len(),
+        "rows": rows,
+        "merged": "averaged",
+    })
+}
+
+/// The error of `model` on every observation, predicted [`EVAL_CHUNK`] rows at a time so that
+/// memory grows by [`EVAL_BYTES_PER_ROW`] per row, not by the predictions of all rows.
+pub fn error_on_observations(
+    model: &Decomposed<AnyModel>,
+    observations: &Observations,
+) -> Result<ErrorStats> {
+    let n = observations.len();
+    let (mut position, mut orientation) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for chunk in observations.rows().chunks(EVAL_CHUNK) {
+        let qs: Vec<Vec<f64>> = chunk.iter().map(|o| o.joints.clone()).collect();
+        let predicted: Vec<Se3> = model.predict_batch(&qs)?;
+        for (p, o) in predicted.iter().zip(chunk) {
+            position.push(p.translation_distance(&o.pose));
+            orientation.push(p.rotation_angle(&o.pose));
+        }
+    }
+    Ok(ErrorStats::from_errors(&position, &orientation)?)
+}
+
+/// [`load_observations`] for `eval`: what [`error_on_observations`] keeps per row.
+pub fn load_observations_for_eval(path: &Path, budget: &MemoryBudget) -> Result<Observations> {
+    load_observations(path, budget, EVAL_BYTES_PER_ROW)
 }

@@ -4,14 +4,13 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use kinedec_core::{ErrorStats, evaluate_robot};
-use kinedec_driver::Observations;
-use kinedec_lie::Se3;
+use kinedec_core::evaluate_robot;
 use kinedec_robot::Robot;
 use serde_json::json;
 
 use crate::common::{
-    MemoryArgs, check_model_robot, error_against, load_model, print_json, test_configs,
+    MemoryArgs, check_model_robot, error_against, error_on_observations, load_model,
+    load_observations_for_eval, print_json, repeats_json, test_configs,
 };
 use crate::source::SourceArgs;
 
@@ -60,7 +59,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let model = load_model(&args.model)?;
     if let Some(path) = &args.source.observations {
         // Recorded observations: the error on every row, no movement made.
-        let observations = Observations::load(path)?;
+        let observations = load_observations_for_eval(path, &args.memory.budget())?;
         if model.dof() != observations.dof() {
             bail!(
                 "the model has {} joints but the observations in {} have {}",
@@ -69,17 +68,12 @@ pub fn run(args: EvalArgs) -> Result<()> {
                 observations.dof()
             );
         }
-        let qs: Vec<Vec<f64>> = observations
-            .rows()
-            .iter()
-            .map(|o| o.joints.clone())
-            .collect();
-        let poses: Vec<Se3> = observations.rows().iter().map(|o| o.pose).collect();
-        let stats = ErrorStats::from_poses(&model.predict_batch(&qs)?, &poses)?;
+        let stats = error_on_observations(&model, &observations)?;
         return print_json(&json!({
             "samples": model.samples(),
             "blocks": model.blocks().sizes(),
-            "test": qs.len(),
+            "test": observations.len(),
+            "repeats": repeats_json(&observations),
             "error": stats,
         }));
     }

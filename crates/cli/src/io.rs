@@ -15,10 +15,65 @@ use crate::source::Model;
 /// Exit status for bad input of any kind (usage, files, values).
 pub const EXIT_BAD_INPUT: u8 = 2;
 
+/// Largest robot (DH JSON) or URDF file kinedec reads: 16 MiB (a URDF of 10 000 joints is
+/// about 3 MiB; meshes are referenced, not inlined).
+pub const MAX_ROBOT_FILE_BYTES: u64 = 16 << 20;
+
+/// Largest model file kinedec reads: 1 GiB (a PSOM of 10⁶ nodes is about 250 MB of JSON).
+pub const MAX_MODEL_FILE_BYTES: u64 = 1 << 30;
+
 /// Loads a robot file; errors say which file and which field.
 pub fn load_robot_file(path: &Path) -> Result<DhRobot> {
-    let (source, text) = read_input(Some(path))?;
-    DhRobot::from_json_str(&text).with_context(|| source.clone())
+    if path == Path::new("-") {
+        let (source, text) = read_input(Some(path))?;
+        return DhRobot::from_json_str(&text).with_context(|| source.clone());
+    }
+    let text = read_capped(path, MAX_ROBOT_FILE_BYTES, "robot file", b'{')?;
+    DhRobot::from_json_str(&text).with_context(|| path.display().to_string())
+}
+
+/// Reads a whole file of at most `cap` bytes whose first non-blank byte must be `first` (`{`
+/// for JSON, `<` for XML): a regular file is measured before it is read, anything else (a
+/// device, a pipe) is read up to the cap; the first bytes are checked before the rest is read,
+/// so `/dev/zero` or a binary file is refused at once. Errors name the file, the `what` and the
+/// cap.
+pub fn read_capped(path: &Path, cap: u64, what: &str, first: u8) -> Result<String> {
+    let name = path.display();
+    let file = std::fs::File::open(path).map_err(|e| anyhow!("cannot read {name}: {e}"))?;
+    let mib = cap >> 20;
+    if let Ok(meta) = file.metadata()
+        && meta.is_file()
+        && meta.len() > cap
+    {
+        bail!(
+            "{name}: {} bytes, more than a {what} may have ({cap} bytes, {mib} MiB)",
+            meta.len()
+        );
+    }
+    let mut reader = std::io::BufReader::new(file.take(cap + 1));
+    let head =
+        std::io::BufRead::fill_buf(&mut reader).map_err(|e| anyhow!("cannot read {name}: {e}"))?;
+    if let Some(&b) = head.iter().find(|b| !b.is_ascii_whitespace())
+        && b != first
+    {
+        bail!(
+            "{name}: not a {what} (it starts with byte 0x{b:02x}, expected {:?})",
+            first as char
+        );
+    }
+    let mut bytes = Vec::new();
+    reader
+        .read_to_end(&mut bytes)
+        .map_err(|e| anyhow!("cannot read {name}: {e}"))?;
+    if bytes.len() as u64 > cap {
+        bail!("{name}: more than a {what} may have ({cap} bytes, {mib} MiB)");
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        anyhow!(
+            "{name}: not a {what} (not UTF-8 at byte {})",
+            e.utf8_error().valid_up_to()
+        )
+    })
 }
 
 /// The name used for a source in messages: the path, or `<stdin>`.

@@ -11,12 +11,14 @@ use kinedec_core::{
     seeded_rng,
 };
 use kinedec_dh::{DhRobot, ObservationNoise};
-use kinedec_driver::{ObservationRobot, Observations, PlanRecorder, plan_lines};
+use kinedec_driver::{ObservationRobot, PlanRecorder, plan_lines};
 use kinedec_learners::{AnySpec, LearnerChoice, OptionNames, SpecOptions, block_specs};
 use kinedec_robot::Robot;
 use serde_json::json;
 
-use crate::common::{MemoryArgs, check_finite, print_json, save_model, show};
+use crate::common::{
+    MemoryArgs, check_finite, load_observations, print_json, repeats_json, save_model, show,
+};
 use crate::source::SourceArgs;
 
 /// One-line help of `kinedec learn`.
@@ -471,12 +473,14 @@ pub fn run(args: LearnArgs) -> Result<()> {
     let noise = args.noise.as_deref().map(noise_from).transpose()?;
     // The noise stream must not replay the training-input stream: derive its seed.
     let noise_seed = ObservationNoise::stream_seed(args.seed);
+    let mut repeats = None;
     let (model, blocks) = match &args.source.observations {
         Some(path) => {
             if noise.is_some() {
                 bail!("--noise is for simulated robots; recorded observations carry their own");
             }
-            let observations = Observations::load(path)?;
+            let observations = load_observations(path, &args.memory.budget(), 1)?;
+            repeats = Some(repeats_json(&observations));
             let n = observations.dof();
             if let Some(dof) = args.source.dof
                 && dof != n
@@ -538,6 +542,9 @@ pub fn run(args: LearnArgs) -> Result<()> {
     });
     if let Some(n) = args.samples {
         result["samples_per_block"] = json!(n);
+    }
+    if let Some(r) = repeats {
+        result["repeats"] = r;
     }
     if let Some(sweeps) = args.refine {
         result["refine"] = json!({

@@ -18,7 +18,7 @@ use kinedec_driver::{
 use kinedec_lie::Se3;
 use kinedec_robot::{Robot, RobotError};
 
-use crate::io::{load_robot_file, refuse_same_file, same_file};
+use crate::io::{MAX_ROBOT_FILE_BYTES, load_robot_file, read_capped, refuse_same_file, same_file};
 
 /// The true kinematics of a robot kinedec simulates.
 #[derive(Debug, Clone)]
@@ -90,7 +90,8 @@ impl Model {
 
 /// Loads the chain of a URDF file from `base` to `tip`; errors name the file.
 pub fn load_urdf(path: &Path, base: Option<&str>, tip: Option<&str>) -> Result<SerialChain> {
-    SerialChain::from_urdf_file(path, base, tip).with_context(|| path.display().to_string())
+    let text = read_capped(path, MAX_ROBOT_FILE_BYTES, "URDF file", b'<')?;
+    SerialChain::from_urdf_str(&text, base, tip).with_context(|| path.display().to_string())
 }
 
 /// A robot model for `fk` and `ik`: a robot file, a preset or a URDF chain (at most one).
@@ -189,10 +190,18 @@ pub struct SourceArgs {
     pub move_timeout: f64,
 }
 
-/// Parses `--move-timeout SECONDS`: positive and finite.
+/// Longest `--move-timeout`: 10⁹ s (about 32 years; beyond it a deadline overflows the
+/// clock on some systems).
+const MAX_MOVE_TIMEOUT_S: f64 = 1e9;
+
+/// Parses `--move-timeout SECONDS`: positive, at most [`MAX_MOVE_TIMEOUT_S`].
 fn parse_timeout(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
-        Ok(s) if s > 0.0 && s.is_finite() && s <= 1e9 => Ok(s),
+        Ok(s) if s > 0.0 && s <= MAX_MOVE_TIMEOUT_S => Ok(s),
+        Ok(s) if s > MAX_MOVE_TIMEOUT_S => Err(format!(
+            "{:?} s is longer than the longest timeout, {MAX_MOVE_TIMEOUT_S:e} s (about 32 years)",
+            text.trim()
+        )),
         _ => Err(format!(
             "{:?} is not a positive number of seconds",
             text.trim()

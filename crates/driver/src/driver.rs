@@ -22,6 +22,7 @@ use kinedec_robot::{Robot, RobotError, check_joints};
 
 use crate::DriverError;
 use crate::error::show_joints;
+use crate::lines::{CappedLines, LineError};
 use crate::protocol::{Answer, Hello, Request, parse_answer, parse_hello};
 
 /// How many of a driver's last stderr lines are kept for the message when it dies.
@@ -99,29 +100,26 @@ enum Event {
     Failed(String),
 }
 
-/// Reads lines (at most [`MAX_LINE_BYTES`] each) from `source` into the channel until EOF.
+/// Reads lines (at most [`MAX_LINE_BYTES`] each, [`CappedLines`]) from `source` into the
+/// channel until EOF.
 fn spawn_reader(source: impl Read + Send + 'static) -> Receiver<Event> {
     let (tx, rx) = channel();
     thread::spawn(move || {
-        let mut reader = BufReader::new(source);
+        let mut lines = CappedLines::new(BufReader::new(source));
         loop {
-            let mut buf = Vec::new();
-            let read = (&mut reader)
-                .take(MAX_LINE_BYTES as u64 + 1)
-                .read_until(b'\n', &mut buf);
-            let event = match read {
-                Ok(0) => Event::Eof,
-                Ok(_) if buf.len() > MAX_LINE_BYTES => {
+            let event = match lines.next() {
+                None => Event::Eof,
+                Some(Err(LineError::TooLong { .. })) => {
                     Event::Failed(format!("a line longer than {MAX_LINE_BYTES} bytes"))
                 }
-                Ok(_) => match String::from_utf8(buf) {
+                Some(Err(LineError::Io(e))) => Event::Failed(e.to_string()),
+                Some(Ok(raw)) => match String::from_utf8(raw.bytes) {
                     Ok(s) => Event::Line(s),
                     Err(e) => Event::Failed(format!(
                         "a line that is not UTF-8: {:?}",
                         crate::protocol::excerpt(&String::from_utf8_lossy(e.as_bytes()))
                     )),
                 },
-                Err(e) => Event::Failed(e.to_string()),
             };
             let stop = !matches!(event, Event::Line(_));
             if tx.send(event).is_err() || stop {

@@ -20,6 +20,10 @@ use serde_json::Value;
 /// The protocol version this crate speaks (the `kinedec_driver` field of the hello line).
 pub const PROTOCOL_VERSION: u64 = 1;
 
+/// Most joints a driver may announce: a hello's `dof` beyond this is refused before anything
+/// is sized by it (the largest robot kinedec builds has as many).
+pub const MAX_DOF: usize = 1000;
+
 /// Largest `‖RᵀR − I‖_F` of an observed rotation block that is accepted (and re-orthonormalised).
 pub const ROTATION_REJECT: f64 = 1e-3;
 
@@ -387,14 +391,16 @@ pub fn parse_hello(line: &str) -> Result<Hello, ProtocolError> {
         field: "dof",
         line: excerpt(line),
     })?;
+    // Bounded before anything is sized by it: a hello claiming 10⁹ joints must not reserve
+    // their limits.
     let dof = dof_value
         .as_u64()
-        .filter(|&n| n >= 1)
+        .filter(|&n| (1..=MAX_DOF as u64).contains(&n))
         .and_then(|n| usize::try_from(n).ok())
         .ok_or_else(|| ProtocolError::BadField {
             field: "dof",
             value: short(&dof_value),
-            reason: "must be an integer ≥ 1",
+            reason: "must be an integer from 1 to 1000 (MAX_DOF)",
         })?;
     let limits = match raw.limits {
         None => None,
@@ -577,6 +583,18 @@ mod tests {
             (r#"{"kinedec_driver":1,"dof":0}"#, |e| {
                 matches!(e, ProtocolError::BadField { field: "dof", .. })
             }),
+            // Refused before anything is sized by them (10⁹ joints would reserve 16 GB of
+            // limits; u64::MAX overflowed the reservation).
+            (r#"{"kinedec_driver":1,"dof":1000000000}"#, |e| {
+                matches!(e, ProtocolError::BadField { field: "dof", .. })
+            }),
+            (r#"{"kinedec_driver":1,"dof":18446744073709551615}"#, |e| {
+                matches!(e, ProtocolError::BadField { field: "dof", .. })
+            }),
+            (
+                r#"{"kinedec_driver":1,"dof":1001}"#,
+                |e| matches!(e, ProtocolError::BadField { field: "dof", reason, .. } if reason.contains("from 1 to 1000")),
+            ),
             (r#"{"kinedec_driver":1}"#, |e| {
                 matches!(e, ProtocolError::Missing { field: "dof", .. })
             }),

@@ -100,27 +100,26 @@ impl TryFrom<GmmFile> for Gmm {
                 f.covariances.len()
             )));
         }
-        let mut means = Vec::with_capacity(f.n_components * d);
-        for (k, m) in f.means.iter().enumerate() {
-            if m.len() != d {
-                return Err(GmmError::InvalidModel(format!(
-                    "mean {k} has {} entries, dim = {d}",
-                    m.len()
-                )));
-            }
-            means.extend_from_slice(m);
+        // Every shape is checked against what the file holds before anything is allocated: a
+        // claimed `dim` of 10⁹ must not reserve gigabytes for means the file does not have.
+        if let Some((k, m)) = f.means.iter().enumerate().find(|(_, m)| m.len() != d) {
+            return Err(GmmError::InvalidModel(format!(
+                "mean {k} has {} entries, dim = {d}",
+                m.len()
+            )));
         }
-        let mut covs = Vec::with_capacity(f.n_components * d * d);
-        for (k, c) in f.covariances.iter().enumerate() {
-            if c.len() != d || c.iter().any(|r| r.len() != d) {
-                return Err(GmmError::InvalidModel(format!(
-                    "covariance {k} is not {d} × {d}"
-                )));
-            }
-            for r in c {
-                covs.extend_from_slice(r);
-            }
+        if let Some(k) = f
+            .covariances
+            .iter()
+            .position(|c| c.len() != d || c.iter().any(|r| r.len() != d))
+        {
+            return Err(GmmError::InvalidModel(format!(
+                "covariance {k} is not {d} × {d}"
+            )));
         }
+        // Both counts are now sizes of the file's own arrays, so the products cannot overflow.
+        let means: Vec<f64> = f.means.concat();
+        let covs: Vec<f64> = f.covariances.iter().flatten().flatten().copied().collect();
         Gmm::from_parts(f.covariance_type, d, f.weights, means, covs)
     }
 }
@@ -166,18 +165,19 @@ impl Gmm {
         if k == 0 {
             return Err(GmmError::InvalidModel("no components".into()));
         }
-        if means.len() != k * d {
+        // Saturating: a huge `d` is a size mismatch, never an overflow.
+        if means.len() != k.saturating_mul(d) {
             return Err(GmmError::SizeMismatch {
                 what: "means",
                 got: means.len(),
-                expected: k * d,
+                expected: k.saturating_mul(d),
             });
         }
-        if covariances.len() != k * d * d {
+        if covariances.len() != k.saturating_mul(d).saturating_mul(d) {
             return Err(GmmError::SizeMismatch {
                 what: "covariances",
                 got: covariances.len(),
-                expected: k * d * d,
+                expected: k.saturating_mul(d).saturating_mul(d),
             });
         }
         check_finite(&weights, 1, "weights")?;

@@ -212,3 +212,30 @@ fn bad_selection_and_warm_start() {
     ));
     assert!(p.fit_from(&data[..3], &g).is_err());
 }
+
+#[test]
+fn a_model_file_claiming_a_huge_dimension_is_refused_before_allocating() {
+    // dim 10⁹ with one 2-entry mean would reserve 8 GB for the means if the claim were
+    // believed; usize::MAX would overflow the size products.
+    let file = |dim: &str, means: &str, covs: &str| {
+        format!(
+            r#"{{"format":"kinedec-gmm","version":1,"covariance_type":"full","dim":{dim},"n_components":1,"weights":[1.0],"means":{means},"covariances":{covs}}}"#
+        )
+    };
+    for dim in ["1000000000", "18446744073709551615"] {
+        let e = Gmm::from_json(&file(dim, "[[0.0,0.0]]", "[[[1.0,0.0],[0.0,1.0]]]")).unwrap_err();
+        assert!(e.to_string().contains("mean 0 has 2 entries"), "{e}");
+        let e = Gmm::from_json(&file(dim, "[[]]", "[[]]")).unwrap_err();
+        assert!(e.to_string().contains("has 0 entries"), "{e}");
+    }
+    assert!(matches!(
+        Gmm::from_parts(
+            CovarianceType::Full,
+            usize::MAX,
+            vec![1.0],
+            vec![0.0],
+            vec![1.0]
+        ),
+        Err(GmmError::SizeMismatch { what: "means", .. })
+    ));
+}
