@@ -116,11 +116,18 @@ impl Observations {
         Self::from_parts(path, rows, lines, &options.tolerance)
     }
 
-    /// Bytes one kept row of `dof` joints takes, measured (docs/BENCHMARKS.md): the
-    /// observation, its joint vector on the heap, its line number and its index entry.
+    /// Bytes one kept row of `dof` joints takes (232 for 6 joints; 215 measured,
+    /// docs/BENCHMARKS.md): the observation, its joint vector on the heap with the allocator's
+    /// rounding and header, its line number, its index entry, and the row indices the repeat
+    /// check sorts.
     pub fn bytes_per_row(dof: usize) -> u64 {
         let heap = (8 * dof as u64).div_ceil(16) * 16 + 16;
-        (std::mem::size_of::<Observation>() + std::mem::size_of::<usize>() + 16) as u64 + heap
+        let index = 16;
+        let repeat_check = 24;
+        (std::mem::size_of::<Observation>() + std::mem::size_of::<usize>()) as u64
+            + heap
+            + index
+            + repeat_check
     }
 
     /// Parses `text` (named `path` in messages), detecting the format like [`Self::load`].

@@ -127,7 +127,7 @@ pub fn find_repeats<'a>(
     let mut groups = Vec::new();
     // Rows split by length first, then clustered one joint at a time.
     let mut by_len: Vec<usize> = (0..rows).collect();
-    by_len.sort_by_key(|&i| joints(i).len());
+    by_len.sort_unstable_by_key(|&i| joints(i).len());
     let mut stack: Vec<(Vec<usize>, usize)> = Vec::new();
     for run in by_len.chunk_by(|&a, &b| joints(a).len() == joints(b).len()) {
         if run.len() > 1 {
@@ -140,7 +140,7 @@ pub fn find_repeats<'a>(
             anchor(&ids, &joints, &mut groups);
             continue;
         }
-        ids.sort_by(|&a, &b| joints(a)[joint].total_cmp(&joints(b)[joint]));
+        ids.sort_unstable_by(|&a, &b| joints(a)[joint].total_cmp(&joints(b)[joint]));
         for run in ids.chunk_by(|&a, &b| (joints(b)[joint] - joints(a)[joint]).abs() <= JOINT_MATCH)
         {
             if run.len() > 1 {
