@@ -180,6 +180,32 @@ pub enum DriverError {
     /// Parameters given to a constructor are inconsistent (e.g. limits of the wrong length).
     #[error("{0}")]
     Invalid(String),
+    /// Rows of a measurement table cannot be read (missing, empty or unparseable fields …).
+    #[error("{}", rows_message(.path, *.count, .rows))]
+    Rows {
+        /// The table.
+        path: PathBuf,
+        /// How many rows are bad.
+        count: usize,
+        /// The first [`crate::campaign::ROWS_SHOWN`] of them, in file order.
+        rows: Vec<crate::campaign::BadRow>,
+    },
+}
+
+fn rows_message(path: &std::path::Path, count: usize, rows: &[crate::campaign::BadRow]) -> String {
+    let shown: Vec<String> = rows
+        .iter()
+        .map(|r| format!("{}:{}: {}", path.display(), r.line, r.reason))
+        .collect();
+    let more = if count > rows.len() { "; …" } else { "" };
+    match (count, shown.as_slice()) {
+        (1, [one]) => one.clone(),
+        _ => format!(
+            "{count} rows of {} cannot be read (skip them explicitly to go on without them): {}{more}",
+            path.display(),
+            shown.join("; ")
+        ),
+    }
 }
 
 fn at_movement(m: Option<u64>) -> String {

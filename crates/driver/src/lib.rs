@@ -15,6 +15,9 @@
 //!   moving the robot only for the movements it lacks.
 //! * [`Observations`] and [`ObservationRobot`] learn from recorded files (JSON lines or CSV),
 //!   with a whole plan checked up front ([`Observations::check_plan`]).
+//! * [`campaign`] reads measurement tables as labs write them (any separator, decimal commas,
+//!   mm and degrees, named columns, any rotation convention or positions only) through a
+//!   column mapping, and owns the CSV form of observations.
 //! * [`PlanRecorder`] lists the movements learning will need, so they can be recorded
 //!   elsewhere and learned from later.
 //! * [`serve`] is the other side: any `Robot` served over the protocol (the simulated driver
@@ -36,6 +39,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod campaign;
 mod driver;
 mod error;
 mod observations;
@@ -44,11 +48,10 @@ pub mod protocol;
 mod record;
 mod serve;
 
+pub use campaign::QUATERNION_TOLERANCE;
 pub use driver::{DriverOptions, DriverRobot, MAX_LINE_BYTES, STDERR_TAIL};
 pub use error::DriverError;
-pub use observations::{
-    MISSING_SHOWN, Observation, ObservationRobot, Observations, QUATERNION_TOLERANCE,
-};
+pub use observations::{MISSING_SHOWN, Observation, ObservationRobot, Observations};
 pub use plan::{PlanRecorder, parse_plan, plan_lines};
 pub use record::{
     CutLine, RecordFile, Recorder, Replay, ResumeReport, SyncPolicy, parse_record_line,

@@ -2,32 +2,27 @@
 //! CSV table, checks a whole plan against it up front ([`Observations::check_plan`]), and
 //! [`ObservationRobot`] answers movements from it.
 //!
-//! CSV format: a header row naming the columns, then one row per observation. The joints are
-//! `q1 … qn` (consecutive, from 1); the pose is either `x, y, z, qw, qx, qy, qz` (a unit
-//! quaternion, Hamilton convention, scalar first) or `r11 … r33, x, y, z` (the rotation
-//! matrix entry by entry). Columns are found by name (case and surrounding blanks do not
-//! matter, their order does not either); an unknown column is an error, so is a mix of the
-//! two pose forms. Quaternions whose norm is within 1e-6 of 1 are normalised, others
-//! rejected; rotation matrices are checked like a driver's poses
-//! ([`crate::protocol::pose_from_parts`]).
+//! CSV format: the plain form of [`crate::campaign`], which owns it: a header row naming the
+//! columns, then one row per observation. The joints are `q1 … qn` (consecutive, from 1); the
+//! pose is either `x, y, z, qw, qx, qy, qz` (a unit quaternion, Hamilton convention, scalar
+//! first) or `r11 … r33, x, y, z` (the rotation matrix entry by entry). Columns are found by
+//! name (case and surrounding blanks do not matter, their order does not either); an unknown
+//! column is an error, so is a mix of the two pose forms. Quaternions whose norm is within
+//! [`crate::QUATERNION_TOLERANCE`] of 1 are normalised, others rejected; rotation matrices are
+//! checked like a driver's poses ([`crate::protocol::pose_from_parts`]).
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use kinedec_lie::{Matrix3, Se3, Vector3};
+use kinedec_lie::Se3;
 use kinedec_robot::{Robot, RobotError, check_joints};
-use nalgebra::{Quaternion, UnitQuaternion};
 
+use crate::campaign::{Campaign, Mapping, Measurement, ReadOptions};
 use crate::error::show_joints;
-use crate::protocol::pose_from_parts;
 use crate::record::parse_record_line;
 use crate::{DriverError, JOINT_MATCH};
 
 /// How many missing movements [`Observations::check_plan`] lists.
 pub const MISSING_SHOWN: usize = 5;
-
-/// Largest `|‖q‖ − 1|` of a CSV quaternion that is normalised rather than rejected.
-pub const QUATERNION_TOLERANCE: f64 = 1e-6;
 
 /// One movement and the pose observed there.
 #[derive(Debug, Clone, PartialEq)]
@@ -171,53 +166,31 @@ impl Observations {
         Self::from_parts(path, rows, lines)
     }
 
-    /// Parses a CSV table with a header (see the module notes for the columns).
+    /// Parses a CSV table in the plain form of [`crate::campaign`] (see the module notes).
+    /// Positions-only rows are an error here: an observation is a pose.
     pub fn from_csv(path: impl AsRef<Path>, text: &str) -> Result<Self, DriverError> {
         let path = path.as_ref();
-        let bad = |line: usize, reason: String| DriverError::Line {
-            path: path.to_path_buf(),
-            line,
-            reason,
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .from_reader(text.as_bytes());
-        let header = reader
-            .headers()
-            .map_err(|e| bad(1, format!("cannot read the CSV header: {e}")))?
-            .clone();
-        let layout = CsvLayout::from_header(header.iter()).map_err(|r| bad(1, r))?;
-        let mut rows = Vec::new();
-        let mut lines = Vec::new();
-        for record in reader.records() {
-            let record = record.map_err(|e| {
-                let line = e.position().map_or(0, |p| p.line() as usize);
-                bad(line, format!("cannot read the CSV row: {e}"))
-            })?;
-            let line = record.position().map_or(0, |p| p.line() as usize);
-            if record.iter().all(str::is_empty) {
-                continue;
-            }
-            if record.len() != header.len() {
-                return Err(bad(
-                    line,
-                    format!("{} columns, the header has {}", record.len(), header.len()),
-                ));
-            }
-            let mut values = Vec::with_capacity(record.len());
-            for (field, name) in record.iter().zip(header.iter()) {
-                let v: f64 = field
-                    .parse()
-                    .map_err(|_| bad(line, format!("column {name} = {field:?} is not a number")))?;
-                if !v.is_finite() {
-                    return Err(bad(line, format!("column {name} = {field} is not finite")));
-                }
-                values.push(v);
-            }
-            rows.push(layout.observation(&values).map_err(|r| bad(line, r))?);
-            lines.push(line);
+        let table = Campaign::from_reader(
+            path,
+            text.as_bytes(),
+            &Mapping::plain(),
+            ReadOptions::default(),
+        )?;
+        let mut rows = Vec::with_capacity(table.rows.len());
+        let mut lines = Vec::with_capacity(table.rows.len());
+        for row in table.rows {
+            let Measurement::Pose(pose) = row.measurement else {
+                return Err(DriverError::Line {
+                    path: path.to_path_buf(),
+                    line: row.line,
+                    reason: "positions only (no qw, qx, qy, qz or r11 … r33): an observation of a movement needs the pose".into(),
+                });
+            };
+            rows.push(Observation {
+                joints: row.joints,
+                pose,
+            });
+            lines.push(row.line);
         }
         Self::from_parts(path, rows, lines)
     }
@@ -294,112 +267,6 @@ impl Observations {
             .filter(|(_, u)| !u)
             .map(|(o, _)| o)
             .collect()
-    }
-}
-
-/// Where the columns of a CSV observation table are.
-#[derive(Debug)]
-struct CsvLayout {
-    joints: Vec<usize>,
-    translation: [usize; 3],
-    rotation: PoseColumns,
-}
-
-#[derive(Debug)]
-enum PoseColumns {
-    Quaternion([usize; 4]),
-    Matrix([usize; 9]),
-}
-
-impl CsvLayout {
-    fn from_header<'a>(names: impl Iterator<Item = &'a str>) -> Result<Self, String> {
-        let mut at: HashMap<String, usize> = HashMap::new();
-        for (i, name) in names.enumerate() {
-            let key = name.trim().to_ascii_lowercase();
-            if at.insert(key.clone(), i).is_some() {
-                return Err(format!("column {key} appears twice in the header"));
-            }
-        }
-        let mut joints = Vec::new();
-        while let Some(&i) = at.get(&format!("q{}", joints.len() + 1)) {
-            joints.push(i);
-        }
-        if joints.is_empty() {
-            return Err("the header has no joint columns q1, q2, …".into());
-        }
-        let get = |name: &str| at.get(name).copied();
-        let translation = match (get("x"), get("y"), get("z")) {
-            (Some(x), Some(y), Some(z)) => [x, y, z],
-            _ => return Err("the header lacks the position columns x, y, z".into()),
-        };
-        let quat = ["qw", "qx", "qy", "qz"];
-        let mat = [
-            "r11", "r12", "r13", "r21", "r22", "r23", "r31", "r32", "r33",
-        ];
-        let has_q = quat.iter().filter(|n| at.contains_key(**n)).count();
-        let has_m = mat.iter().filter(|n| at.contains_key(**n)).count();
-        let rotation = match (has_q, has_m) {
-            (4, 0) => PoseColumns::Quaternion(quat.map(|n| at[n])),
-            (0, 9) => PoseColumns::Matrix(mat.map(|n| at[n])),
-            _ => {
-                return Err(
-                    "the orientation needs the columns qw, qx, qy, qz (unit quaternion) or r11 … r33 (rotation matrix), one set only"
-                        .into(),
-                );
-            }
-        };
-        let known = joints.len() + 3 + has_q + has_m;
-        if known != at.len() {
-            let mut unknown: Vec<&String> = at
-                .iter()
-                .filter(|(k, _)| {
-                    !(k.strip_prefix('q').is_some_and(|n| {
-                        n.parse::<usize>()
-                            .is_ok_and(|n| n >= 1 && n <= joints.len())
-                    }) || ["x", "y", "z"].contains(&k.as_str())
-                        || quat.contains(&k.as_str())
-                        || mat.contains(&k.as_str()))
-                })
-                .map(|(k, _)| k)
-                .collect();
-            unknown.sort();
-            return Err(format!(
-                "unknown column(s) {unknown:?} (joints must be q1 … q{} without gaps)",
-                joints.len()
-            ));
-        }
-        Ok(CsvLayout {
-            joints,
-            translation,
-            rotation,
-        })
-    }
-
-    fn observation(&self, v: &[f64]) -> Result<Observation, String> {
-        let joints = self.joints.iter().map(|&i| v[i]).collect();
-        let t = Vector3::new(
-            v[self.translation[0]],
-            v[self.translation[1]],
-            v[self.translation[2]],
-        );
-        let rotation = match &self.rotation {
-            PoseColumns::Quaternion([w, x, y, z]) => {
-                let q = Quaternion::new(v[*w], v[*x], v[*y], v[*z]);
-                let norm = q.norm();
-                if (norm - 1.0).abs() > QUATERNION_TOLERANCE {
-                    return Err(format!(
-                        "quaternion (qw, qx, qy, qz) = ({}, {}, {}, {}) has norm {norm}, must be 1 (within {QUATERNION_TOLERANCE:e})",
-                        v[*w], v[*x], v[*y], v[*z]
-                    ));
-                }
-                UnitQuaternion::from_quaternion(q)
-                    .to_rotation_matrix()
-                    .into_inner()
-            }
-            PoseColumns::Matrix(idx) => Matrix3::from_fn(|i, j| v[idx[3 * i + j]]),
-        };
-        let pose = pose_from_parts(rotation, t).map_err(|e| e.to_string())?;
-        Ok(Observation { joints, pose })
     }
 }
 
@@ -485,6 +352,8 @@ impl Robot for ObservationRobot {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kinedec_lie::{Matrix3, Vector3};
+    use nalgebra::UnitQuaternion;
 
     fn csv(text: &str) -> Result<Observations, DriverError> {
         Observations::from_csv("obs.csv", text)

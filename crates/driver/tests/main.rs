@@ -4,6 +4,7 @@
 //! file here is not declared below. Run one file's tests with
 //! `cargo test -p kinedec-driver --test integration <file>::`.
 
+mod campaign;
 mod common;
 mod example_driver;
 mod faults;

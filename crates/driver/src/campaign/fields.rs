@@ -1,0 +1,217 @@
+//! Lines and fields: a table is read a line at a time (at most [`crate::MAX_LINE_BYTES`] each,
+//! so a file without newlines cannot fill the memory), each line split at the separator with
+//! `"…"` quoting (a quoted field may hold the separator; `""` is a quote; a field cannot span
+//! lines), and numbers parsed with the table's decimal mark.
+
+use std::io::{BufRead, Read};
+
+use super::mapping::Decimal;
+use crate::MAX_LINE_BYTES;
+
+/// Reads the lines of a table, counting them from 1.
+pub(crate) struct Lines<R> {
+    reader: R,
+    number: usize,
+    buffer: Vec<u8>,
+}
+
+/// What went wrong reading a line.
+pub(crate) enum LineError {
+    /// The operating system's error.
+    Io(std::io::Error),
+    /// A line longer than the cap (its number).
+    TooLong(usize),
+}
+
+impl<R: BufRead> Lines<R> {
+    pub(crate) fn new(reader: R) -> Self {
+        Lines {
+            reader,
+            number: 0,
+            buffer: Vec::new(),
+        }
+    }
+
+    /// The next line without its `\n` or `\r\n`, with its number; `None` at the end.
+    pub(crate) fn next_line(&mut self) -> Result<Option<(usize, &[u8])>, LineError> {
+        self.buffer.clear();
+        let read = (&mut self.reader)
+            .take(MAX_LINE_BYTES as u64 + 2)
+            .read_until(b'\n', &mut self.buffer)
+            .map_err(LineError::Io)?;
+        if read == 0 {
+            return Ok(None);
+        }
+        self.number += 1;
+        if self.buffer.last() == Some(&b'\n') {
+            self.buffer.pop();
+        }
+        if self.buffer.last() == Some(&b'\r') {
+            self.buffer.pop();
+        }
+        if self.buffer.len() > MAX_LINE_BYTES {
+            return Err(LineError::TooLong(self.number));
+        }
+        Ok(Some((self.number, &self.buffer)))
+    }
+}
+
+/// Splits `line` at `separator`, unquoting `"…"` fields and trimming blanks (spaces and tabs
+/// unless the separator is a tab) around unquoted ones.
+pub(crate) fn split(line: &str, separator: u8) -> Result<Vec<String>, String> {
+    let sep = separator as char;
+    let blank = |c: char| c == ' ' || (c == '\t' && sep != '\t');
+    let mut fields = Vec::new();
+    let mut chars = line.chars().peekable();
+    loop {
+        while chars.peek().is_some_and(|&c| blank(c)) {
+            chars.next();
+        }
+        let mut field = String::new();
+        if chars.peek() == Some(&'"') {
+            chars.next();
+            loop {
+                match chars.next() {
+                    Some('"') if chars.peek() == Some(&'"') => {
+                        chars.next();
+                        field.push('"');
+                    }
+                    Some('"') => break,
+                    Some(c) => field.push(c),
+                    None => {
+                        return Err(format!(
+                            "field {} opens a quote it does not close",
+                            fields.len() + 1
+                        ));
+                    }
+                }
+            }
+            while chars.peek().is_some_and(|&c| blank(c)) {
+                chars.next();
+            }
+            match chars.next() {
+                None => {
+                    fields.push(field);
+                    return Ok(fields);
+                }
+                Some(c) if c == sep => {}
+                Some(c) => {
+                    return Err(format!(
+                        "field {} has {c:?} after its closing quote",
+                        fields.len() + 1
+                    ));
+                }
+            }
+        } else {
+            let mut end = true;
+            for c in chars.by_ref() {
+                if c == sep {
+                    end = false;
+                    break;
+                }
+                field.push(c);
+            }
+            let trimmed = field.trim_end_matches(blank).len();
+            field.truncate(trimmed);
+            fields.push(field);
+            if end {
+                return Ok(fields);
+            }
+            continue;
+        }
+        fields.push(field);
+    }
+}
+
+/// Parses one number: finite, with the decimal mark of the table. `what` names the field in
+/// the message.
+pub(crate) fn number(field: &str, decimal: Decimal, what: &str) -> Result<f64, String> {
+    if field.is_empty() {
+        return Err(format!("{what} is empty"));
+    }
+    let text = match decimal {
+        Decimal::Point => std::borrow::Cow::Borrowed(field),
+        Decimal::Comma if field.contains('.') => {
+            return Err(format!(
+                "{what} = {field:?} is not a number (the table's decimal mark is a comma)"
+            ));
+        }
+        Decimal::Comma => std::borrow::Cow::Owned(field.replace(',', ".")),
+    };
+    let v: f64 = text.parse().map_err(|_| {
+        let hint = if decimal == Decimal::Point && field.contains(',') {
+            " (a decimal comma? set \"decimal\": \",\" in the mapping)"
+        } else {
+            ""
+        };
+        format!("{what} = {field:?} is not a number{hint}")
+    })?;
+    if !v.is_finite() {
+        return Err(format!("{what} = {field} is not finite"));
+    }
+    Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_are_split_unquoted_and_trimmed() {
+        let s = |line: &str, sep: u8| split(line, sep);
+        assert_eq!(s("a; b ;c", b';').unwrap(), ["a", "b", "c"]);
+        assert_eq!(s("a;;", b';').unwrap(), ["a", "", ""]);
+        assert_eq!(s("", b',').unwrap(), [""]);
+        assert_eq!(
+            s(r#" "x, y" ,"say ""hi""",z"#, b',').unwrap(),
+            ["x, y", r#"say "hi""#, "z"]
+        );
+        assert_eq!(s("a\t\tb ", b'\t').unwrap(), ["a", "", "b"]);
+        assert!(
+            s(r#""open"#, b',')
+                .unwrap_err()
+                .contains("field 1 opens a quote")
+        );
+        assert!(
+            s(r#"a,"b"c"#, b',')
+                .unwrap_err()
+                .contains("field 2 has 'c'")
+        );
+    }
+
+    #[test]
+    fn numbers_follow_the_decimal_mark() {
+        assert_eq!(number("0,5", Decimal::Comma, "x"), Ok(0.5));
+        assert_eq!(number("-1,5e-3", Decimal::Comma, "x"), Ok(-1.5e-3));
+        assert_eq!(number("2", Decimal::Comma, "x"), Ok(2.0));
+        assert_eq!(number("0.5", Decimal::Point, "x"), Ok(0.5));
+        let e = |f: &str, d| number(f, d, "column x").unwrap_err();
+        assert!(e("1.000,5", Decimal::Comma).contains("decimal mark is a comma"));
+        assert!(e("0,5", Decimal::Point).contains("a decimal comma?"));
+        assert_eq!(e("", Decimal::Point), "column x is empty");
+        assert_eq!(e("inf", Decimal::Point), "column x = inf is not finite");
+        assert_eq!(e("1e999", Decimal::Point), "column x = 1e999 is not finite");
+        assert!(e("0x10", Decimal::Point).contains("is not a number"));
+    }
+
+    #[test]
+    fn lines_are_capped_and_counted() {
+        let long = vec![b'1'; MAX_LINE_BYTES + 1];
+        let mut text = b"a\r\nb\n\n".to_vec();
+        text.extend_from_slice(&long);
+        let mut lines = Lines::new(&text[..]);
+        assert_eq!(lines.next_line().ok().flatten(), Some((1, &b"a"[..])));
+        assert_eq!(lines.next_line().ok().flatten(), Some((2, &b"b"[..])));
+        assert_eq!(lines.next_line().ok().flatten(), Some((3, &b""[..])));
+        assert!(matches!(lines.next_line(), Err(LineError::TooLong(4))));
+        // Exactly at the cap, with its CRLF: read.
+        let mut text = vec![b'1'; MAX_LINE_BYTES];
+        text.extend_from_slice(b"\r\n");
+        let mut lines = Lines::new(&text[..]);
+        assert_eq!(
+            lines.next_line().ok().flatten().map(|(n, l)| (n, l.len())),
+            Some((1, MAX_LINE_BYTES))
+        );
+        assert!(matches!(lines.next_line(), Ok(None)));
+    }
+}
