@@ -59,3 +59,103 @@ fn the_ipa_files_read_as_they_are() {
     let s = row.sigmas.as_ref().unwrap();
     assert!((s.position[0].x - 0.041565e-3).abs() < 1e-18);
 }
+
+/// The mean angle (degrees) between the measured orientations `measured` and
+/// `tracker_R_base · base_R_flange(q) · flange_R_probe` of the nominal UR10, with the two
+/// constant rotations fitted by Gauss–Newton on the rotation residuals
+/// `log((tracker·A·probe)ᵀ·M)`, started from the first sample.
+fn nominal_orientation_residual_deg(
+    flange: &[kinedec_lie::Matrix3<f64>],
+    measured: &[kinedec_lie::Matrix3<f64>],
+) -> f64 {
+    use kinedec_lie::{Matrix3, Matrix6, Vector6, so3};
+    let mut probe = Matrix3::identity();
+    let mut tracker = measured[0] * flange[0].transpose();
+    for _ in 0..20 {
+        // With B = tracker·A·probe, perturbing tracker ← exp(δt)·tracker and
+        // probe ← probe·exp(δp) moves the residual by −Bᵀ·δt − δp to first order.
+        let mut normal = Matrix6::zeros();
+        let mut rhs = Vector6::zeros();
+        for (a, m) in flange.iter().zip(measured) {
+            let b = tracker * a * probe;
+            let r = so3::log(&(b.transpose() * m));
+            let mut j = nalgebra::Matrix3x6::zeros();
+            j.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-b.transpose()));
+            j.fixed_view_mut::<3, 3>(0, 3)
+                .copy_from(&(-Matrix3::identity()));
+            normal += j.transpose() * j;
+            rhs -= j.transpose() * r;
+        }
+        let step = normal
+            .cholesky()
+            .expect("the two rotations are identifiable")
+            .solve(&rhs);
+        tracker = so3::exp(&step.fixed_rows::<3>(0).into_owned()) * tracker;
+        probe *= so3::exp(&step.fixed_rows::<3>(3).into_owned());
+        if step.norm() < 1e-12 {
+            break;
+        }
+    }
+    let angles = flange
+        .iter()
+        .zip(measured)
+        .map(|(a, m)| so3::log(&((tracker * a * probe).transpose() * m)).norm());
+    angles.sum::<f64>() / flange.len() as f64 * 180.0 / std::f64::consts::PI
+}
+
+fn rotations(c: &Campaign) -> Vec<kinedec_lie::Matrix3<f64>> {
+    c.rows
+        .iter()
+        .map(|r| match &r.measurement {
+            Measurement::Pose(p) => *p.rotation(),
+            Measurement::Points(_) => panic!("poses expected"),
+        })
+        .collect()
+}
+
+#[test]
+fn intrinsic_xyz_is_the_convention_the_nominal_ur10_agrees_with() {
+    use kinedec_driver::campaign::{Column, EulerFrame, Rotation};
+    let path = repo("data/ipa-robot-accuracy/Series_C/measurements_random_poses.csv");
+    let mapping = Mapping::load(repo("examples/campaigns/ipa-ur10.json")).unwrap();
+    let c = Campaign::load(&path, &mapping, ReadOptions::default()).unwrap();
+    let ur10 = kinedec_dh::presets::ur10();
+    let flange: Vec<_> = c
+        .rows
+        .iter()
+        .map(|r| *ur10.fk_unchecked(&r.joints).rotation())
+        .collect();
+    let stated = rotations(&c);
+    let residual = nominal_orientation_residual_deg(&flange, &stated);
+    // The independent figure: 0.071° (scipy, the same two rotations fitted).
+    eprintln!("XYZ intrinsic: {residual:.4}°");
+    assert!(
+        (residual - 0.071).abs() < 0.002,
+        "intrinsic XYZ: {residual}°"
+    );
+    // The same named angles (rx about X, ry about Y, rz about Z) composed in any other order
+    // (intrinsic ABC is extrinsic CBA, so the six intrinsic sequences cover them all), or
+    // meant passively (the transpose), leave degrees.
+    let name = |axis: usize| Column::Name(format!("measurement_r{}", ["x", "y", "z"][axis]));
+    let mut others = Vec::new();
+    for sequence in ["XZY", "YXZ", "YZX", "ZXY", "ZYX"] {
+        let axes: Vec<usize> = sequence.bytes().map(|b| (b - b'X') as usize).collect();
+        let mut m = mapping.clone();
+        m.rotation = Some(Rotation::Euler {
+            columns: [name(axes[0]), name(axes[1]), name(axes[2])],
+            sequence: sequence.into(),
+            frame: EulerFrame::Intrinsic,
+        });
+        let other = rotations(&Campaign::load(&path, &m, ReadOptions::default()).unwrap());
+        others.push((sequence, nominal_orientation_residual_deg(&flange, &other)));
+    }
+    let passive: Vec<_> = stated.iter().map(|r| r.transpose()).collect();
+    others.push((
+        "XYZ passive",
+        nominal_orientation_residual_deg(&flange, &passive),
+    ));
+    for (what, residual) in others {
+        assert!(residual > 2.5, "{what}: {residual}°");
+        eprintln!("{what}: {residual:.3}°");
+    }
+}
