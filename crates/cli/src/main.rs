@@ -17,6 +17,7 @@ mod fk;
 mod ik;
 mod io;
 mod learn;
+mod observations;
 mod plan;
 mod source;
 
@@ -62,6 +63,8 @@ enum Command {
     Plan(plan::PlanArgs),
     #[command(about = chain::ABOUT, long_about = chain::LONG_ABOUT, after_help = chain::AFTER_HELP)]
     Chain(chain::ChainArgs),
+    #[command(about = observations::ABOUT, long_about = observations::LONG_ABOUT, after_help = observations::AFTER_HELP)]
+    Observations(observations::ObservationsArgs),
 }
 
 fn main() -> ExitCode {
@@ -81,6 +84,7 @@ fn main() -> ExitCode {
         Command::Adapt(args) => adapt::run(args),
         Command::Plan(args) => plan::run(args),
         Command::Chain(args) => chain::run(args),
+        Command::Observations(args) => observations::run(args),
     };
     io::finish(result)
 }

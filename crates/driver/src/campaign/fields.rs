@@ -5,7 +5,9 @@
 
 use std::io::{BufRead, Read};
 
-use super::mapping::Decimal;
+use std::borrow::Cow;
+
+use super::mapping::{Decimal, Scale};
 use crate::MAX_LINE_BYTES;
 
 /// Reads the lines of a table, counting them from 1.
@@ -123,20 +125,25 @@ pub(crate) fn split(line: &str, separator: u8) -> Result<Vec<String>, String> {
     }
 }
 
-/// Parses one number: finite, with the decimal mark of the table. `what` names the field in
-/// the message.
-pub(crate) fn number(field: &str, decimal: Decimal, what: &str) -> Result<f64, String> {
+/// Parses one number: finite, with the decimal mark of the table, converted by `scale`.
+/// `what` names the field in the message.
+pub(crate) fn number(
+    field: &str,
+    decimal: Decimal,
+    scale: Scale,
+    what: &str,
+) -> Result<f64, String> {
     if field.is_empty() {
         return Err(format!("{what} is empty"));
     }
     let text = match decimal {
-        Decimal::Point => std::borrow::Cow::Borrowed(field),
+        Decimal::Point => Cow::Borrowed(field),
         Decimal::Comma if field.contains('.') => {
             return Err(format!(
                 "{what} = {field:?} is not a number (the table's decimal mark is a comma)"
             ));
         }
-        Decimal::Comma => std::borrow::Cow::Owned(field.replace(',', ".")),
+        Decimal::Comma => Cow::Owned(field.replace(',', ".")),
     };
     let v: f64 = text.parse().map_err(|_| {
         let hint = if decimal == Decimal::Point && field.contains(',') {
@@ -148,6 +155,22 @@ pub(crate) fn number(field: &str, decimal: Decimal, what: &str) -> Result<f64, S
     })?;
     if !v.is_finite() {
         return Err(format!("{what} = {field} is not finite"));
+    }
+    let v = if scale.exp10 == 0 {
+        v
+    } else {
+        // The text parsed, so it is a decimal number, with or without an exponent.
+        let (mantissa, exponent) = match text.find(['e', 'E']) {
+            Some(at) => (&text[..at], text[at + 1..].parse::<i32>().unwrap_or(0)),
+            None => (&text[..], 0),
+        };
+        format!("{mantissa}e{}", exponent.saturating_add(scale.exp10))
+            .parse()
+            .unwrap_or(f64::NAN)
+    };
+    let v = v * scale.factor;
+    if !v.is_finite() {
+        return Err(format!("{what} = {field} is not finite in SI units"));
     }
     Ok(v)
 }
@@ -181,11 +204,23 @@ mod tests {
 
     #[test]
     fn numbers_follow_the_decimal_mark() {
-        assert_eq!(number("0,5", Decimal::Comma, "x"), Ok(0.5));
-        assert_eq!(number("-1,5e-3", Decimal::Comma, "x"), Ok(-1.5e-3));
-        assert_eq!(number("2", Decimal::Comma, "x"), Ok(2.0));
-        assert_eq!(number("0.5", Decimal::Point, "x"), Ok(0.5));
-        let e = |f: &str, d| number(f, d, "column x").unwrap_err();
+        let one = Scale::ONE;
+        assert_eq!(number("0,5", Decimal::Comma, one, "x"), Ok(0.5));
+        assert_eq!(number("-1,5e-3", Decimal::Comma, one, "x"), Ok(-1.5e-3));
+        assert_eq!(number("2", Decimal::Comma, one, "x"), Ok(2.0));
+        assert_eq!(number("0.5", Decimal::Point, one, "x"), Ok(0.5));
+        // Millimetres: the f64 nearest the decimal in metres (dividing by 1000 gives
+        // 0.20172621000000002 here).
+        let mm = super::super::LengthUnit::Mm.scale();
+        assert_ne!(201.72621 / 1000.0, 0.20172621);
+        assert_eq!(number("201,72621", Decimal::Comma, mm, "x"), Ok(0.20172621));
+        assert_eq!(
+            number("2.0172621E+2", Decimal::Point, mm, "x"),
+            Ok(0.20172621)
+        );
+        assert_eq!(number("-5", Decimal::Point, mm, "x"), Ok(-0.005));
+        assert_eq!(number("1e-400", Decimal::Point, mm, "x"), Ok(0.0));
+        let e = |f: &str, d| number(f, d, one, "column x").unwrap_err();
         assert!(e("1.000,5", Decimal::Comma).contains("decimal mark is a comma"));
         assert!(e("0,5", Decimal::Point).contains("a decimal comma?"));
         assert_eq!(e("", Decimal::Point), "column x is empty");

@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use kinedec_lie::Vector3;
 
 use super::fields::number;
-use super::mapping::{Column, Decimal, JointUnits, Mapping, Position, Rotation, StdColumns};
+use super::mapping::{Column, Decimal, JointUnits, Mapping, Position, Rotation, Scale, StdColumns};
 use super::rotation::Convention;
 use super::{CampaignRow, Measurement, Sigmas};
 use crate::protocol::pose_from_parts;
@@ -20,14 +20,14 @@ pub(crate) struct Layout {
     /// Every column's name for messages (`column 7` without a header).
     pub(crate) names: Vec<String>,
     pub(crate) joints: Vec<usize>,
-    pub(crate) joint_scale: Vec<f64>,
+    pub(crate) joint_scale: Vec<Scale>,
     pub(crate) points: Vec<[usize; 3]>,
     pub(crate) convention: Convention,
     pub(crate) rotation: Vec<usize>,
     pub(crate) std_position: Vec<usize>,
     pub(crate) std_rotation: Vec<usize>,
-    pub(crate) length_scale: f64,
-    pub(crate) angle_scale: f64,
+    pub(crate) length_scale: Scale,
+    pub(crate) angle_scale: Scale,
     pub(crate) decimal: Decimal,
     /// The highest column position read, from 0.
     pub(crate) last: usize,
@@ -111,9 +111,9 @@ impl Layout {
             }
         };
         let joint_scale = match &mapping.units.joints {
-            JointUnits::All(u) => vec![u.to_si(); joints.len()],
+            JointUnits::All(u) => vec![u.scale(); joints.len()],
             JointUnits::Each(us) if us.len() == joints.len() => {
-                us.iter().map(|u| u.to_si()).collect()
+                us.iter().map(|u| u.scale()).collect()
             }
             JointUnits::Each(us) => {
                 return Err(format!(
@@ -216,8 +216,8 @@ impl Layout {
             rotation,
             std_position,
             std_rotation,
-            length_scale: mapping.units.position.to_si(),
-            angle_scale: mapping.units.angles.to_si(),
+            length_scale: mapping.units.position.scale(),
+            angle_scale: mapping.units.angles.scale(),
             decimal: mapping.decimal,
             ignored,
         })
@@ -247,15 +247,15 @@ impl Layout {
             _ => {}
         }
         let mut problems = Vec::new();
-        let mut read = |cols: &[usize], scale: f64| -> Vec<f64> {
+        let mut read = |cols: &[usize], scale: Scale| -> Vec<f64> {
             cols.iter()
                 .map(|&i| {
                     number(
                         &fields[i],
                         self.decimal,
+                        scale,
                         &format!("column {}", self.name(i)),
                     )
-                    .map(|v| v * scale)
                     .unwrap_or_else(|e| {
                         problems.push(e);
                         f64::NAN
@@ -277,7 +277,7 @@ impl Layout {
         let angle = if self.convention.is_angles() {
             self.angle_scale
         } else {
-            1.0
+            Scale::ONE
         };
         let rotation = read(&self.rotation, angle);
         let std_position = read(&self.std_position, self.length_scale);

@@ -102,13 +102,41 @@ pub enum JointUnit {
 }
 
 impl JointUnit {
-    /// The factor to SI (radians or metres).
-    pub fn to_si(self) -> f64 {
+    /// The conversion to SI (radians or metres).
+    pub fn scale(self) -> Scale {
         match self {
-            JointUnit::Rad | JointUnit::M => 1.0,
-            JointUnit::Deg => std::f64::consts::PI / 180.0,
-            JointUnit::Mm => 1e-3,
+            JointUnit::Rad | JointUnit::M => Scale::ONE,
+            JointUnit::Deg => Scale::DEGREES,
+            JointUnit::Mm => Scale::shift(-3),
         }
+    }
+}
+
+/// A unit conversion to SI: a power of ten applied to the decimal text (so `201.72621 mm`
+/// becomes the `f64` nearest `0.20172621 m`, which dividing the parsed number by 1000 is not
+/// always), then a factor (degrees to radians).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scale {
+    /// The power of ten.
+    pub exp10: i32,
+    /// The factor after it.
+    pub factor: f64,
+}
+
+impl Scale {
+    /// No conversion.
+    pub const ONE: Scale = Scale {
+        exp10: 0,
+        factor: 1.0,
+    };
+    /// Degrees to radians.
+    pub const DEGREES: Scale = Scale {
+        exp10: 0,
+        factor: std::f64::consts::PI / 180.0,
+    };
+
+    const fn shift(exp10: i32) -> Scale {
+        Scale { exp10, factor: 1.0 }
     }
 }
 
@@ -142,12 +170,12 @@ pub enum LengthUnit {
 }
 
 impl LengthUnit {
-    /// The factor to metres.
-    pub fn to_si(self) -> f64 {
+    /// The conversion to metres.
+    pub fn scale(self) -> Scale {
         match self {
-            LengthUnit::M => 1.0,
-            LengthUnit::Cm => 1e-2,
-            LengthUnit::Mm => 1e-3,
+            LengthUnit::M => Scale::ONE,
+            LengthUnit::Cm => Scale::shift(-2),
+            LengthUnit::Mm => Scale::shift(-3),
         }
     }
 }
@@ -164,11 +192,11 @@ pub enum AngleUnit {
 }
 
 impl AngleUnit {
-    /// The factor to radians.
-    pub fn to_si(self) -> f64 {
+    /// The conversion to radians.
+    pub fn scale(self) -> Scale {
         match self {
-            AngleUnit::Rad => 1.0,
-            AngleUnit::Deg => std::f64::consts::PI / 180.0,
+            AngleUnit::Rad => Scale::ONE,
+            AngleUnit::Deg => Scale::DEGREES,
         }
     }
 }

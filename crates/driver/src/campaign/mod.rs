@@ -61,6 +61,7 @@
 mod fields;
 mod layout;
 mod mapping;
+mod plain;
 mod rotation;
 
 use std::io::BufRead;
@@ -74,8 +75,9 @@ use fields::{LineError, Lines, split};
 use layout::Layout;
 pub use mapping::{
     AngleUnit, Column, Decimal, EulerFrame, JointUnit, JointUnits, LengthUnit, MAPPING_MAX_BYTES,
-    Mapping, Position, QuaternionOrder, Rotation, Separator, StdColumns, Units,
+    Mapping, Position, QuaternionOrder, Rotation, Scale, Separator, StdColumns, Units,
 };
+pub use plain::{plain_csv_header, plain_csv_row};
 pub use rotation::{Convention, QUATERNION_TOLERANCE, axis_rotation, euler};
 
 /// A line's number and its text (`Err`: why it is no text).
