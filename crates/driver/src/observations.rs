@@ -2,14 +2,14 @@
 //! CSV table, checks a whole plan against it up front ([`Observations::check_plan`]), and
 //! [`ObservationRobot`] answers movements from it.
 //!
-//! CSV format: a header row naming the columns, then one row per observation. The joints are
-//! `q1 … qn` (consecutive, from 1); the pose is either `x, y, z, qw, qx, qy, qz` (a unit
-//! quaternion, Hamilton convention, scalar first) or `r11 … r33, x, y, z` (the rotation
-//! matrix entry by entry). Columns are found by name (case and surrounding blanks do not
-//! matter, their order does not either); an unknown column is an error, so is a mix of the
-//! two pose forms. Quaternions whose norm is within 1e-6 of 1 are normalised, others
-//! rejected; rotation matrices are checked like a driver's poses
-//! ([`crate::protocol::pose_from_parts`]).
+//! CSV format: the plain form of [`crate::campaign`], which owns it: a header row naming the
+//! columns, then one row per observation. The joints are `q1 … qn` (consecutive, from 1); the
+//! pose is either `x, y, z, qw, qx, qy, qz` (a unit quaternion, Hamilton convention, scalar
+//! first) or `r11 … r33, x, y, z` (the rotation matrix entry by entry). Columns are found by
+//! name (case and surrounding blanks do not matter, their order does not either); an unknown
+//! column is an error, so is a mix of the two pose forms. Quaternions whose norm is within
+//! [`crate::QUATERNION_TOLERANCE`] of 1 are normalised, others rejected; rotation matrices are
+//! checked like a driver's poses ([`crate::protocol::pose_from_parts`]).
 
 use std::path::{Path, PathBuf};
 
@@ -28,9 +28,6 @@ pub use load::{LoadOptions, ObservationBudget};
 
 /// How many missing movements [`Observations::check_plan`] lists.
 pub const MISSING_SHOWN: usize = 5;
-
-/// Largest `|‖q‖ − 1|` of a CSV quaternion that is normalised rather than rejected.
-pub const QUATERNION_TOLERANCE: f64 = 1e-6;
 
 /// One movement and the pose observed there.
 #[derive(Debug, Clone, PartialEq)]
@@ -202,7 +199,8 @@ impl Observations {
         Self::from_parts(path, rows, lines, &PoseTolerance::DEFAULT)
     }
 
-    /// Parses a CSV table with a header (see the module notes for the columns).
+    /// Parses a CSV table in the plain form of [`crate::campaign`] (see the module notes).
+    /// Positions-only rows are an error here: an observation is a pose.
     pub fn from_csv(path: impl AsRef<Path>, text: &str) -> Result<Self, DriverError> {
         let path = path.as_ref();
         let (rows, lines) = csv::parse_csv(path, text.as_bytes(), &Limits::NONE)?;

@@ -105,58 +105,6 @@ impl Limits {
     }
 }
 
-/// A reader that fails once a line grows beyond [`MAX_LINE_BYTES`]: whatever parses through it
-/// (the CSV reader) never buffers more than one capped line.
-pub(super) struct CappedReader<R> {
-    inner: R,
-    run: usize,
-}
-
-impl<R> CappedReader<R> {
-    pub(super) fn new(inner: R) -> Self {
-        CappedReader { inner, run: 0 }
-    }
-}
-
-/// The marker of a too-long line inside an [`std::io::Error`].
-#[derive(Debug)]
-struct TooLong;
-
-impl std::fmt::Display for TooLong {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&too_long_reason())
-    }
-}
-
-impl std::error::Error for TooLong {}
-
-/// The line cap's reason when `e` is a too-long line of a [`CappedReader`].
-pub(super) fn too_long(e: &std::io::Error) -> Option<String> {
-    e.get_ref()
-        .and_then(|inner| inner.downcast_ref::<TooLong>())
-        .map(|t| t.to_string())
-}
-
-impl<R: Read> Read for CappedReader<R> {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = self.inner.read(buf)?;
-        for &b in &buf[..n] {
-            if b == b'\n' {
-                self.run = 0;
-            } else {
-                self.run += 1;
-                if self.run > MAX_LINE_BYTES {
-                    return Err(std::io::Error::new(
-                        std::io::ErrorKind::InvalidData,
-                        TooLong,
-                    ));
-                }
-            }
-        }
-        Ok(n)
-    }
-}
-
 /// The line count of a regular file and its first non-blank byte, read in chunks (the first
 /// line over the cap is an error naming it); `None` for anything else (a pipe can be read once
 /// only).
