@@ -42,7 +42,7 @@ const START_OFFSET: f64 = 3.0 * std::f64::consts::PI / 180.0;
 fn paper_model() -> Decomposed<AnyModel> {
     let arm = presets::paper_arm(8).expect("preset");
     let options = LearnOptions::new(Blocks::from_sizes(&[4, 4]).expect("blocks"));
-    let spec = [AnySpec::Psom(PsomSpec::equidistant(5))];
+    let spec = [AnySpec::from(PsomSpec::equidistant(5))];
     let mut robot = SimulatedRobot::new(arm);
     learn(&mut robot, &spec, &options, &mut seeded_rng(0)).expect("learn")
 }

@@ -32,7 +32,7 @@ use std::time::Instant;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, Par};
 use kinedec_chain::SerialChain;
-use kinedec_core::write_atomic;
+use kinedec_core::atomic::write_atomic;
 use kinedec_dh::{DhRobot, presets};
 use kinedec_gmm::{CovarianceType, Gmm, GmmParams};
 use kinedec_lie::Se3;

@@ -28,7 +28,7 @@ fn a_psom_of_100_nodes_on_4_plus_4_blocks_is_refused_before_moving() {
     let (e, movements) = learn_error(
         8,
         Blocks::from_sizes(&[4, 4]).unwrap(),
-        AnySpec::Psom(PsomSpec::equidistant(100)),
+        AnySpec::from(PsomSpec::equidistant(100)),
     );
     let text = e.to_string();
     assert!(matches!(e, CoreError::TooLarge { .. }), "{text}");
@@ -48,7 +48,7 @@ fn a_50_joint_robot_with_the_default_split_is_refused_with_its_size() {
     let (e, movements) = learn_error(
         50,
         Blocks::paper_rule(50, 2).unwrap(),
-        AnySpec::Psom(PsomSpec::equidistant(5)),
+        AnySpec::from(PsomSpec::equidistant(5)),
     );
     let text = e.to_string();
     assert!(matches!(e, CoreError::TooLarge { .. }), "{text}");
@@ -58,7 +58,7 @@ fn a_50_joint_robot_with_the_default_split_is_refused_with_its_size() {
     let (e, _) = learn_error(
         50,
         Blocks::single(50).unwrap(),
-        AnySpec::Psom(PsomSpec::equidistant(4096)),
+        AnySpec::from(PsomSpec::equidistant(4096)),
     );
     assert!(e.to_string().contains("overflows"), "{e}");
 }
@@ -70,13 +70,13 @@ fn least_squares_normal_equations_and_gmm_data_are_counted() {
         samples: PsomSamples::Random(200_000),
         ridge: 1e-12,
     });
-    let (e, movements) = learn_error(8, Blocks::from_sizes(&[4, 4]).unwrap(), AnySpec::Psom(spec));
+    let (e, movements) = learn_error(8, Blocks::from_sizes(&[4, 4]).unwrap(), AnySpec::from(spec));
     assert!(e.to_string().contains("e11 bytes"), "{e}");
     assert_eq!(movements, 0);
     let (e, movements) = learn_error(
         8,
         Blocks::from_sizes(&[4, 4]).unwrap(),
-        AnySpec::Gmm(GmmSpec::random(20, 100_000_000)),
+        AnySpec::from(GmmSpec::random(20, 100_000_000)),
     );
     assert!(
         e.to_string()
@@ -92,7 +92,7 @@ fn a_request_that_fits_learns_as_before() {
     let options = LearnOptions::new(Blocks::from_sizes(&[2, 2]).unwrap()).max_memory(budget());
     let model = learn(
         &mut robot,
-        &[AnySpec::Psom(PsomSpec::equidistant(3))],
+        &[AnySpec::from(PsomSpec::equidistant(3))],
         &options,
         &mut seeded_rng(1),
     )
@@ -103,7 +103,7 @@ fn a_request_that_fits_learns_as_before() {
         LearnOptions::new(Blocks::from_sizes(&[2, 2]).unwrap()).max_memory(MemoryBudget::new(1000));
     let e = learn(
         &mut robot,
-        &[AnySpec::Psom(PsomSpec::equidistant(3))],
+        &[AnySpec::from(PsomSpec::equidistant(3))],
         &tiny,
         &mut seeded_rng(1),
     )

@@ -13,7 +13,7 @@ fn learned(spec: AnySpec) -> Decomposed<AnyModel> {
 }
 
 fn all_kinds() -> Vec<(&'static str, Decomposed<AnyModel>)> {
-    let psom = learned(AnySpec::Psom(PsomSpec::equidistant(3)));
+    let psom = learned(AnySpec::from(PsomSpec::equidistant(3)));
     let gauged = psom
         .clone()
         .with_reference(&[0.1, -0.2, 0.3, 0.0])
@@ -22,8 +22,8 @@ fn all_kinds() -> Vec<(&'static str, Decomposed<AnyModel>)> {
         .unwrap();
     vec![
         ("psom", psom),
-        ("trig", learned(AnySpec::Psom(PsomSpec::trigonometric(3)))),
-        ("gmm", learned(AnySpec::Gmm(GmmSpec::random(3, 150)))),
+        ("trig", learned(AnySpec::from(PsomSpec::trigonometric(3)))),
+        ("gmm", learned(AnySpec::from(GmmSpec::random(3, 150)))),
         ("gauged", gauged),
     ]
 }
@@ -91,7 +91,7 @@ fn without_checksums(json: &str) -> String {
 
 #[test]
 fn versions_unknown_fields_and_missing_checksums() {
-    let model = learned(AnySpec::Psom(PsomSpec::equidistant(3)));
+    let model = learned(AnySpec::from(PsomSpec::equidistant(3)));
     let json = model.to_json().unwrap();
     let version = format!("\"version\": {MODEL_VERSION}");
     // A newer version is refused for its version, even with fields this build does not know.

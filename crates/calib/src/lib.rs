@@ -15,13 +15,16 @@
 //!   documentation states the parameterisation);
 //! - [`CalibSpec`] / [`CalibModel`]: the same, as one more learner behind the core's seam
 //!   (`LearnerSpec` / `PoseModel`), so `kinedec_core::learn` runs it on any `Robot` and counts
-//!   its movements like any learner's.
+//!   its movements like any learner's;
+//! - [`register`]: the `calib` entry of the learner registry of `kinedec-learners`, so front
+//!   ends choose it by name (`--learner calib`) and load its model files.
 //!
 //! # Layering
 //!
 //! Learners know nothing of robots, but a parametric calibration *is* knowledge of the robot's
 //! model: it needs the nominal chain. So it lives in its own crate above `kinedec-chain` and
-//! `kinedec-core`, not in `kinedec-learners`; the core still sees it only through its traits.
+//! `kinedec-learners` (whose registry it joins), not among the learner adapters; the core
+//! still sees it only through its traits.
 //!
 //! ```
 //! use kinedec_calib::{CalibOptions, calibrate};
@@ -42,7 +45,9 @@
 mod error;
 mod learner;
 mod lm;
+mod register;
 
 pub use error::CalibError;
 pub use learner::{CalibModel, CalibSpec};
 pub use lm::{CalibOptions, CalibReport, Calibration, calibrate};
+pub use register::{default_poses, register, registration};

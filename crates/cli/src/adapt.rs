@@ -4,8 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use kinedec_core::{ErrorStats, OnlineOptions, adapt_on, seeded_rng, uniform_configs_within};
+use kinedec_core::{ErrorStats, adapt_on, seeded_rng, uniform_configs_within};
 use kinedec_driver::{ObservationRobot, Observations};
+use kinedec_learners::{AdaptRequest, Spelling};
 use kinedec_lie::Se3;
 use kinedec_robot::Robot;
 use serde_json::json;
@@ -157,42 +158,22 @@ pub fn run(args: AdaptArgs) -> Result<()> {
         Some(robot) => error_against(m, robot, &tests),
         None => ErrorStats::from_poses(&m.predict_batch(&tests)?, &observed),
     };
-    let mut options = OnlineOptions::new().max_memory(args.memory.budget());
-    if let Some(t) = &args.outlier_threshold {
-        let [metres, radians] = t[..] else {
-            bail!(
-                "--outlier-threshold takes two numbers, METRES,RADIANS (got {})",
-                t.len()
-            );
-        };
-        if !(metres > 0.0 && radians > 0.0 && metres.is_finite() && radians.is_finite()) {
-            bail!("--outlier-threshold: both limits must be positive and finite");
-        }
-        options = options.with_outlier_threshold(metres, radians);
-    }
-    if let Some(r) = args.rates {
-        options = options.rates(r);
-    }
-    if let Some(blocks) = &args.only {
-        let d = model.blocks().len();
-        if let Some(b) = blocks
-            .iter()
-            .enumerate()
-            .find_map(|(k, b)| blocks[..k].contains(b).then_some(b))
-        {
-            bail!("--only: block {b} is given twice");
-        }
-        let zero_based = blocks
-            .iter()
-            .map(|&b| {
-                if b == 0 || b > d {
-                    bail!("--only: block {b} does not exist (blocks are numbered 1 to {d})");
-                }
-                Ok(b - 1)
-            })
-            .collect::<Result<Vec<_>>>()?;
-        options = options.only(zero_based);
-    }
+    let outlier_threshold = match args.outlier_threshold.as_deref() {
+        None => None,
+        Some(&[metres, radians]) => Some((metres, radians)),
+        Some(t) => bail!(
+            "--outlier-threshold takes two numbers, METRES,RADIANS (got {})",
+            t.len()
+        ),
+    };
+    let mut request = AdaptRequest::default();
+    request.samples = args.samples;
+    request.rates = args.rates.clone();
+    request.only = args.only.clone();
+    request.outlier_threshold = outlier_threshold;
+    request.seed = args.seed;
+    request.max_memory = args.memory.bytes();
+    let options = request.validate(model.blocks().len(), Spelling::Cli)?;
     let before = score(&model)?;
     let every = args
         .samples

@@ -19,22 +19,12 @@ pub fn load_model(path: &Path) -> Result<Decomposed<AnyModel>> {
     Ok(Decomposed::<AnyModel>::load(path)?)
 }
 
-/// Saves a model to `path` atomically ([`kinedec_core::write_atomic`]): a failed or
+/// Saves a model to `path` atomically ([`kinedec_core::atomic::write_atomic`]): a failed or
 /// interrupted save leaves the previous file byte-identical.
 pub fn save_model(model: &Decomposed<AnyModel>, path: &Path) -> Result<()> {
     let text = model.to_json()?;
-    kinedec_core::write_atomic(path, text.as_bytes())
+    kinedec_core::atomic::write_atomic(path, text.as_bytes())
         .with_context(|| format!("cannot write the model to {}", path.display()))
-}
-
-/// A number for a message as a person would write it: `0.001`, `-1e300`, `NaN`, never 300
-/// digits.
-pub fn show(x: f64) -> String {
-    if x != 0.0 && x.is_finite() && !(1e-4..1e6).contains(&x.abs()) {
-        format!("{x:e}")
-    } else {
-        format!("{x:?}")
-    }
 }
 
 /// Checks that a model and a robot have the same number of joints.
@@ -61,6 +51,11 @@ pub struct MemoryArgs {
 }
 
 impl MemoryArgs {
+    /// The bytes given by `--max-memory`, if any.
+    pub fn bytes(&self) -> Option<u64> {
+        self.max_memory
+    }
+
     /// The budget requested (`--max-memory`), or the memory available now.
     pub fn budget(&self) -> MemoryBudget {
         self.max_memory

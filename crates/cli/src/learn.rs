@@ -5,19 +5,18 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use clap::{Args, ValueEnum};
-use kinedec_core::{
-    Blocks, DecompositionKind, LearnOptions, OutputProjection, PrefixMode, RefineOptions, learn,
-    seeded_rng,
-};
+use clap::{ArgGroup, Args, ValueEnum};
+use kinedec_chain::SerialChain;
+use kinedec_core::{OutputProjection, learn, seeded_rng};
 use kinedec_dh::{DhRobot, ObservationNoise};
 use kinedec_driver::{ObservationRobot, Observations, PlanRecorder, plan_lines};
-use kinedec_learners::{AnySpec, LearnerChoice, OptionNames, SpecOptions, block_specs};
+use kinedec_learners::{LearnRequest, LearningRun, RobotFacts, Spelling};
 use kinedec_robot::Robot;
 use serde_json::json;
 
-use crate::common::{MemoryArgs, check_finite, print_json, save_model, show};
-use crate::source::SourceArgs;
+use crate::common::{MemoryArgs, check_finite, print_json, save_model};
+use crate::io::read_input;
+use crate::source::{Model, SourceArgs};
 
 /// One-line help of `kinedec learn`.
 pub const ABOUT: &str = "Learn a decomposed kinematics model from end-effector observations";
@@ -37,7 +36,15 @@ plan` and --ranges; the plan's movements are checked up front). Without a robot 
 Learners: psom (equidistant nodes, the paper's), psom-chebyshev (C-PSOM), psom-trig \
 (trigonometric basis on revolute joints, 2 linear nodes on prismatic ones: exact with 3 nodes), \
 gmm or gmm:K (Gaussian mixture regression with K components; grid data from --nodes, or \
---gmm-samples N random samples per block).\n\n\
+--gmm-samples N random samples per block), local-psom (the PSOM grid evaluated on a window of \
+--window M nodes per axis, default 4), calib (parametric calibration of the nominal robot \
+given by --robot, --preset or --urdf from --samples N random poses, default 20 per joint and \
+one more: one block of all joints).\n\n\
+Requests: every learning option below is a field of one request, written next to the model \
+(--out m.json writes m.request.json; the same fields as Python's kinedec.learn keywords). \
+--request FILE replays one: with the same robot options it gives the same model byte for \
+byte; learning options cannot be given with it (--max-memory, if given, replaces the \
+request's budget).\n\n\
 Split: --blocks 4,4 (block sizes in joint order) or --chains d (the paper's rule: first \
 block ceil(n/d) joints, recursively); default --chains 2; --chains 1 is the single model.\n\n\
 Noise and least squares: --noise POS_M,ROT_RAD makes the simulated robot observe every pose \
@@ -63,10 +70,15 @@ kinedec learn --preset paper-arm-8 --learner psom-trig --blocks 4,4 --noise 0.00
 kinedec learn --driver \"kinedec-sim-driver --preset ur5\" --ranges -1:1,-1:1,-1:1,-1:1,-1:1,-1:1 \
 --learner psom-trig --record ur5.jsonl --out ur5.json\n  \
 kinedec learn --observations ur5.jsonl --ranges -1:1,-1:1,-1:1,-1:1,-1:1,-1:1 --learner psom-trig \
---out ur5.json";
+--out ur5.json\n  \
+kinedec learn --preset ur5 --learner calib --samples 200 --out calib.json\n  \
+kinedec learn --preset paper-arm-8 --request model.request.json --out again.json";
 
-/// Arguments of `kinedec learn`.
+/// Arguments of `kinedec learn`: the robot, `--out`, and the fields of a [`LearnRequest`]
+/// (the argument group `learning`, each option named as its field with dashes), or
+/// `--request FILE` instead of them.
 #[derive(Debug, Args)]
+#[command(group(ArgGroup::new("learning").multiple(true)))]
 pub struct LearnArgs {
     #[command(flatten)]
     source: SourceArgs,
@@ -74,13 +86,23 @@ pub struct LearnArgs {
     #[command(flatten)]
     memory: MemoryArgs,
 
-    /// psom, psom-chebyshev, psom-trig, gmm or gmm:K.
-    #[arg(long, default_value = "psom", value_parser = parse_learner)]
-    learner: LearnerChoice,
+    /// A saved request (the NAME.request.json written beside a model) instead of the learning
+    /// options.
+    #[arg(long, value_name = "FILE", conflicts_with = "learning")]
+    request: Option<PathBuf>,
+
+    /// psom, psom-chebyshev, psom-trig, gmm or gmm:K, local-psom, calib.
+    #[arg(long, default_value = "psom", group = "learning")]
+    learner: String,
 
     /// Nodes per joint: one number for all joints, or one per joint (5,5,4,...).
     /// Default 5 (3 for psom-trig).
-    #[arg(long, value_name = "Q[,Q...]", value_delimiter = ',')]
+    #[arg(
+        long,
+        value_name = "Q[,Q...]",
+        value_delimiter = ',',
+        group = "learning"
+    )]
     nodes: Option<Vec<usize>>,
 
     /// Block sizes in joint order, e.g. 4,4.
@@ -88,12 +110,13 @@ pub struct LearnArgs {
         long,
         value_name = "K1,K2,...",
         value_delimiter = ',',
-        conflicts_with = "chains"
+        conflicts_with = "chains",
+        group = "learning"
     )]
     blocks: Option<Vec<usize>>,
 
     /// Number of blocks by the paper's rule (default 2).
-    #[arg(long, value_name = "D")]
+    #[arg(long, value_name = "D", group = "learning")]
     chains: Option<usize>,
 
     /// Reference configuration θ̃, one value per joint (default: middle of the limits).
@@ -102,7 +125,8 @@ pub struct LearnArgs {
         value_name = "Q1,Q2,...",
         value_delimiter = ',',
         allow_hyphen_values = true,
-        value_parser = parse_joint_value
+        value_parser = parse_joint_value,
+        group = "learning"
     )]
     reference: Option<Vec<f64>>,
 
@@ -112,7 +136,8 @@ pub struct LearnArgs {
         value_name = "Q1,Q2,...",
         value_delimiter = ',',
         allow_hyphen_values = true,
-        value_parser = parse_joint_value
+        value_parser = parse_joint_value,
+        group = "learning"
     )]
     prefix: Option<Vec<f64>>,
 
@@ -122,31 +147,43 @@ pub struct LearnArgs {
         value_name = "LO:HI,...",
         value_delimiter = ',',
         allow_hyphen_values = true,
-        value_parser = parse_range
+        value_parser = parse_range,
+        group = "learning"
     )]
     ranges: Option<Vec<(f64, f64)>>,
 
     /// Projection of block outputs.
-    #[arg(long, value_enum, default_value_t = Projection::GramSchmidt)]
+    #[arg(long, value_enum, default_value_t = Projection::GramSchmidt, group = "learning")]
     projection: Projection,
 
     /// Learn later blocks with a random prefix per sample (target N1(ζ)⁻¹·T) instead of
     /// Algorithm 2's fixed prefix and reference movement.
-    #[arg(long, conflicts_with = "prefix")]
+    #[arg(long, conflicts_with = "prefix", group = "learning")]
     per_sample_prefix: bool,
 
     /// Use the alternative decomposition K = L2(ζ)·L1(µ).
-    #[arg(long)]
+    #[arg(long, group = "learning")]
     alternative: bool,
 
     /// GMM only: random samples per block instead of grid data.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", group = "learning")]
     gmm_samples: Option<usize>,
 
-    /// PSOM only: fit each block by least squares from N random movements (N >= its nodes)
-    /// instead of one movement per node.
-    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = parse_samples)]
+    /// PSOM: fit each block by least squares from N random movements (N >= its nodes)
+    /// instead of one movement per node; calib: the random poses to observe.
+    #[arg(
+        long,
+        value_name = "N",
+        allow_hyphen_values = true,
+        value_parser = parse_samples,
+        group = "learning"
+    )]
     samples: Option<usize>,
+
+    /// local-psom only: nodes per axis of the evaluation window (default 4; an even count
+    /// keeps the map continuous).
+    #[arg(long, value_name = "M", group = "learning")]
+    window: Option<usize>,
 
     /// Algorithm 2's fixed prefix: observe each reference movement K times and average the poses
     /// on SE(3) (default 1).
@@ -155,18 +192,31 @@ pub struct LearnArgs {
         value_name = "K",
         conflicts_with = "per_sample_prefix",
         allow_hyphen_values = true,
-        value_parser = parse_repeats
+        value_parser = parse_repeats,
+        group = "learning"
     )]
     reference_observations: Option<usize>,
 
     /// After the block-wise fit, refine all blocks jointly by least squares over every movement
     /// made, SWEEPS times (PSOM learners; docs/THEORY.md §11).
-    #[arg(long, value_name = "SWEEPS", allow_hyphen_values = true, value_parser = parse_sweeps)]
+    #[arg(
+        long,
+        value_name = "SWEEPS",
+        allow_hyphen_values = true,
+        value_parser = parse_sweeps,
+        group = "learning"
+    )]
     refine: Option<usize>,
 
     /// Weight of rotation-entry residuals against position residuals in --refine, in metres
     /// per radian (sigma_pos / sigma_rot weighs both by their precision; default 1).
-    #[arg(long, value_name = "M_PER_RAD", requires = "refine", value_parser = parse_weight)]
+    #[arg(
+        long,
+        value_name = "M_PER_RAD",
+        requires = "refine",
+        value_parser = parse_weight,
+        group = "learning"
+    )]
     refine_weight: Option<f64>,
 
     /// Observation noise of the simulated robot: position sigma (m) and orientation sigma
@@ -175,31 +225,19 @@ pub struct LearnArgs {
         long,
         value_name = "POS_M,ROT_RAD",
         value_delimiter = ',',
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        group = "learning"
     )]
     noise: Option<Vec<f64>>,
 
     /// Seed of the random generator (training inputs and, derived from it, the noise).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, group = "learning")]
     seed: u64,
 
     /// Where to write the model (plan: the plan, instead of stdout).
     #[arg(long, value_name = "FILE", required = true)]
     out: Option<PathBuf>,
 }
-
-/// Parses `--learner` ([`LearnerChoice`]: a family name, and `:K` after `gmm`).
-fn parse_learner(text: &str) -> Result<LearnerChoice, String> {
-    text.parse()
-        .map_err(|e: kinedec_learners::LearnerError| e.to_string())
-}
-
-/// How learner messages name this command's options.
-const OPTION_NAMES: OptionNames = OptionNames {
-    nodes: "--nodes",
-    samples: "--samples",
-    gmm_samples: "--gmm-samples",
-};
 
 /// `--projection`, mapped onto [`OutputProjection`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -298,104 +336,79 @@ fn parse_samples(text: &str) -> Result<usize, String> {
     }
 }
 
-/// Checks `--noise POS_M,ROT_RAD`: two finite standard deviations `>= 0`.
-fn noise_from(values: &[f64]) -> Result<ObservationNoise> {
-    let &[position_sigma, orientation_sigma] = values else {
-        bail!(
-            "--noise: {} entries; give POS_M,ROT_RAD, e.g. 0.001,0.001",
-            values.len()
-        );
-    };
-    // Beyond these a pose is meaningless: positions farther than any robot reaches, rotation
-    // vectors that wrap around more than half a turn.
-    for (value, what, max, max_text) in [
-        (
-            position_sigma,
-            "position sigma (m)",
-            DhRobot::MAX_MAGNITUDE,
-            "1e9 m",
-        ),
-        (
-            orientation_sigma,
-            "orientation sigma (rad)",
-            std::f64::consts::PI,
-            "π rad",
-        ),
-    ] {
-        if !(value.is_finite() && value >= 0.0) {
-            bail!("--noise: {what} = {} must be finite and >= 0", show(value));
+impl LearnArgs {
+    /// The request these arguments make: the file of `--request`, or the learning options
+    /// mapped field by field; `--max-memory`, when given, sets its budget.
+    fn request(&self) -> Result<LearnRequest> {
+        let mut request = match &self.request {
+            Some(path) => {
+                let (source, text) = read_input(Some(path))?;
+                LearnRequest::from_json(&text).with_context(|| source.clone())?
+            }
+            None => {
+                let noise = match self.noise.as_deref() {
+                    None => None,
+                    Some(&[position, orientation]) => Some((position, orientation)),
+                    Some(values) => bail!(
+                        "--noise: {} entries; give POS_M,ROT_RAD, e.g. 0.001,0.001",
+                        values.len()
+                    ),
+                };
+                let mut r = LearnRequest::default();
+                r.learner = self.learner.clone();
+                r.nodes = self.nodes.clone();
+                r.blocks = self.blocks.clone();
+                r.chains = self.chains;
+                r.reference = self.reference.clone();
+                r.prefix = self.prefix.clone();
+                r.ranges = self.ranges.clone();
+                r.projection = self.projection.into();
+                r.per_sample_prefix = self.per_sample_prefix;
+                r.alternative = self.alternative;
+                r.gmm_samples = self.gmm_samples;
+                r.samples = self.samples;
+                r.window = self.window;
+                r.reference_observations = self.reference_observations;
+                r.refine = self.refine;
+                r.refine_weight = self.refine_weight;
+                r.noise = noise;
+                r.seed = self.seed;
+                r
+            }
+        };
+        if let Some(bytes) = self.memory.bytes() {
+            request.max_memory = Some(bytes);
         }
-        if value > max {
-            bail!(
-                "--noise: {what} = {} is larger than {max_text}",
-                show(value)
-            );
-        }
+        Ok(request)
     }
-    Ok(ObservationNoise {
-        position_sigma,
-        orientation_sigma,
+}
+
+/// The nominal chain of a robot kinedec simulates (what `calib` corrects).
+fn nominal_chain(model: &Model) -> Result<SerialChain> {
+    Ok(match model {
+        Model::Dh(r) => r.to_chain()?,
+        Model::Chain(c) => c.clone(),
     })
 }
 
-/// What learning needs besides the robot: the split, the learners and the options.
-struct Setup {
-    blocks: Blocks,
-    specs: Vec<AnySpec>,
-    options: LearnOptions,
-}
-
-/// The learning set-up of `args` for a robot whose joints rotate where `rotary` is true.
-fn setup(args: &LearnArgs, rotary: &[bool]) -> Result<Setup> {
-    let n = rotary.len();
-    let blocks = Blocks::requested(args.blocks.as_deref(), args.chains, n)?;
-    let spec_options = SpecOptions {
-        nodes: args.nodes.as_deref(),
-        samples: args.samples,
-        gmm_samples: args.gmm_samples,
+/// `request` checked for a robot whose joints rotate where `rotary` is true, with its
+/// nominal chain when kinedec knows one.
+fn validate(
+    request: &LearnRequest,
+    rotary: &[bool],
+    nominal: Option<&SerialChain>,
+) -> Result<LearningRun> {
+    let facts = RobotFacts {
+        rotary,
+        nominal: nominal.map(|c| c as &(dyn std::any::Any + Send + Sync)),
     };
-    let specs = block_specs(&args.learner, &spec_options, rotary, &blocks, &OPTION_NAMES)?;
-    let mut options = LearnOptions::new(blocks.clone())
-        .projection(args.projection.into())
-        .max_memory(args.memory.budget());
-    if let Some(r) = &args.reference {
-        options = options.reference(r.clone());
-    }
-    if let Some(p) = &args.prefix {
-        options = options.prefix(p.clone());
-    }
-    if let Some(r) = &args.ranges {
-        options = options.ranges(r.clone());
-    }
-    if args.alternative {
-        options = options.decomposition(DecompositionKind::Alternative);
-    }
-    if args.per_sample_prefix {
-        options = options.prefix_mode(PrefixMode::PerSample);
-    }
-    if let Some(k) = args.reference_observations {
-        options = options.reference_observations(k);
-    }
-    if let Some(sweeps) = args.refine {
-        if !matches!(specs.first(), Some(AnySpec::Psom(_))) {
-            bail!("--refine is for PSOM learners (a GMM is not linear in its weights)");
-        }
-        options = options.refine(RefineOptions::new(
-            sweeps,
-            args.refine_weight.unwrap_or(1.0),
-        ));
-    }
-    Ok(Setup {
-        blocks,
-        specs,
-        options,
-    })
+    Ok(request.validate(&facts, Spelling::Cli)?)
 }
 
-/// The joint limits `--ranges` gives for `dof` joints (unbounded without it: learning then
-/// asks for `--ranges`).
-fn ranges_or_unbounded(args: &LearnArgs, dof: usize) -> Result<Vec<(f64, f64)>> {
-    match &args.ranges {
+/// The joint limits of the request's ranges for `dof` joints (unbounded without them:
+/// learning then asks for `--ranges`).
+fn ranges_or_unbounded(request: &LearnRequest, dof: usize) -> Result<Vec<(f64, f64)>> {
+    match &request.ranges {
         Some(r) if r.len() != dof => bail!(
             "--ranges: {} entries for a robot with {dof} joints",
             r.len()
@@ -405,20 +418,15 @@ fn ranges_or_unbounded(args: &LearnArgs, dof: usize) -> Result<Vec<(f64, f64)>> 
     }
 }
 
-/// The movements learning with `args` makes on a robot with `limits` and `rotary` joints,
-/// in order: learning on a robot that only writes requests down.
-fn plan_movements(
-    args: &LearnArgs,
-    limits: Vec<(f64, f64)>,
-    rotary: &[bool],
-) -> Result<Vec<Vec<f64>>> {
-    let setup = setup(args, rotary)?;
+/// The movements learning `run` makes on a robot with `limits`, in order: learning on a
+/// robot that only writes requests down.
+fn plan_movements(run: &LearningRun, limits: Vec<(f64, f64)>) -> Result<Vec<Vec<f64>>> {
     let mut planner = PlanRecorder::new(limits)?;
     learn(
         &mut planner,
-        &setup.specs,
-        &setup.options,
-        &mut seeded_rng(args.seed),
+        &run.specs,
+        &run.options,
+        &mut seeded_rng(run.seed),
     )?;
     Ok(planner.into_plan())
 }
@@ -426,16 +434,18 @@ fn plan_movements(
 /// Runs `kinedec plan`: the movements `kinedec learn` with the same options would make,
 /// one `{"id": k, "move": [...]}` line each, on stdout or in `--out`.
 pub fn plan(args: LearnArgs) -> Result<()> {
-    if args.noise.is_some() {
+    let request = args.request()?;
+    if request.noise.is_some() {
         bail!("--noise is for learning on a simulated robot; a plan has no observations");
     }
-    let (limits, rotary) = match (args.source.model.load()?, args.source.dof) {
+    let model = args.source.model.load()?;
+    let (limits, rotary) = match (&model, args.source.dof) {
         (Some(model), _) => (model.limits(), model.rotary()),
         (None, Some(dof)) => {
             if dof == 0 {
                 bail!("--dof must be at least 1");
             }
-            (ranges_or_unbounded(&args, dof)?, vec![true; dof])
+            (ranges_or_unbounded(&request, dof)?, vec![true; dof])
         }
         (None, None) => bail!(
             "give a robot with --robot FILE, --preset NAME or --urdf FILE, or its joint count \
@@ -445,9 +455,11 @@ pub fn plan(args: LearnArgs) -> Result<()> {
     if args.source.driver.is_some() || args.source.observations.is_some() {
         bail!("plan needs --robot, --preset, --urdf or --dof, not a driver or observations");
     }
-    let text = plan_lines(&plan_movements(&args, limits, &rotary)?);
+    let nominal = model.as_ref().map(nominal_chain).transpose()?;
+    let run = validate(&request, &rotary, nominal.as_ref())?;
+    let text = plan_lines(&plan_movements(&run, limits)?);
     match &args.out {
-        Some(path) => kinedec_core::write_atomic(path, text.as_bytes())
+        Some(path) => kinedec_core::atomic::write_atomic(path, text.as_bytes())
             .with_context(|| format!("cannot write the plan to {}", path.display())),
         None => {
             use std::io::Write;
@@ -464,9 +476,15 @@ pub fn run(args: LearnArgs) -> Result<()> {
     let Some(out) = args.out.clone() else {
         bail!("--out FILE is required: where to write the model");
     };
-    let noise = args.noise.as_deref().map(noise_from).transpose()?;
+    let request = args.request()?;
+    let noise = request
+        .checked_noise(Spelling::Cli)?
+        .map(|(position_sigma, orientation_sigma)| ObservationNoise {
+            position_sigma,
+            orientation_sigma,
+        });
     // The noise stream must not replay the training-input stream: derive its seed.
-    let noise_seed = ObservationNoise::stream_seed(args.seed);
+    let noise_seed = ObservationNoise::stream_seed(request.seed);
     let (model, blocks) = match &args.source.observations {
         Some(path) => {
             if noise.is_some() {
@@ -483,62 +501,63 @@ pub fn run(args: LearnArgs) -> Result<()> {
                 );
             }
             let rotary = vec![true; n];
-            let limits = ranges_or_unbounded(&args, n)?;
-            let plan = plan_movements(&args, limits.clone(), &rotary)?;
+            let limits = ranges_or_unbounded(&request, n)?;
+            let run = validate(&request, &rotary, None)?;
+            let plan = plan_movements(&run, limits.clone())?;
             observations.check_plan(&plan)?;
-            let setup = setup(&args, &rotary)?;
             let mut robot = ObservationRobot::new(observations, Some(limits))?;
             let model = learn(
                 &mut robot,
-                &setup.specs,
-                &setup.options,
-                &mut seeded_rng(args.seed),
+                &run.specs,
+                &run.options,
+                &mut seeded_rng(run.seed),
             )?;
-            (model, setup.blocks)
+            (model, run.blocks)
         }
         None => {
             let mut opened = args.source.open(noise, noise_seed)?;
-            let rotary = match &opened.model {
-                Some(m) => m.rotary(),
-                None => vec![true; opened.live.dof()],
+            let (rotary, nominal) = match &opened.model {
+                Some(m) => (m.rotary(), Some(nominal_chain(m)?)),
+                None => (vec![true; opened.live.dof()], None),
             };
-            let n = rotary.len();
-            let setup = setup(&args, &rotary)?;
+            let run = validate(&request, &rotary, nominal.as_ref())?;
             if std::io::stderr().is_terminal() {
                 // Only for people watching: a script sees one line, the result or the error.
                 eprintln!(
                     "kinedec: learning {} ({} joints) with {} in blocks {:?}",
                     opened.name,
-                    n,
-                    args.learner,
-                    setup.blocks.sizes()
+                    rotary.len(),
+                    request.learner,
+                    run.blocks.sizes()
                 );
             }
             let model = learn(
                 &mut opened.live,
-                &setup.specs,
-                &setup.options,
-                &mut seeded_rng(args.seed),
+                &run.specs,
+                &run.options,
+                &mut seeded_rng(run.seed),
             )?;
             opened.live.finish()?;
-            (model, setup.blocks)
+            (model, run.blocks)
         }
     };
+    let request_path = LearnRequest::path_beside(&out);
     let mut result = json!({
         "samples": model.samples(),
         "blocks": blocks.sizes(),
-        "learner": args.learner.to_string(),
+        "learner": request.learner,
         "reference": model.reference(),
-        "fit": if args.samples.is_some() { "least-squares" } else { "one-per-node" },
+        "fit": if request.samples.is_some() { "least-squares" } else { "one-per-node" },
         "out": out.display().to_string(),
+        "request": request_path.display().to_string(),
     });
-    if let Some(n) = args.samples {
+    if let Some(n) = request.samples {
         result["samples_per_block"] = json!(n);
     }
-    if let Some(sweeps) = args.refine {
+    if let Some(sweeps) = request.refine {
         result["refine"] = json!({
             "sweeps": sweeps,
-            "rotation_weight_m_per_rad": args.refine_weight.unwrap_or(1.0),
+            "rotation_weight_m_per_rad": request.refine_weight.unwrap_or(1.0),
         });
     }
     if let Some(n) = noise {
@@ -549,5 +568,70 @@ pub fn run(args: LearnArgs) -> Result<()> {
     }
     check_finite(&result)?;
     save_model(&model, &out)?;
+    kinedec_core::atomic::write_atomic(&request_path, request.to_json().as_bytes())
+        .with_context(|| format!("cannot write the request to {}", request_path.display()))?;
     print_json(&result)
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::{Args, Command};
+    use kinedec_learners::LearnRequest;
+
+    use super::LearnArgs;
+
+    /// The options of `kinedec learn` that are not request fields: where the robot comes
+    /// from, where the model goes, and the request file itself.
+    const NOT_FIELDS: &[&str] = &[
+        "robot",
+        "preset",
+        "urdf",
+        "base",
+        "tip",
+        "driver",
+        "observations",
+        "dof",
+        "record",
+        "resume",
+        "move-timeout",
+        "request",
+        "out",
+    ];
+
+    #[test]
+    fn every_learning_option_is_a_request_field_and_every_field_an_option() {
+        let command = LearnArgs::augment_args(Command::new("learn"));
+        let mut options: Vec<String> = command
+            .get_arguments()
+            .filter_map(|a| a.get_long())
+            .filter(|long| !NOT_FIELDS.contains(long))
+            .map(|long| long.replace('-', "_"))
+            .collect();
+        options.sort();
+        let mut fields: Vec<String> = LearnRequest::FIELDS.iter().map(|f| f.to_string()).collect();
+        fields.sort();
+        assert_eq!(options, fields);
+        // Every learning option belongs to the group `--request` excludes, --max-memory aside
+        // (a budget, shared with other commands, that may replace the request's).
+        let group: Vec<String> = command
+            .get_groups()
+            .find(|g| g.get_id() == "learning")
+            .unwrap()
+            .get_args()
+            .map(|a| a.to_string())
+            .collect();
+        assert_eq!(group.len(), LearnRequest::FIELDS.len() - 1);
+    }
+
+    #[test]
+    fn the_joint_value_bound_is_the_robot_descriptions_one() {
+        assert_eq!(
+            kinedec_learners::MAX_JOINT_VALUE,
+            kinedec_dh::DhRobot::MAX_MAGNITUDE
+        );
+        assert_eq!(
+            kinedec_learners::MAX_JOINT_VALUE,
+            kinedec_chain::SerialChain::MAX_MAGNITUDE
+        );
+    }
 }

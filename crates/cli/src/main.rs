@@ -66,6 +66,11 @@ enum Command {
 
 fn main() -> ExitCode {
     io::install_panic_hook();
+    // Calibration is a learner of its own crate (it needs the nominal chain): register it so
+    // `--learner calib` chooses it and its model files load.
+    if let Err(e) = kinedec_calib::register() {
+        return io::finish(Err(e.into()));
+    }
     let cli = match command()
         .try_get_matches()
         .and_then(|m| Cli::from_arg_matches(&m))

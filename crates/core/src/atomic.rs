@@ -5,6 +5,7 @@
 //! disk, a file-size limit) — even on the handled error path, and even when the file being
 //! written is the input being updated. [`write_atomic`] writes a temporary file in the same
 //! directory, flushes it to disk, and renames it over the target, which POSIX makes atomic.
+//! [`crate::Decomposed::save`] writes through it; tools use it for their other outputs.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, Write};
@@ -28,11 +29,11 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// let dir = std::env::temp_dir().join(format!("kinedec-atomic-doc-{}", std::process::id()));
 /// std::fs::create_dir_all(&dir)?;
 /// let path = dir.join("model.json");
-/// kinedec_core::write_atomic(&path, b"{\"old\": true}")?;
-/// kinedec_core::write_atomic(&path, b"{\"new\": true}")?;
+/// kinedec_core::atomic::write_atomic(&path, b"{\"old\": true}")?;
+/// kinedec_core::atomic::write_atomic(&path, b"{\"new\": true}")?;
 /// assert_eq!(std::fs::read(&path)?, b"{\"new\": true}");
 /// // A failed write (here: the target is a directory) leaves everything as it was.
-/// assert!(kinedec_core::write_atomic(&dir, b"x").is_err());
+/// assert!(kinedec_core::atomic::write_atomic(&dir, b"x").is_err());
 /// assert_eq!(std::fs::read_dir(&dir)?.count(), 1);
 /// std::fs::remove_dir_all(&dir)?;
 /// # Ok::<(), std::io::Error>(())

@@ -694,10 +694,12 @@ impl<M: PoseModel + Serialize + serde::de::DeserializeOwned> Decomposed<M> {
         serde_json::from_str(s).map_err(invalid)
     }
 
-    /// Writes the model to `path` as JSON.
+    /// Writes the model to `path` as JSON, atomically ([`crate::atomic::write_atomic`]): a
+    /// failed or interrupted save leaves the previous file as it was, so a model file is
+    /// never half-written even when the model being saved was read from it.
     pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
         let path = path.as_ref();
-        std::fs::write(path, self.to_json()?).map_err(|e| CoreError::Io {
+        crate::atomic::write_atomic(path, self.to_json()?.as_bytes()).map_err(|e| CoreError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })

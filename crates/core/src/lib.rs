@@ -77,7 +77,7 @@
 //! ```
 #![deny(missing_docs)]
 
-mod atomic;
+pub mod atomic;
 mod blocks;
 mod decomposed;
 mod error;
@@ -91,7 +91,6 @@ mod online;
 mod project;
 mod refine;
 
-pub use atomic::write_atomic;
 pub use blocks::{Blocks, check_inside, check_ranges, middle};
 pub use decomposed::{
     Decomposed, DecomposedParts, DecompositionKind, JacobianWorkspace, MODEL_FORMAT, MODEL_VERSION,

@@ -29,6 +29,37 @@ pub enum OutputProjection {
 }
 
 impl OutputProjection {
+    /// Every projection, in the order of help texts.
+    pub const ALL: [OutputProjection; 3] = [
+        OutputProjection::GramSchmidt,
+        OutputProjection::Polar,
+        OutputProjection::None,
+    ];
+
+    /// The name model files, requests and the front ends use: `gram-schmidt`, `polar`, `none`.
+    pub fn name(self) -> &'static str {
+        match self {
+            OutputProjection::GramSchmidt => "gram-schmidt",
+            OutputProjection::Polar => "polar",
+            OutputProjection::None => "none",
+        }
+    }
+
+    /// The projection called `name` ([`OutputProjection::name`]), if any.
+    ///
+    /// ```
+    /// use kinedec_core::OutputProjection;
+    /// for p in OutputProjection::ALL {
+    ///     assert_eq!(OutputProjection::from_name(p.name()), Some(p));
+    ///     assert_eq!(serde_json::to_string(&p)?, format!("\"{}\"", p.name()));
+    /// }
+    /// assert_eq!(OutputProjection::from_name("svd"), None);
+    /// # Ok::<(), serde_json::Error>(())
+    /// ```
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| p.name() == name)
+    }
+
     /// The projection used where a rigid pose is required (`None` falls back to Gram–Schmidt).
     pub fn pose_projection(self) -> Projection {
         match self {

@@ -598,7 +598,7 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), Error> {
     write_text(path, &text)
 }
 
-/// Writes a text file atomically (`kinedec_core::write_atomic`: a temporary file beside it,
+/// Writes a text file atomically (`kinedec_core::atomic::write_atomic`: a temporary file beside it,
 /// synced, renamed over it), creating its directory; an interrupted or failed write leaves the
 /// old file as it was. Every file the harness writes goes through here.
 pub fn write_text(path: &Path, text: &str) -> Result<(), Error> {
@@ -608,7 +608,7 @@ pub fn write_text(path: &Path, text: &str) -> Result<(), Error> {
             source,
         })?;
     }
-    kinedec_core::write_atomic(path, text.as_bytes()).map_err(|source| Error::Io {
+    kinedec_core::atomic::write_atomic(path, text.as_bytes()).map_err(|source| Error::Io {
         path: path.to_owned(),
         source,
     })

@@ -1,223 +1,67 @@
-//! [`LearnerChoice`] and [`block_specs`]: a learner named as people name it (`psom`,
-//! `psom-chebyshev`, `psom-trig`, `gmm`, `gmm:K`) and the per-block specs it means for a robot
-//! split into blocks, with per-joint node counts and the least-squares and random-sample
-//! variants. One owner for the command line's `--learner/--nodes/--samples/--gmm-samples` and
-//! the Python package's `learner=/nodes=/samples=/gmm_samples=`; messages name the options by
-//! the caller's spelling ([`OptionNames`]).
+//! The built-in registrations: how a [`crate::LearnRequest`] becomes per-block specs for the
+//! PSOM family (`psom`, `psom-chebyshev`, `psom-trig`), `gmm` / `gmm:K`, `local-psom`, and
+//! the `gauged` wrapper files hold after a change of reference. One function per learner; the
+//! options a learner does not use are refused by it, naming them as the caller spells them.
 
-use std::fmt;
-use std::str::FromStr;
+use kinedec_core::Gauged;
 
-use kinedec_core::Blocks;
+use crate::{
+    AnyModel, AnySpec, AxisKind, GmmInputs, GmmModel, GmmSpec, LearnedModel, LearnerError,
+    LocalPsomModel, LocalPsomSpec, PsomModel, PsomSamples, PsomSpec, Registration, SpecRequest,
+};
 
-use crate::{AnySpec, AxisKind, GmmInputs, GmmSpec, LearnerError, PsomSamples, PsomSpec};
-
-/// The learner families.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[non_exhaustive]
-pub enum LearnerKind {
-    /// PSOM on equidistant nodes (the paper's).
-    Psom,
-    /// PSOM on Chebyshev nodes (C-PSOM).
-    PsomChebyshev,
-    /// PSOM with the trigonometric basis on revolute joints (2 linear nodes on prismatic ones).
-    PsomTrig,
-    /// Gaussian mixture regression.
-    Gmm,
+impl LearnedModel for PsomModel {
+    const KIND: &'static str = "psom";
 }
 
-impl LearnerKind {
-    /// Every kind, in the order of the help texts.
-    pub const ALL: [LearnerKind; 4] = [
-        LearnerKind::Psom,
-        LearnerKind::PsomChebyshev,
-        LearnerKind::PsomTrig,
-        LearnerKind::Gmm,
-    ];
-
-    /// The name people write: `psom`, `psom-chebyshev`, `psom-trig`, `gmm`.
-    pub fn name(self) -> &'static str {
-        match self {
-            LearnerKind::Psom => "psom",
-            LearnerKind::PsomChebyshev => "psom-chebyshev",
-            LearnerKind::PsomTrig => "psom-trig",
-            LearnerKind::Gmm => "gmm",
-        }
-    }
+impl LearnedModel for GmmModel {
+    const KIND: &'static str = "gmm";
 }
 
-/// The hint of every message about a learner name.
-pub const LEARNER_HINT: &str = "use psom, psom-chebyshev, psom-trig, gmm or gmm:K";
-
-/// A learner as named: the family and, for `gmm:K`, the number of mixture components.
-///
-/// ```
-/// use kinedec_learners::{LearnerChoice, LearnerKind};
-/// let gmm: LearnerChoice = "gmm:40".parse()?;
-/// assert_eq!((gmm.kind, gmm.components), (LearnerKind::Gmm, Some(40)));
-/// assert_eq!(gmm.to_string(), "gmm:40");
-/// assert!("psom:3".parse::<LearnerChoice>().is_err());
-/// # Ok::<(), kinedec_learners::LearnerError>(())
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct LearnerChoice {
-    /// The family.
-    pub kind: LearnerKind,
-    /// `gmm:K`: the component count (default: a tenth of the block's samples, at least 1).
-    pub components: Option<usize>,
+impl LearnedModel for LocalPsomModel {
+    const KIND: &'static str = "local-psom";
 }
 
-impl LearnerChoice {
-    /// Nodes per joint when none are given: 3 for `psom-trig` (exact on revolute joints), 5
-    /// otherwise.
-    pub fn default_nodes(&self) -> usize {
-        if self.kind == LearnerKind::PsomTrig {
-            3
-        } else {
-            5
-        }
-    }
+impl LearnedModel for Gauged<AnyModel> {
+    const KIND: &'static str = "gauged";
 }
 
-impl fmt::Display for LearnerChoice {
-    /// The spelling people give, e.g. `psom-trig` or `gmm:40`.
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.kind.name())?;
-        match self.components {
-            Some(k) => write!(f, ":{k}"),
-            None => Ok(()),
-        }
-    }
+/// The registrations every process starts with.
+pub(crate) fn builtin() -> Vec<Registration> {
+    vec![
+        Registration::learner::<PsomSpec>(&["psom", "psom-chebyshev", "psom-trig"], psom_specs)
+            .linear(),
+        Registration::learner::<GmmSpec>(&["gmm"], gmm_specs).argument("a component count"),
+        Registration::learner::<LocalPsomSpec>(&["local-psom"], local_psom_specs),
+        Registration::model::<Gauged<AnyModel>>(),
+    ]
 }
 
-impl FromStr for LearnerChoice {
-    type Err = LearnerError;
-
-    /// Parses a family name, with `:K` after `gmm`.
-    fn from_str(text: &str) -> Result<Self, LearnerError> {
-        let (name, components) = match text.split_once(':') {
-            Some((name, k)) => (name, Some(k)),
-            None => (text, None),
-        };
-        let kind = LearnerKind::ALL
-            .into_iter()
-            .find(|k| k.name() == name)
-            .ok_or_else(|| LearnerError::UnknownLearner {
-                name: text.to_owned(),
-            })?;
-        let components = match components {
-            None => None,
-            Some(k) if kind == LearnerKind::Gmm => Some(
-                k.parse::<usize>()
-                    .ok()
-                    .filter(|&k| k > 0)
-                    .ok_or_else(|| LearnerError::BadComponentCount { text: k.to_owned() })?,
-            ),
-            Some(_) => return Err(LearnerError::ComponentsNotGmm),
-        };
-        Ok(Self { kind, components })
-    }
-}
-
-/// How a caller spells the options in messages: `--nodes` on the command line, `nodes` in
-/// Python.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct OptionNames {
-    /// Nodes per joint.
-    pub nodes: &'static str,
-    /// Least-squares PSOM samples per block.
-    pub samples: &'static str,
-    /// Random GMM samples per block.
-    pub gmm_samples: &'static str,
-}
-
-/// The learner options besides the family: all optional, as on the command line.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct SpecOptions<'a> {
-    /// Nodes per joint: one count for every joint or one per joint (default
-    /// [`LearnerChoice::default_nodes`]).
-    pub nodes: Option<&'a [usize]>,
-    /// PSOM only: fit each block by least squares from this many random movements (at least
-    /// the block's node count) instead of one movement per node.
-    pub samples: Option<usize>,
-    /// GMM only: this many random samples per block instead of grid data.
-    pub gmm_samples: Option<usize>,
-}
-
-/// The per-block learner specs of `learner` with `options` on a robot whose joints rotate
-/// where `rotary` is true (prismatic joints get 2 linear nodes under `psom-trig`), split by
-/// `blocks`. Errors name the options as `names` spells them.
-///
-/// ```
-/// use kinedec_core::Blocks;
-/// use kinedec_learners::{AnySpec, OptionNames, SpecOptions, block_specs};
-/// const NAMES: OptionNames =
-///     OptionNames { nodes: "--nodes", samples: "--samples", gmm_samples: "--gmm-samples" };
-/// let blocks = Blocks::from_sizes(&[2, 1])?;
-/// let specs = block_specs(&"psom-trig".parse()?, &SpecOptions::default(), &[true, true, false],
-///     &blocks, &NAMES)?;
-/// let AnySpec::Psom(last) = &specs[1] else { unreachable!() };
-/// assert_eq!(last.nodes, vec![2]); // a prismatic joint: 2 linear nodes
-/// let e = block_specs(&"psom".parse()?, &SpecOptions { nodes: Some(&[5, 1, 5]), ..Default::default() },
-///     &[true; 3], &blocks, &NAMES).unwrap_err();
-/// assert!(e.to_string().starts_with("--nodes: joint 2 has 1 node(s)"), "{e}");
-/// # Ok::<(), Box<dyn std::error::Error>>(())
-/// ```
-pub fn block_specs(
-    learner: &LearnerChoice,
-    options: &SpecOptions<'_>,
-    rotary: &[bool],
-    blocks: &Blocks,
-    names: &OptionNames,
-) -> Result<Vec<AnySpec>, LearnerError> {
-    let n = rotary.len();
-    let nodes = match options.nodes {
-        None => vec![learner.default_nodes(); n],
-        Some(&[q]) => vec![q; n],
-        Some(q) if q.len() == n => q.to_vec(),
-        Some(q) => {
-            return Err(LearnerError::NodeCount {
-                option: names.nodes,
-                given: q.len(),
-                dof: n,
-            });
-        }
-    };
-    if let Some(j) = nodes.iter().position(|&q| q < 2) {
-        return Err(LearnerError::TooFewNodes {
-            option: names.nodes,
-            joint: j + 1,
-            nodes: nodes[j],
-        });
-    }
-    if blocks.dof() != n {
-        return Err(LearnerError::InvalidSpec(format!(
-            "blocks {:?} cover {} joints, the robot has {n}",
-            blocks.sizes(),
-            blocks.dof()
-        )));
-    }
-    if options.gmm_samples.is_some() && learner.kind != LearnerKind::Gmm {
+/// The PSOM grid of every block: equidistant (`psom`), Chebyshev (`psom-chebyshev`) or
+/// trigonometric on revolute joints with 2 linear nodes on prismatic ones (`psom-trig`).
+fn psom_grids(r: &SpecRequest<'_>) -> Result<Vec<PsomSpec>, LearnerError> {
+    r.refuse("window", r.request.window.is_some(), "local-psom")?;
+    if r.request.gmm_samples.is_some() {
         return Err(LearnerError::GmmSamplesNotGmm {
-            option: names.gmm_samples,
-            instead: names.samples,
-            learner: learner.to_string(),
+            option: r.option("gmm_samples"),
+            instead: r.option("samples"),
+            learner: r.request.learner.clone(),
         });
     }
-    let specs = blocks
+    let trig = r.name == "psom-trig";
+    let nodes = r.nodes(if trig { 3 } else { 5 })?;
+    let grids = r
+        .blocks
         .ranges()
         .into_iter()
-        .map(|r| {
-            let q = nodes[r.clone()].to_vec();
-            Ok(match learner.kind {
-                LearnerKind::Psom => PsomSpec::per_joint(q, vec![AxisKind::Equidistant]).into(),
-                LearnerKind::PsomChebyshev => {
-                    PsomSpec::per_joint(q, vec![AxisKind::Chebyshev]).into()
-                }
-                LearnerKind::PsomTrig => {
+        .map(|range| {
+            let q = nodes[range.clone()].to_vec();
+            Ok(match r.name {
+                "psom-chebyshev" => PsomSpec::per_joint(q, vec![AxisKind::Chebyshev]),
+                "psom-trig" => {
                     let (q, kinds): (Vec<usize>, Vec<AxisKind>) = q
                         .iter()
-                        .zip(&rotary[r.clone()])
+                        .zip(&r.robot.rotary[range.clone()])
                         .map(|(&q, &rotates)| {
                             if rotates {
                                 (q, AxisKind::Trigonometric)
@@ -232,62 +76,109 @@ pub fn block_specs(
                         .position(|(q, k)| *k == AxisKind::Trigonometric && q % 2 == 0)
                     {
                         return Err(LearnerError::EvenTrigonometricNodes {
-                            option: names.nodes,
-                            joint: r.start + bad + 1,
+                            option: r.option("nodes"),
+                            joint: range.start + bad + 1,
                             nodes: q[bad],
                         });
                     }
-                    PsomSpec::per_joint(q, kinds).into()
+                    PsomSpec::per_joint(q, kinds)
                 }
-                LearnerKind::Gmm => {
-                    let count = options.gmm_samples.unwrap_or_else(|| q.iter().product());
-                    let k = learner.components.unwrap_or((count / 10).max(1));
-                    match options.gmm_samples {
-                        Some(c) => GmmSpec::random(k, c),
-                        None => {
-                            let mut spec = GmmSpec::grid(k, 1);
-                            spec.inputs = GmmInputs::Grid(q);
-                            spec
-                        }
-                    }
-                    .into()
-                }
+                _ => PsomSpec::per_joint(q, vec![AxisKind::Equidistant]),
             })
         })
-        .collect::<Result<Vec<AnySpec>, LearnerError>>()?;
-    match options.samples {
-        Some(samples) => least_squares(specs, samples, names),
-        None => Ok(specs),
+        .collect::<Result<Vec<_>, LearnerError>>()?;
+    match r.request.samples {
+        None => Ok(grids),
+        Some(samples) => grids
+            .into_iter()
+            .enumerate()
+            .map(|(j, spec)| least_squares(r, spec, samples, j))
+            .collect(),
     }
 }
 
-/// Switches every PSOM spec to least squares from `samples` random movements per block;
-/// errors for non-PSOM learners or a block with more nodes than `samples`.
+/// `spec` (of 0-based `block`) trained by least squares from `samples` random movements (at
+/// least one per node).
 fn least_squares(
-    specs: Vec<AnySpec>,
+    r: &SpecRequest<'_>,
+    spec: PsomSpec,
     samples: usize,
-    names: &OptionNames,
-) -> Result<Vec<AnySpec>, LearnerError> {
-    specs
+    block: usize,
+) -> Result<PsomSpec, LearnerError> {
+    let nodes: usize = spec.nodes.iter().product();
+    if nodes > samples {
+        return Err(LearnerError::TooFewSamples {
+            option: r.option("samples"),
+            samples,
+            block: block + 1,
+            nodes,
+        });
+    }
+    Ok(spec.least_squares(PsomSamples::Random(samples)))
+}
+
+fn psom_specs(r: &SpecRequest<'_>) -> Result<Vec<AnySpec>, LearnerError> {
+    Ok(psom_grids(r)?.into_iter().map(AnySpec::from).collect())
+}
+
+fn local_psom_specs(r: &SpecRequest<'_>) -> Result<Vec<AnySpec>, LearnerError> {
+    let window = r.request.window.unwrap_or(4);
+    let grids = psom_grids(&SpecRequest {
+        request: &crate::LearnRequest {
+            window: None,
+            ..r.request.clone()
+        },
+        ..*r
+    })?;
+    grids
         .into_iter()
-        .enumerate()
-        .map(|(j, spec)| match spec {
-            AnySpec::Psom(p) => {
-                let nodes: usize = p.nodes.iter().product();
-                if nodes > samples {
-                    return Err(LearnerError::TooFewSamples {
-                        option: names.samples,
-                        samples,
-                        block: j + 1,
-                        nodes,
-                    });
-                }
-                Ok(AnySpec::Psom(p.least_squares(PsomSamples::Random(samples))))
-            }
-            _ => Err(LearnerError::SamplesNotPsom {
-                option: names.samples,
-                instead: names.gmm_samples,
-            }),
+        .map(|grid| {
+            LocalPsomSpec::new(grid, window)
+                .map(AnySpec::from)
+                .map_err(|_| LearnerError::BadValue {
+                    option: r.option("window"),
+                    message: format!(
+                        "{window} nodes per axis; give at least 1 (even keeps the map continuous)"
+                    ),
+                })
         })
         .collect()
+}
+
+fn gmm_specs(r: &SpecRequest<'_>) -> Result<Vec<AnySpec>, LearnerError> {
+    r.refuse("window", r.request.window.is_some(), "local-psom")?;
+    let components = r
+        .argument
+        .map(|k| {
+            k.parse::<usize>()
+                .ok()
+                .filter(|&k| k > 0)
+                .ok_or_else(|| LearnerError::BadComponentCount { text: k.to_owned() })
+        })
+        .transpose()?;
+    if r.request.samples.is_some() {
+        return Err(LearnerError::SamplesNotPsom {
+            option: r.option("samples"),
+            instead: r.option("gmm_samples"),
+        });
+    }
+    let nodes = r.nodes(5)?;
+    Ok(r.blocks
+        .ranges()
+        .into_iter()
+        .map(|range| {
+            let q = nodes[range].to_vec();
+            let count = r.request.gmm_samples.unwrap_or_else(|| q.iter().product());
+            let k = components.unwrap_or((count / 10).max(1));
+            match r.request.gmm_samples {
+                Some(c) => GmmSpec::random(k, c),
+                None => {
+                    let mut spec = GmmSpec::grid(k, 1);
+                    spec.inputs = GmmInputs::Grid(q);
+                    spec
+                }
+            }
+            .into()
+        })
+        .collect())
 }

@@ -20,11 +20,13 @@ pub enum LearnerError {
     /// The training data do not match what the learner asked for.
     #[error("{0}")]
     BadData(String),
-    /// A learner name that is none of the families.
-    #[error("unknown {name:?} ({hint})", hint = crate::choice::LEARNER_HINT)]
+    /// A learner name no registration has.
+    #[error("unknown {name:?} (use {hint})")]
     UnknownLearner {
         /// The name given.
         name: String,
+        /// The names that are registered.
+        hint: String,
     },
     /// `gmm:K` with a `K` that is not a positive whole number.
     #[error("the component count {text:?} is not a positive number")]
@@ -32,14 +34,61 @@ pub enum LearnerError {
         /// The text after `gmm:`.
         text: String,
     },
-    /// A component count after a family other than `gmm`.
-    #[error("only gmm takes a component count ({hint})", hint = crate::choice::LEARNER_HINT)]
-    ComponentsNotGmm,
+    /// `NAME:ARG` for a learner that takes no argument.
+    #[error("only {takes} (use {hint})")]
+    NoArgument {
+        /// Which learners take which argument (`gmm takes a component count`).
+        takes: String,
+        /// The names that are registered.
+        hint: String,
+    },
+    /// A request that cannot be read, or a split that does not fit the robot.
+    #[error("{0}")]
+    BadRequest(String),
+    /// A field of a request with a value out of its range or a length that does not fit.
+    #[error("{option}: {message}")]
+    BadValue {
+        /// The field, as the caller spells it.
+        option: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// An option the chosen learner does not use.
+    #[error("{option} means nothing to {learner}; it is for {instead}")]
+    OptionNotFor {
+        /// The option, as the caller spells it.
+        option: String,
+        /// The learner given.
+        learner: String,
+        /// The learners it is for.
+        instead: String,
+    },
+    /// Joint refinement asked of a learner whose models are not linear in their weights.
+    #[error(
+        "{option} is for PSOM learners and others linear in their weights ({linear}); \
+         {learner} is not"
+    )]
+    NotLinear {
+        /// The option, as the caller spells it.
+        option: String,
+        /// The learner given.
+        learner: String,
+        /// The learners that are linear.
+        linear: String,
+    },
+    /// A split into several blocks for a learner of the whole chain.
+    #[error("{learner} learns the whole chain as one block; the split {blocks:?} has more")]
+    WholeChain {
+        /// The learner given.
+        learner: String,
+        /// The split asked for.
+        blocks: Vec<usize>,
+    },
     /// Node counts given neither once nor once per joint.
     #[error("{option}: {given} entries for a robot with {dof} joints (give 1 or {dof})")]
     NodeCount {
         /// The option, as the caller spells it.
-        option: &'static str,
+        option: String,
         /// Entries given.
         given: usize,
         /// Joints of the robot.
@@ -52,7 +101,7 @@ pub enum LearnerError {
     )]
     TooFewNodes {
         /// The option, as the caller spells it.
-        option: &'static str,
+        option: String,
         /// The joint, numbered from 1.
         joint: usize,
         /// Its node count.
@@ -65,7 +114,7 @@ pub enum LearnerError {
     )]
     EvenTrigonometricNodes {
         /// The option, as the caller spells it.
-        option: &'static str,
+        option: String,
         /// The joint, numbered from 1.
         joint: usize,
         /// Its node count.
@@ -75,9 +124,9 @@ pub enum LearnerError {
     #[error("{option} is for gmm learners; use {instead} with {learner}")]
     GmmSamplesNotGmm {
         /// The option given, as the caller spells it.
-        option: &'static str,
+        option: String,
         /// The least-squares option, as the caller spells it.
-        instead: &'static str,
+        instead: String,
         /// The learner given.
         learner: String,
     },
@@ -85,9 +134,9 @@ pub enum LearnerError {
     #[error("{option} is for PSOM learners; use {instead} with gmm")]
     SamplesNotPsom {
         /// The option given, as the caller spells it.
-        option: &'static str,
+        option: String,
         /// The GMM option, as the caller spells it.
-        instead: &'static str,
+        instead: String,
     },
     /// Fewer least-squares samples than a block has nodes.
     #[error(
@@ -96,7 +145,7 @@ pub enum LearnerError {
     )]
     TooFewSamples {
         /// The option, as the caller spells it.
-        option: &'static str,
+        option: String,
         /// Samples per block asked for.
         samples: usize,
         /// The block, numbered from 1.

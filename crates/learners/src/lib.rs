@@ -64,21 +64,26 @@
 //! ```
 #![deny(missing_docs)]
 
+mod adapt;
 mod any;
 mod choice;
 mod error;
 mod gmm;
 mod local;
 mod psom;
+mod registry;
+mod request;
 mod scratch;
 mod size;
 
-pub use any::{AnyModel, AnySpec};
-pub use choice::{LEARNER_HINT, LearnerChoice, LearnerKind, OptionNames, SpecOptions, block_specs};
+pub use adapt::AdaptRequest;
+pub use any::{AnyModel, AnySpec, LearnedModel};
 pub use error::LearnerError;
 pub use gmm::{GmmComponents, GmmInputs, GmmModel, GmmSpec};
 pub use local::{LocalPsomModel, LocalPsomSpec};
 pub use psom::{DEFAULT_RIDGE, PsomFit, PsomModel, PsomSamples, PsomSpec};
+pub use registry::{Registration, SpecsFn, by_kind, by_name, learner_names, register, registered};
+pub use request::{LearnRequest, LearningRun, MAX_JOINT_VALUE, RobotFacts, SpecRequest, Spelling};
 
 /// Axis kind of a PSOM grid (equidistant, Chebyshev, trigonometric), the type of
 /// [`PsomSpec::kinds`]; re-exported so callers need not depend on `kinedec-psom`.

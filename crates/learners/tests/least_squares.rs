@@ -124,7 +124,7 @@ fn too_few_samples_or_a_bad_ridge_are_errors() {
 fn specs_without_a_fit_field_still_read_and_new_ones_round_trip() {
     let old = r#"{"kind":"psom","nodes":[4],"kinds":["equidistant"]}"#;
     let spec: AnySpec = serde_json::from_str(old).unwrap();
-    assert_eq!(spec, AnySpec::Psom(PsomSpec::equidistant(4)));
+    assert_eq!(spec, AnySpec::from(PsomSpec::equidistant(4)));
     assert_eq!(serde_json::to_string(&spec).unwrap(), old);
     let ls: AnySpec = PsomSpec::trigonometric(3)
         .least_squares(PsomSamples::Repeats(3))
@@ -134,7 +134,8 @@ fn specs_without_a_fit_field_still_read_and_new_ones_round_trip() {
     // The ridge may be omitted in hand-written files.
     let hand = r#"{"kind":"psom","nodes":[3],"kinds":["trigonometric"],
                    "fit":{"method":"least_squares","samples":{"random":50}}}"#;
-    let AnySpec::Psom(p) = serde_json::from_str::<AnySpec>(hand).unwrap() else {
+    let spec = serde_json::from_str::<AnySpec>(hand).unwrap();
+    let Some(p) = spec.downcast_ref::<PsomSpec>() else {
         panic!("not a PSOM spec")
     };
     assert_eq!(

@@ -2,17 +2,16 @@
 //! the command line's `learn`, `plan`, `learn --observations` and `eval` with the same options
 //! and the same library calls, so a seed gives the same model in both.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 
-use kinedec_chain::ObservationNoise;
+use kinedec_chain::{ObservationNoise, SerialChain};
 use kinedec_core::{
-    Blocks, DecompositionKind, ErrorStats, LearnOptions, MemoryBudget, OutputProjection,
-    PrefixMode, evaluate as evaluate_model, evaluate_robot, learn as learn_model, seeded_rng,
-    uniform_configs_within,
+    ErrorStats, MemoryBudget, OutputProjection, evaluate as evaluate_model, evaluate_robot,
+    learn as learn_model, seeded_rng, uniform_configs_within,
 };
-use kinedec_dh::DhRobot;
 use kinedec_driver::{Observation, ObservationRobot, Observations, PlanRecorder};
-use kinedec_learners::{AnySpec, LearnerChoice, OptionNames, SpecOptions, block_specs};
+use kinedec_learners::{LearnRequest, LearningRun, RobotFacts, Spelling};
 use kinedec_robot::Robot;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -23,13 +22,6 @@ use crate::errors::{Stash, value_error};
 use crate::model::PyModel;
 use crate::pyrobot::PyObjectRobot;
 use crate::robot::{Kinematics, kinematics_of};
-
-/// How learner messages name this package's keyword arguments.
-const OPTION_NAMES: OptionNames = OptionNames {
-    nodes: "nodes",
-    samples: "samples",
-    gmm_samples: "gmm_samples",
-};
 
 /// The robot argument of `learn`, `evaluate` and `Model.adapt`: simulated (a `kinedec.Robot`)
 /// or a Python object.
@@ -75,6 +67,14 @@ impl RobotArg {
         }
     }
 
+    /// The nominal chain of a `kinedec.Robot` (what `calib` corrects); none for an object.
+    pub fn nominal(&self) -> PyResult<Option<SerialChain>> {
+        match self {
+            RobotArg::Simulated(k, _) => Ok(Some(k.chain().map_err(value_error)?)),
+            RobotArg::Object(_) => Ok(None),
+        }
+    }
+
     /// The robot to move.
     pub fn as_robot(&mut self) -> &mut (dyn Robot + Send) {
         match self {
@@ -93,21 +93,6 @@ pub fn memory_budget(max_memory: Option<u64>) -> PyResult<MemoryBudget> {
     }
 }
 
-/// Errors for a joint value beyond ±[`DhRobot::MAX_MAGNITUDE`] (what every robot description
-/// and the command line's joint options allow).
-fn check_magnitude(values: impl IntoIterator<Item = f64>, what: &str) -> PyResult<()> {
-    match values
-        .into_iter()
-        .find(|v| v.abs() > DhRobot::MAX_MAGNITUDE)
-    {
-        None => Ok(()),
-        Some(v) => Err(PyValueError::new_err(format!(
-            "{what}: {v:e} is not a joint value (finite, within ±{:e} rad or m)",
-            DhRobot::MAX_MAGNITUDE
-        ))),
-    }
-}
-
 /// `nodes`: an int for every joint or a sequence of one per joint.
 fn nodes_arg(nodes: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<usize>>> {
     let Some(nodes) = nodes.filter(|n| !n.is_none()) else {
@@ -122,121 +107,142 @@ fn nodes_arg(nodes: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<usize>>> {
         .map_err(|_| PyTypeError::new_err("nodes must be a non-negative int or a sequence of them"))
 }
 
-/// The learning options every entry point takes (the command line's `learn` options), as the
-/// keyword arguments gave them.
+/// The learning keywords every entry point takes: the fields of a
+/// [`kinedec_learners::LearnRequest`] (the command line's `learn` options), as given, plus
+/// `request`, a saved request file instead of them.
 pub struct Options<'a, 'py> {
-    learner: &'a str,
-    nodes: Option<&'a Bound<'py, PyAny>>,
-    blocks: Option<Vec<usize>>,
-    chains: Option<usize>,
-    ranges: Option<&'a Bound<'py, PyAny>>,
-    reference: Option<&'a Bound<'py, PyAny>>,
-    prefix: Option<&'a Bound<'py, PyAny>>,
-    projection: &'a str,
-    per_sample_prefix: bool,
-    alternative: bool,
-    gmm_samples: Option<usize>,
-    samples: Option<usize>,
-    max_memory: Option<u64>,
+    pub learner: &'a str,
+    pub nodes: Option<&'a Bound<'py, PyAny>>,
+    pub blocks: Option<Vec<usize>>,
+    pub chains: Option<usize>,
+    pub ranges: Option<&'a Bound<'py, PyAny>>,
+    pub reference: Option<&'a Bound<'py, PyAny>>,
+    pub prefix: Option<&'a Bound<'py, PyAny>>,
+    pub projection: &'a str,
+    pub per_sample_prefix: bool,
+    pub alternative: bool,
+    pub gmm_samples: Option<usize>,
+    pub samples: Option<usize>,
+    pub window: Option<usize>,
+    pub reference_observations: Option<usize>,
+    pub refine: Option<usize>,
+    pub refine_weight: Option<f64>,
+    pub noise: Option<(f64, f64)>,
+    pub seed: u64,
+    pub max_memory: Option<u64>,
+    pub request: Option<PathBuf>,
 }
 
-/// What learning needs besides the robot: the split, the per-block learners and the options.
-pub struct Setup {
-    blocks: Blocks,
-    specs: Vec<AnySpec>,
-    options: LearnOptions,
+/// A joint vector keyword (`reference`, `prefix`), if given: one finite vector (its length
+/// is checked with the request).
+fn joint_keyword(v: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Option<Vec<f64>>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else {
+        return Ok(None);
+    };
+    match *numpy::PyUntypedArrayMethods::shape(&arrays::float_array(v, what)?) {
+        [n] => arrays::joint_vector(v, n, what).map(Some),
+        ref shape => Err(PyValueError::new_err(format!(
+            "{what}: shape {shape:?}; expected one joint vector"
+        ))),
+    }
 }
 
-/// Builds the [`Setup`] of `o` for `rotary.len()` joints.
-fn setup(rotary: &[bool], o: &Options<'_, '_>) -> PyResult<Setup> {
-    let n = rotary.len();
-    let choice: LearnerChoice = o
-        .learner
-        .parse()
-        .map_err(|e| value_error(format!("learner: {e}")))?;
-    let blocks = Blocks::requested(o.blocks.as_deref(), o.chains, n).map_err(value_error)?;
-    let nodes = nodes_arg(o.nodes)?;
-    let spec_options = SpecOptions {
-        nodes: nodes.as_deref(),
-        samples: o.samples,
-        gmm_samples: o.gmm_samples,
-    };
-    let specs =
-        block_specs(&choice, &spec_options, rotary, &blocks, &OPTION_NAMES).map_err(value_error)?;
-    let projection = match o.projection {
-        "gram-schmidt" => OutputProjection::GramSchmidt,
-        "polar" => OutputProjection::Polar,
-        "none" => OutputProjection::None,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "projection: unknown {other:?} (use gram-schmidt, polar or none)"
-            )));
+impl Options<'_, '_> {
+    /// The request of these keywords: the file of `request`, or the keywords field by field
+    /// (the request file and other learning keywords are not combined; `max_memory`, when
+    /// given, sets the budget).
+    pub fn request(&self) -> PyResult<LearnRequest> {
+        let mut r = LearnRequest::default();
+        r.learner = self.learner.to_owned();
+        r.nodes = nodes_arg(self.nodes)?;
+        r.blocks = self.blocks.clone();
+        r.chains = self.chains;
+        r.reference = joint_keyword(self.reference, "reference")?;
+        r.prefix = joint_keyword(self.prefix, "prefix")?;
+        r.ranges = self
+            .ranges
+            .filter(|r| !r.is_none())
+            .map(|r| arrays::limits(r, "ranges"))
+            .transpose()?;
+        r.projection = OutputProjection::from_name(self.projection).ok_or_else(|| {
+            let names: Vec<&str> = OutputProjection::ALL.iter().map(|p| p.name()).collect();
+            PyValueError::new_err(format!(
+                "projection: unknown {:?} (use {})",
+                self.projection,
+                names.join(", ")
+            ))
+        })?;
+        r.per_sample_prefix = self.per_sample_prefix;
+        r.alternative = self.alternative;
+        r.gmm_samples = self.gmm_samples;
+        r.samples = self.samples;
+        r.window = self.window;
+        r.reference_observations = self.reference_observations;
+        r.refine = self.refine;
+        r.refine_weight = self.refine_weight;
+        r.noise = self.noise;
+        r.seed = self.seed;
+        let mut request = match &self.request {
+            None => r,
+            Some(path) => {
+                if r != LearnRequest::default() {
+                    return Err(PyValueError::new_err(
+                        "request: give the learning options in the request file or as keywords, \
+                         not both",
+                    ));
+                }
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| value_error(format!("cannot read {}: {e}", path.display())))?;
+                LearnRequest::from_json(&text)
+                    .map_err(|e| value_error(format!("{}: {e}", path.display())))?
+            }
+        };
+        if self.max_memory.is_some() {
+            request.max_memory = self.max_memory;
         }
+        Ok(request)
+    }
+}
+
+/// `request` checked for a robot with `rotary` joints and, for `calib`, its nominal chain.
+fn validate(
+    request: &LearnRequest,
+    rotary: &[bool],
+    nominal: Option<&SerialChain>,
+) -> PyResult<LearningRun> {
+    let facts = RobotFacts {
+        rotary,
+        nominal: nominal.map(|c| c as &(dyn std::any::Any + Send + Sync)),
     };
-    if o.per_sample_prefix && o.prefix.is_some_and(|p| !p.is_none()) {
-        return Err(PyValueError::new_err(
-            "per_sample_prefix draws a prefix per sample; it cannot be combined with prefix",
-        ));
-    }
-    let mut options = LearnOptions::new(blocks.clone())
-        .projection(projection)
-        .max_memory(memory_budget(o.max_memory)?);
-    if let Some(r) = o.reference.filter(|r| !r.is_none()) {
-        let r = arrays::joint_vector(r, n, "reference")?;
-        check_magnitude(r.iter().copied(), "reference")?;
-        options = options.reference(r);
-    }
-    if let Some(p) = o.prefix.filter(|p| !p.is_none()) {
-        let p = arrays::joint_vector(p, n, "prefix")?;
-        check_magnitude(p.iter().copied(), "prefix")?;
-        options = options.prefix(p);
-    }
-    if let Some(r) = o.ranges.filter(|r| !r.is_none()) {
-        let r = arrays::limits(r, "ranges")?;
-        check_magnitude(r.iter().flat_map(|&(lo, hi)| [lo, hi]), "ranges")?;
-        if r.len() != n {
-            return Err(PyValueError::new_err(format!(
-                "ranges: {} rows for a robot with {n} joints",
-                r.len()
-            )));
-        }
-        options = options.ranges(r);
-    }
-    if o.alternative {
-        options = options.decomposition(DecompositionKind::Alternative);
-    }
-    if o.per_sample_prefix {
-        options = options.prefix_mode(PrefixMode::PerSample);
-    }
-    Ok(Setup {
-        blocks,
-        specs,
-        options,
-    })
+    request.validate(&facts, Spelling::Python).map_err(value_error)
 }
 
 /// Learns a decomposed model of ``robot`` from its end-effector poses (Algorithms 1 and 2 of
 /// the paper, for any number of blocks); the Python twin of ``kinedec learn``, option for
-/// option, and with the same ``seed`` the same model.
+/// option (the same names with underscores), and with the same ``seed`` the same model.
 ///
 /// ``robot``: a :class:`Robot` (simulated, optionally with ``noise``) or **any object** with
 /// ``dof`` (int), ``limits`` (``(n, 2)``) and ``move_and_observe(q) -> (4, 4)`` (and optionally
 /// ``rotary``, one bool per joint, for ``psom-trig``; default all revolute). An exception
 /// raised by ``move_and_observe`` propagates unchanged.
 ///
-/// ``learner``: ``"psom"``, ``"psom-chebyshev"``, ``"psom-trig"``, ``"gmm"`` or ``"gmm:K"``.
-/// ``nodes``: nodes per joint, one int or one per joint (default 5, 3 for psom-trig).
-/// ``blocks``: block sizes in joint order, e.g. ``[3, 3]``; else ``chains`` blocks by the
-/// paper's rule (default 2). ``ranges``: ``(n, 2)`` training ranges (default: the robot's
-/// limits). ``reference``, ``prefix``: ``(n,)`` joint vectors. ``projection``:
-/// ``"gram-schmidt"``, ``"polar"`` or ``"none"``. ``per_sample_prefix``, ``alternative``:
-/// the variants of ``kinedec learn --help``. ``samples``: PSOM least squares from that many
-/// random movements per block; ``gmm_samples``: random GMM samples per block. ``noise``:
-/// ``(position_sigma_m, orientation_sigma_rad)`` for a simulated robot. ``max_memory``: bytes.
+/// ``learner``: ``"psom"``, ``"psom-chebyshev"``, ``"psom-trig"``, ``"gmm"``, ``"gmm:K"``,
+/// ``"local-psom"`` (with ``window``) or ``"calib"`` (a :class:`Robot` only: calibration of its
+/// nominal chain from ``samples`` random poses). ``nodes``: nodes per joint, one int or one per
+/// joint (default 5, 3 for psom-trig). ``blocks``: block sizes in joint order, e.g.
+/// ``[3, 3]``; else ``chains`` blocks by the paper's rule (default 2). ``ranges``: ``(n, 2)``
+/// training ranges (default: the robot's limits). ``reference``, ``prefix``: ``(n,)`` joint
+/// vectors. ``projection``: ``"gram-schmidt"``, ``"polar"`` or ``"none"``.
+/// ``per_sample_prefix``, ``alternative``, ``reference_observations``, ``refine``,
+/// ``refine_weight``: the variants of ``kinedec learn --help``. ``samples``: PSOM least squares
+/// from that many random movements per block; ``gmm_samples``: random GMM samples per block.
+/// ``noise``: ``(position_sigma_m, orientation_sigma_rad)`` for a simulated robot.
+/// ``max_memory``: bytes. ``request``: a saved request file (``m.request.json``, written by
+/// :meth:`Model.save` and ``kinedec learn``) instead of the learning keywords.
 ///
 /// The GIL is released while learning (taken back only to call a Python robot object).
 #[pyfunction]
-#[pyo3(signature = (robot, learner="psom", nodes=None, blocks=None, chains=None, ranges=None, reference=None, seed=0, *, prefix=None, projection="gram-schmidt", per_sample_prefix=false, alternative=false, gmm_samples=None, samples=None, noise=None, max_memory=None))]
+#[pyo3(signature = (robot, learner="psom", nodes=None, blocks=None, chains=None, ranges=None, reference=None, seed=0, *, prefix=None, projection="gram-schmidt", per_sample_prefix=false, alternative=false, gmm_samples=None, samples=None, window=None, reference_observations=None, refine=None, refine_weight=None, noise=None, max_memory=None, request=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn learn(
     py: Python<'_>,
@@ -254,20 +260,14 @@ pub fn learn(
     alternative: bool,
     gmm_samples: Option<usize>,
     samples: Option<usize>,
+    window: Option<usize>,
+    reference_observations: Option<usize>,
+    refine: Option<usize>,
+    refine_weight: Option<f64>,
     noise: Option<(f64, f64)>,
     max_memory: Option<u64>,
+    request: Option<PathBuf>,
 ) -> PyResult<PyModel> {
-    let noise = noise.map(|(position_sigma, orientation_sigma)| ObservationNoise {
-        position_sigma,
-        orientation_sigma,
-    });
-    let stash = Arc::new(Stash::default());
-    let mut robot = RobotArg::open(
-        robot,
-        noise,
-        ObservationNoise::stream_seed(seed),
-        stash.clone(),
-    )?;
     let options = Options {
         learner,
         nodes,
@@ -281,21 +281,47 @@ pub fn learn(
         alternative,
         gmm_samples,
         samples,
+        window,
+        reference_observations,
+        refine,
+        refine_weight,
+        noise,
+        seed,
         max_memory,
+        request,
     };
-    let setup = setup(&robot.rotary(), &options)?;
+    // The request first: the robot is opened with its checked noise.
+    let request = options.request()?;
+    let noise = request
+        .checked_noise(Spelling::Python)
+        .map_err(value_error)?
+        .map(|(position_sigma, orientation_sigma)| ObservationNoise {
+            position_sigma,
+            orientation_sigma,
+        });
+    let stash = Arc::new(Stash::default());
+    let mut robot = RobotArg::open(
+        robot,
+        noise,
+        ObservationNoise::stream_seed(request.seed),
+        stash.clone(),
+    )?;
+    let run = validate(&request, &robot.rotary(), robot.nominal()?.as_ref())?;
     let model = py
         .detach(|| {
             learn_model(
                 robot.as_robot(),
-                &setup.specs,
-                &setup.options,
-                &mut seeded_rng(seed),
+                &run.specs,
+                &run.options,
+                &mut seeded_rng(run.seed),
             )
         })
         .map_err(|e| stash.or_value_error(e))?;
-    debug_assert_eq!(model.blocks(), &setup.blocks);
-    Ok(PyModel { model })
+    debug_assert_eq!(model.blocks(), &run.blocks);
+    Ok(PyModel {
+        model,
+        request: Some(request),
+    })
 }
 
 /// The movements :func:`learn` with the same options makes on a robot of ``dof`` joints
@@ -304,7 +330,7 @@ pub fn learn(
 /// :func:`learn_from_observations`. ``rotary`` (one bool per joint) tells ``psom-trig``
 /// which joints rotate (default all). The same list as ``kinedec plan``.
 #[pyfunction]
-#[pyo3(signature = (dof, ranges, learner="psom", nodes=None, blocks=None, chains=None, reference=None, seed=0, *, rotary=None, prefix=None, per_sample_prefix=false, alternative=false, gmm_samples=None, samples=None, max_memory=None))]
+#[pyo3(signature = (dof, ranges, learner="psom", nodes=None, blocks=None, chains=None, reference=None, seed=0, *, rotary=None, prefix=None, per_sample_prefix=false, alternative=false, gmm_samples=None, samples=None, window=None, reference_observations=None, max_memory=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
     py: Python<'py>,
@@ -322,6 +348,8 @@ pub fn plan<'py>(
     alternative: bool,
     gmm_samples: Option<usize>,
     samples: Option<usize>,
+    window: Option<usize>,
+    reference_observations: Option<usize>,
     max_memory: Option<u64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let rotary = rotary_arg(rotary, dof)?;
@@ -338,9 +366,17 @@ pub fn plan<'py>(
         alternative,
         gmm_samples,
         samples,
+        window,
+        reference_observations,
+        refine: None,
+        refine_weight: None,
+        noise: None,
+        seed,
         max_memory,
+        request: None,
     };
-    let movements = plan_movements(py, &rotary, &options, seed)?;
+    let request = options.request()?;
+    let movements = plan_movements(py, &rotary, &request)?;
     let m = movements.len();
     Ok(arrays::matrix(py, m, dof, movements.concat())?.into_any())
 }
@@ -360,18 +396,16 @@ fn rotary_arg(rotary: Option<Vec<bool>>, dof: usize) -> PyResult<Vec<bool>> {
     }
 }
 
-/// The movements learning with `options` makes within its ranges: learning on a robot that
-/// only writes the requests down ([`PlanRecorder`]), as `kinedec plan` does.
+/// The movements learning `request` makes within its ranges: learning on a robot that only
+/// writes the requests down ([`PlanRecorder`]), as `kinedec plan` does.
 fn plan_movements(
     py: Python<'_>,
     rotary: &[bool],
-    options: &Options<'_, '_>,
-    seed: u64,
+    request: &LearnRequest,
 ) -> PyResult<Vec<Vec<f64>>> {
-    let Some(ranges) = options.ranges else {
+    let Some(limits) = request.ranges.clone() else {
         return Err(PyValueError::new_err("ranges are needed to plan movements"));
     };
-    let limits = arrays::limits(ranges, "ranges")?;
     if limits.len() != rotary.len() {
         return Err(PyValueError::new_err(format!(
             "ranges: {} rows for {} joints",
@@ -379,14 +413,14 @@ fn plan_movements(
             rotary.len()
         )));
     }
-    let setup = setup(rotary, options)?;
+    let run = validate(request, rotary, None)?;
     let mut planner = PlanRecorder::new(limits).map_err(value_error)?;
     py.detach(|| {
         learn_model(
             &mut planner,
-            &setup.specs,
-            &setup.options,
-            &mut seeded_rng(seed),
+            &run.specs,
+            &run.options,
+            &mut seeded_rng(run.seed),
         )
     })
     .map_err(value_error)?;
@@ -399,7 +433,7 @@ fn plan_movements(
 /// of the plan must be among the rows (checked up front). The same model as ``kinedec learn
 /// --observations``.
 #[pyfunction]
-#[pyo3(signature = (q, poses, ranges, learner="psom", nodes=None, blocks=None, chains=None, reference=None, seed=0, *, rotary=None, prefix=None, projection="gram-schmidt", per_sample_prefix=false, alternative=false, gmm_samples=None, samples=None, max_memory=None))]
+#[pyo3(signature = (q, poses, ranges, learner="psom", nodes=None, blocks=None, chains=None, reference=None, seed=0, *, rotary=None, prefix=None, projection="gram-schmidt", per_sample_prefix=false, alternative=false, gmm_samples=None, samples=None, window=None, reference_observations=None, refine=None, refine_weight=None, max_memory=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn learn_from_observations(
     py: Python<'_>,
@@ -419,6 +453,10 @@ pub fn learn_from_observations(
     alternative: bool,
     gmm_samples: Option<usize>,
     samples: Option<usize>,
+    window: Option<usize>,
+    reference_observations: Option<usize>,
+    refine: Option<usize>,
+    refine_weight: Option<f64>,
     max_memory: Option<u64>,
 ) -> PyResult<PyModel> {
     let q_array = arrays::float_array(q, "q")?;
@@ -453,10 +491,18 @@ pub fn learn_from_observations(
         alternative,
         gmm_samples,
         samples,
+        window,
+        reference_observations,
+        refine,
+        refine_weight,
+        noise: None,
+        seed,
         max_memory,
+        request: None,
     };
-    let plan = plan_movements(py, &rotary, &options, seed)?;
-    let limits = arrays::limits(ranges, "ranges")?;
+    let request = options.request()?;
+    let plan = plan_movements(py, &rotary, &request)?;
+    let limits = request.ranges.clone().unwrap_or_default();
     let observations = Observations::from_rows(
         "<observations>",
         rows.into_iter()
@@ -466,19 +512,22 @@ pub fn learn_from_observations(
     )
     .map_err(value_error)?;
     observations.check_plan(&plan).map_err(value_error)?;
-    let setup = setup(&rotary, &options)?;
+    let run = validate(&request, &rotary, None)?;
     let mut robot = ObservationRobot::new(observations, Some(limits)).map_err(value_error)?;
     let model = py
         .detach(|| {
             learn_model(
                 &mut robot,
-                &setup.specs,
-                &setup.options,
-                &mut seeded_rng(seed),
+                &run.specs,
+                &run.options,
+                &mut seeded_rng(run.seed),
             )
         })
         .map_err(value_error)?;
-    Ok(PyModel { model })
+    Ok(PyModel {
+        model,
+        request: Some(request),
+    })
 }
 
 /// Error statistics of ``model`` on ``n`` joint vectors drawn uniformly inside its ranges from

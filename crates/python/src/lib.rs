@@ -4,9 +4,9 @@
 //! Why a separate crate outside the workspace: pyo3 and numpy are large builds that the
 //! workspace's tests, clippy and docs need not pay for; `pip install ./crates/python` builds
 //! this crate with maturin. It holds no kinematics or learning of its own: every option goes
-//! to the same library calls as the command line (`kinedec_learners::block_specs`,
-//! `kinedec_core::Blocks::requested`, `kinedec_core::learn`, `kinedec_core::evaluate`, the
-//! model file of `kinedec_core::Decomposed`), so the same options and seed give the same model
+//! to the same library calls as the command line (`kinedec_learners::LearnRequest::validate`,
+//! `AdaptRequest::validate`, `kinedec_core::learn`, `kinedec_core::evaluate`, the model file of
+//! `kinedec_core::Decomposed`), so the same options and seed give the same model
 //! bytes from Python and from `kinedec learn`.
 //!
 //! Conventions: bad input raises `ValueError` (wrong types `TypeError`) with the Rust error's
@@ -26,6 +26,9 @@ use pyo3::prelude::*;
 /// The compiled module; `kinedec/__init__.py` re-exports it.
 #[pymodule]
 fn _kinedec(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // Calibration is a learner of its own crate (it needs the nominal chain): registered so
+    // `learner="calib"` chooses it and its model files load.
+    kinedec_calib::register().map_err(errors::value_error)?;
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<model::PyModel>()?;
     m.add_class::<model::IkResult>()?;
@@ -34,5 +37,7 @@ fn _kinedec(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learn::learn_from_observations, m)?)?;
     m.add_function(wrap_pyfunction!(learn::evaluate, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The fields of a learning request, the names `learn` takes (a test holds both to it).
+    m.add("LEARN_REQUEST_FIELDS", kinedec_learners::LearnRequest::FIELDS.to_vec())?;
     Ok(())
 }

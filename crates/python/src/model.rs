@@ -5,15 +5,15 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use kinedec_core::{Decomposed, IkOptions, OnlineOptions, adapt, seeded_rng, solve_ik};
-use kinedec_learners::AnyModel;
+use kinedec_core::{Decomposed, IkOptions, adapt, seeded_rng, solve_ik};
+use kinedec_learners::{AdaptRequest, AnyModel, LearnRequest, Spelling};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arrays;
 use crate::errors::{Stash, value_error};
-use crate::learn::{RobotArg, memory_budget};
+use crate::learn::RobotArg;
 
 /// A learned model of a robot's forward kinematics, decomposed into blocks of adjacent joints
 /// (``N1(θ_B1)·…·Nd(θ_Bd)``).
@@ -24,6 +24,9 @@ use crate::learn::{RobotArg, memory_budget};
 #[pyclass(module = "kinedec._kinedec", name = "Model")]
 pub struct PyModel {
     pub model: Decomposed<AnyModel>,
+    /// The request that learned the model, when it was learned in this process: saved
+    /// beside the model file by :meth:`save`.
+    pub request: Option<LearnRequest>,
 }
 
 /// The outcome of :meth:`Model.ik`.
@@ -65,7 +68,10 @@ impl PyModel {
         let model = py
             .detach(|| Decomposed::<AnyModel>::load(&path))
             .map_err(|e| value_error(format!("{}: {e}", path.display())))?;
-        Ok(Self { model })
+        Ok(Self {
+            model,
+            request: None,
+        })
     }
 
     /// A model from the text of a model file.
@@ -73,6 +79,7 @@ impl PyModel {
     fn from_json(text: &str) -> PyResult<Self> {
         Ok(Self {
             model: Decomposed::<AnyModel>::from_json(text).map_err(value_error)?,
+            request: None,
         })
     }
 
@@ -83,10 +90,27 @@ impl PyModel {
 
     /// Saves the model to ``path`` atomically: a failed or interrupted save leaves the previous
     /// file as it was. The file is the one ``kinedec eval --model``, ``ik`` and ``adapt`` read.
+    /// A model learned in this process also writes its request beside it, as ``kinedec
+    /// learn`` does (``m.json`` → ``m.request.json``; :func:`learn` replays it with
+    /// ``request=``).
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let text = self.model.to_json().map_err(value_error)?;
-        py.detach(|| kinedec_core::write_atomic(&path, text.as_bytes()))
-            .map_err(|e| value_error(format!("cannot write the model to {}: {e}", path.display())))
+        let model = &self.model;
+        py.detach(|| model.save(&path))
+            .map_err(|e| value_error(format!("cannot write the model to {}: {e}", path.display())))?;
+        if let Some(request) = &self.request {
+            let beside = LearnRequest::path_beside(&path);
+            kinedec_core::atomic::write_atomic(&beside, request.to_json().as_bytes()).map_err(
+                |e| value_error(format!("cannot write the request to {}: {e}", beside.display())),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The request that learned this model (JSON text, the file :meth:`save` writes beside
+    /// it), or ``None`` for a model read from a file.
+    #[getter]
+    fn request(&self) -> Option<String> {
+        self.request.as_ref().map(LearnRequest::to_json)
     }
 
     /// Number of joints ``n``.
@@ -231,26 +255,16 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyDict>> {
         let stash = Arc::new(Stash::default());
         let mut robot = RobotArg::open(robot, None, 0, stash.clone())?;
-        let mut options = OnlineOptions::new().max_memory(memory_budget(max_memory)?);
-        if let Some(r) = rates {
-            options = options.rates(r);
-        }
-        if let Some(blocks) = only {
-            if blocks.contains(&0) {
-                return Err(PyValueError::new_err(
-                    "adapt: only: blocks are numbered from 1",
-                ));
-            }
-            options = options.only(blocks.iter().map(|b| b - 1).collect());
-        }
-        if let Some((metres, radians)) = outlier_threshold {
-            if !(metres > 0.0 && radians > 0.0 && metres.is_finite() && radians.is_finite()) {
-                return Err(PyValueError::new_err(
-                    "adapt: outlier_threshold: both limits must be positive and finite",
-                ));
-            }
-            options = options.with_outlier_threshold(metres, radians);
-        }
+        let mut request = AdaptRequest::default();
+        request.samples = samples;
+        request.rates = rates;
+        request.only = only;
+        request.outlier_threshold = outlier_threshold;
+        request.seed = seed;
+        request.max_memory = max_memory;
+        let options = request
+            .validate(self.model.blocks().len(), Spelling::Python)
+            .map_err(|e| value_error(format!("adapt: {e}")))?;
         let model = &mut self.model;
         let report = py
             .detach(|| {

@@ -49,6 +49,14 @@ impl Kinematics {
         }
     }
 
+    /// The kinematics as a serial chain (the nominal model `calib` corrects).
+    pub fn chain(&self) -> Result<SerialChain, kinedec_dh::DhError> {
+        match self {
+            Kinematics::Dh(r) => r.to_chain(),
+            Kinematics::Chain(c) => Ok(c.clone()),
+        }
+    }
+
     /// The end-effector pose at `q`.
     pub fn fk(&self, q: &[f64]) -> Result<Se3, RobotError> {
         match self {
