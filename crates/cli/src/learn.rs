@@ -568,7 +568,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
     }
     check_finite(&result)?;
     save_model(&model, &out)?;
-    kinedec_core::atomic::write_atomic(&request_path, request.to_json().as_bytes())
+    kinedec_core::atomic::write_atomic(&request_path, request.to_json()?.as_bytes())
         .with_context(|| format!("cannot write the request to {}", request_path.display()))?;
     print_json(&result)
 }

@@ -12,6 +12,7 @@ mod hardening_cli;
 mod limits_cli;
 mod noise_cli;
 mod noise_floor_cli;
+mod request_cli;
 mod robustness;
 mod sim_driver;
 mod urdf_cli;

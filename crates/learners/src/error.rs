@@ -42,9 +42,12 @@ pub enum LearnerError {
         /// The names that are registered.
         hint: String,
     },
-    /// A request that cannot be read, or a split that does not fit the robot.
+    /// A request that cannot be read or written, or a learner that cannot serve it.
     #[error("{0}")]
     BadRequest(String),
+    /// A split that does not fit the robot (the core's check of `blocks` / `chains`).
+    #[error("{0}")]
+    Split(CoreError),
     /// A field of a request with a value out of its range or a length that does not fit.
     #[error("{option}: {message}")]
     BadValue {

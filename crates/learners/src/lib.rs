@@ -15,11 +15,15 @@
 //! - [`GmmSpec`] / [`GmmModel`]: a Gaussian mixture over `(joints, pose entries)` regressed by
 //!   conditioning on the joints (GMR), from grid or random samples, with a fixed or selected
 //!   number of components; offline only.
-//! - [`AnySpec`] / [`AnyModel`]: serde-tagged enums (`"kind": "psom" | "gmm"`) so tools can save
-//!   and load `Decomposed<AnyModel>` without generics.
-//! - [`LearnerChoice`] / [`block_specs`]: a learner as people name it (`psom-trig`, `gmm:40`)
-//!   and the per-block specs it means, the one reading of the command line's and the Python
-//!   package's learner options.
+//! - [`AnySpec`] / [`AnyModel`]: any registered learner, boxed and tagged by `kind` in JSON
+//!   (`"psom"`, `"gmm"`, `"local-psom"`, `"gauged"`, and what crates above register, such as
+//!   `"calib"`), so tools save and load `Decomposed<AnyModel>` without generics;
+//! - the registry ([`Registration`], [`register`]): one entry per learner keyed by its `kind`
+//!   — the names people choose it by, how a request becomes its per-block specs, how its
+//!   specs and models are read; a learner is one adapter plus one registration;
+//! - [`LearnRequest`] / [`AdaptRequest`]: a learning (adaptation) run as people ask for it,
+//!   with the one `validate` the command line and the Python package both call (their options
+//!   are its fields, spelled `--gmm-samples` or `gmm_samples`: [`Spelling`]).
 //!
 //! Both adapters return their Jacobians in the core's learner-seam form
 //! ([`kinedec_core::RawJacobian`]: `∂(12-vector)/∂θ_B`, a 12 × k nalgebra matrix), built from

@@ -358,11 +358,26 @@ impl LearnRequest {
         Ok(Some((position, orientation)))
     }
 
-    /// The request as pretty JSON (the file `kinedec learn` writes beside a model).
-    pub fn to_json(&self) -> String {
-        // A struct of numbers, strings and options: serialising cannot fail, and non-finite
-        // numbers are refused by `validate` before a request is saved.
-        serde_json::to_string_pretty(self).unwrap_or_default()
+    /// The request as pretty JSON (the file `kinedec learn` writes beside a model). A
+    /// non-finite number (which [`LearnRequest::validate`] refuses) is an error, not `null`.
+    pub fn to_json(&self) -> Result<String, LearnerError> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let all_finite = self.reference.as_deref().is_none_or(finite)
+            && self.prefix.as_deref().is_none_or(finite)
+            && self
+                .ranges
+                .as_deref()
+                .is_none_or(|r| r.iter().all(|(lo, hi)| lo.is_finite() && hi.is_finite()))
+            && self.refine_weight.is_none_or(f64::is_finite)
+            && self
+                .noise
+                .is_none_or(|(p, o)| p.is_finite() && o.is_finite());
+        if !all_finite {
+            return Err(LearnerError::BadRequest(
+                "a request with a non-finite number cannot be saved".into(),
+            ));
+        }
+        serde_json::to_string_pretty(self).map_err(|e| LearnerError::BadRequest(e.to_string()))
     }
 
     /// Reads a request from JSON; errors name the field.
@@ -408,11 +423,9 @@ impl LearnRequest {
         self.check_values(n, spelling)?;
         let blocks = if registration.whole_chain {
             let blocks = Blocks::requested(self.blocks.as_deref(), self.chains, n)
-                .map_err(|e| LearnerError::BadRequest(e.to_string()));
+                .map_err(LearnerError::Split);
             match (self.blocks.is_some() || self.chains.is_some(), blocks) {
-                (false, _) => {
-                    Blocks::single(n).map_err(|e| LearnerError::BadRequest(e.to_string()))?
-                }
+                (false, _) => Blocks::single(n).map_err(LearnerError::Split)?,
                 (true, Ok(b)) if b.len() == 1 => b,
                 (true, Ok(b)) => {
                     return Err(LearnerError::WholeChain {
@@ -424,7 +437,7 @@ impl LearnRequest {
             }
         } else {
             Blocks::requested(self.blocks.as_deref(), self.chains, n)
-                .map_err(|e| LearnerError::BadRequest(e.to_string()))?
+                .map_err(LearnerError::Split)?
         };
         let specs = specs_of(&SpecRequest {
             name,

@@ -11,3 +11,4 @@ mod alloc_count;
 mod least_squares;
 mod no_alloc;
 mod reference;
+mod request;

@@ -99,7 +99,8 @@ impl PyModel {
             .map_err(|e| value_error(format!("cannot write the model to {}: {e}", path.display())))?;
         if let Some(request) = &self.request {
             let beside = LearnRequest::path_beside(&path);
-            kinedec_core::atomic::write_atomic(&beside, request.to_json().as_bytes()).map_err(
+            let text = request.to_json().map_err(value_error)?;
+            kinedec_core::atomic::write_atomic(&beside, text.as_bytes()).map_err(
                 |e| value_error(format!("cannot write the request to {}: {e}", beside.display())),
             )?;
         }
@@ -109,8 +110,11 @@ impl PyModel {
     /// The request that learned this model (JSON text, the file :meth:`save` writes beside
     /// it), or ``None`` for a model read from a file.
     #[getter]
-    fn request(&self) -> Option<String> {
-        self.request.as_ref().map(LearnRequest::to_json)
+    fn request(&self) -> PyResult<Option<String>> {
+        self.request
+            .as_ref()
+            .map(|r| r.to_json().map_err(value_error))
+            .transpose()
     }
 
     /// Number of joints ``n``.
