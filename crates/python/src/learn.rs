@@ -214,7 +214,9 @@ fn validate(
         rotary,
         nominal: nominal.map(|c| c as &(dyn std::any::Any + Send + Sync)),
     };
-    request.validate(&facts, Spelling::Python).map_err(value_error)
+    request
+        .validate(&facts, Spelling::Python)
+        .map_err(value_error)
 }
 
 /// Learns a decomposed model of ``robot`` from its end-effector poses (Algorithms 1 and 2 of

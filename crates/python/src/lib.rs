@@ -38,6 +38,9 @@ fn _kinedec(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learn::evaluate, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     // The fields of a learning request, the names `learn` takes (a test holds both to it).
-    m.add("LEARN_REQUEST_FIELDS", kinedec_learners::LearnRequest::FIELDS.to_vec())?;
+    m.add(
+        "LEARN_REQUEST_FIELDS",
+        kinedec_learners::LearnRequest::FIELDS.to_vec(),
+    )?;
     Ok(())
 }

@@ -95,14 +95,18 @@ impl PyModel {
     /// ``request=``).
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let model = &self.model;
-        py.detach(|| model.save(&path))
-            .map_err(|e| value_error(format!("cannot write the model to {}: {e}", path.display())))?;
+        py.detach(|| model.save(&path)).map_err(|e| {
+            value_error(format!("cannot write the model to {}: {e}", path.display()))
+        })?;
         if let Some(request) = &self.request {
             let beside = LearnRequest::path_beside(&path);
             let text = request.to_json().map_err(value_error)?;
-            kinedec_core::atomic::write_atomic(&beside, text.as_bytes()).map_err(
-                |e| value_error(format!("cannot write the request to {}: {e}", beside.display())),
-            )?;
+            kinedec_core::atomic::write_atomic(&beside, text.as_bytes()).map_err(|e| {
+                value_error(format!(
+                    "cannot write the request to {}: {e}",
+                    beside.display()
+                ))
+            })?;
         }
         Ok(())
     }
