@@ -15,6 +15,7 @@ mod limits_cli;
 mod noise_cli;
 mod noise_floor_cli;
 mod observations_cli;
+mod request_cli;
 mod robustness;
 mod sim_driver;
 mod urdf_cli;
