@@ -57,6 +57,12 @@ pub enum CalibError {
         /// The offending value.
         value: f64,
     },
+    /// The gravity-compliance term does not fit the chain.
+    #[error("gravity term: {0}")]
+    BadGravityTerm(String),
+    /// The data cannot determine what is asked (points on a line, too few pairs).
+    #[error("{0}")]
+    Degenerate(String),
     /// The chain refused an edit or an evaluation.
     #[error("chain: {0}")]
     Chain(#[from] ChainError),

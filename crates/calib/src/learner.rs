@@ -5,11 +5,11 @@ use kinedec_chain::SerialChain;
 use kinedec_core::{
     CoreError, LearnerSpec, PoseModel, RawJacobian, Result, TrainingSize, check_input, uniform_in,
 };
-use kinedec_lie::{Projection, Se3, Vec12};
+use kinedec_lie::{Projection, Se3, Vec12, Vector3};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::{CalibError, CalibOptions, CalibReport, calibrate};
+use crate::{CalibError, CalibOptions, CalibReport, PointCalibration, calibrate};
 
 /// Parametric calibration as a learner: observe `samples` joint vectors uniform in the ranges,
 /// then identify the nominal chain's geometry ([`calibrate`]).
@@ -141,5 +141,64 @@ impl PoseModel for CalibModel {
             }
         }
         RawJacobian::from_row_major(pose.to_vec12(), &rows)
+    }
+}
+
+/// A chain calibrated from positions as a [`PoseModel`]: the raw 12-vector is the pose of the
+/// tool frame moved to the first reflector, in the tracker frame; its rotation is only a learned
+/// quantity when [`crate::PointCalibReport::orientation_identified`], its translation always.
+impl PoseModel for PointCalibration {
+    fn dof(&self) -> usize {
+        self.chain.dof()
+    }
+
+    fn predict_raw(&self, q: &[f64]) -> Result<Vec12> {
+        check_input(q, self.dof())?;
+        Ok(self.reflector_pose(q)?.to_vec12())
+    }
+
+    fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
+        check_input(q, self.dof())?;
+        let qa = self.actual_joints(q)?;
+        let k = self.chain.fk(&qa).map_err(chain_err)?;
+        let jac = self.chain.jacobian(&qa).map_err(chain_err)?;
+        let d = match &self.gravity {
+            Some(g) => g.actual_jacobian(q)?,
+            None => nalgebra::DMatrix::identity(self.dof(), self.dof()),
+        };
+        let pose = self.reflector_pose(q)?;
+        let rt = self.tracker.rotation();
+        let arm = k.rotation() * Vector3::from(self.probes.first().copied().unwrap_or([0.0; 3]));
+        let n = self.dof();
+        // Columns per actual joint, then chained through ∂q_act/∂q.
+        let mut per_actual = vec![[0.0; 12]; n];
+        for (c, col) in per_actual.iter_mut().enumerate() {
+            let w = Vector3::new(jac[(0, c)], jac[(1, c)], jac[(2, c)]);
+            let v = Vector3::new(jac[(3, c)], jac[(4, c)], jac[(5, c)]);
+            let dr = kinedec_lie::so3::hat(&(rt * w)) * pose.rotation();
+            let dp = rt * (v + w.cross(&arm));
+            for i in 0..3 {
+                for j in 0..3 {
+                    col[3 * i + j] = dr[(i, j)];
+                }
+                col[9 + i] = dp[i];
+            }
+        }
+        let mut rows = vec![0.0; 12 * n];
+        for r in 0..12 {
+            for c in 0..n {
+                rows[r * n + c] = (0..n).map(|a| per_actual[a][r] * d[(a, c)]).sum();
+            }
+        }
+        RawJacobian::from_row_major(pose.to_vec12(), &rows)
+    }
+}
+
+impl PointCalibration {
+    /// The tool frame translated to the first reflector, in the tracker frame.
+    fn reflector_pose(&self, q: &[f64]) -> std::result::Result<Se3, CalibError> {
+        let tool = self.tool_pose(q)?;
+        let p = Vector3::from(self.probes.first().copied().unwrap_or([0.0; 3]));
+        Ok(tool * Se3::from_translation(p))
     }
 }

@@ -13,6 +13,11 @@
 //!   `kinedec_chain::SerialChain` (lengths, twists, axis directions and joint offsets), with an
 //!   analytic Jacobian and the unidentifiable combinations removed by a truncated SVD (its
 //!   documentation states the parameterisation);
+//! - [`calibrate_points`]: the same from measured **positions** of one or more reflectors in
+//!   the frame of a tracker anywhere in the room (a closed-form rigid alignment start, the
+//!   probe offsets fitted, optionally a gravity-compliance term on chosen joints and weights
+//!   from per-sample standard deviations), or only the tracker and probe frames of the nominal
+//!   model ([`PointFit::Frames`]);
 //! - [`CalibSpec`] / [`CalibModel`]: the same, as one more learner behind the core's seam
 //!   (`LearnerSpec` / `PoseModel`), so `kinedec_core::learn` runs it on any `Robot` and counts
 //!   its movements like any learner's.
@@ -39,10 +44,21 @@
 //! ```
 #![deny(missing_docs)]
 
+mod align;
 mod error;
+mod gravity;
 mod learner;
 mod lm;
+mod points;
+mod pose;
 
+pub use align::rigid_alignment;
 pub use error::CalibError;
+pub use gravity::{GravityCompliance, GravityTerm};
 pub use learner::{CalibModel, CalibSpec};
-pub use lm::{CalibOptions, CalibReport, Calibration, calibrate};
+pub use lm::CalibOptions;
+pub use points::{
+    PointCalibOptions, PointCalibReport, PointCalibration, PointFit, PointObservations,
+    calibrate_points,
+};
+pub use pose::{CalibReport, Calibration, calibrate};
