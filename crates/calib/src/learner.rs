@@ -3,7 +3,8 @@
 
 use kinedec_chain::SerialChain;
 use kinedec_core::{
-    CoreError, LearnerSpec, PoseModel, RawJacobian, Result, TrainingSize, check_input, uniform_in,
+    CoreError, GlobalModel, LearnerSpec, PoseJacobian, PoseModel, RawJacobian, Result,
+    TrainingSize, check_input, uniform_in,
 };
 use kinedec_lie::{Projection, Se3, Vec12, Vector3};
 use rand::Rng;
@@ -153,23 +154,23 @@ impl PoseModel for PointCalibration {
     }
 
     fn predict_raw(&self, q: &[f64]) -> Result<Vec12> {
-        check_input(q, self.dof())?;
+        check_input(q, self.chain.dof())?;
         Ok(self.reflector_pose(q)?.to_vec12())
     }
 
     fn jacobian_raw(&self, q: &[f64]) -> Result<RawJacobian> {
-        check_input(q, self.dof())?;
+        check_input(q, self.chain.dof())?;
         let qa = self.actual_joints(q)?;
         let k = self.chain.fk(&qa).map_err(chain_err)?;
         let jac = self.chain.jacobian(&qa).map_err(chain_err)?;
         let d = match &self.gravity {
             Some(g) => g.actual_jacobian(q)?,
-            None => nalgebra::DMatrix::identity(self.dof(), self.dof()),
+            None => nalgebra::DMatrix::identity(self.chain.dof(), self.chain.dof()),
         };
         let pose = self.reflector_pose(q)?;
         let rt = self.tracker.rotation();
         let arm = k.rotation() * Vector3::from(self.probes.first().copied().unwrap_or([0.0; 3]));
-        let n = self.dof();
+        let n = self.chain.dof();
         // Columns per actual joint, then chained through ∂q_act/∂q.
         let mut per_actual = vec![[0.0; 12]; n];
         for (c, col) in per_actual.iter_mut().enumerate() {
@@ -200,5 +201,40 @@ impl PointCalibration {
         let tool = self.tool_pose(q)?;
         let p = Vector3::from(self.probes.first().copied().unwrap_or([0.0; 3]));
         Ok(tool * Se3::from_translation(p))
+    }
+}
+
+/// A position calibration as the global model of a [`kinedec_core::Corrected`] composition:
+/// the pose of the first reflector (its orientation only learned with three reflectors) and
+/// its geometric Jacobian in the tracker frame.
+impl GlobalModel for PointCalibration {
+    fn dof(&self) -> usize {
+        self.chain.dof()
+    }
+
+    fn pose(&self, q: &[f64]) -> Result<Se3> {
+        check_input(q, self.chain.dof())?;
+        Ok(self.reflector_pose(q)?)
+    }
+
+    fn pose_jacobian(&self, q: &[f64]) -> Result<PoseJacobian> {
+        let raw = self.jacobian_raw(q)?;
+        let pose = self.reflector_pose(q)?;
+        let n = raw.dof();
+        let r = pose.rotation();
+        let mut jac = kinedec_chain::Matrix6xX::zeros(n);
+        for c in 0..n {
+            // [ω]× = dR/dq · Rᵀ.
+            let dr = nalgebra::Matrix3::from_fn(|i, j| raw.get(3 * i + j, c));
+            let w = kinedec_lie::so3::vee(&(dr * r.transpose()));
+            jac.fixed_view_mut::<3, 1>(0, c).copy_from(&w);
+            for i in 0..3 {
+                jac[(3 + i, c)] = raw.get(9 + i, c);
+            }
+        }
+        Ok(PoseJacobian {
+            pose,
+            jacobian: jac,
+        })
     }
 }

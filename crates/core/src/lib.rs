@@ -90,6 +90,7 @@ mod model;
 mod online;
 mod project;
 mod refine;
+mod residual;
 
 pub use atomic::write_atomic;
 pub use blocks::{Blocks, check_inside, check_ranges, middle};
@@ -109,6 +110,7 @@ pub use model::{LearnerSpec, Matrix12xX, PoseModel, RawJacobian, TrainingSize, c
 pub use online::{OnlineOptions, OnlineReport, OnlineStep, Rates, adapt, adapt_on};
 pub use project::OutputProjection;
 pub use refine::{MAX_REFINE_WEIGHTS, RefineOptions, RefineReport, refine};
+pub use residual::{Corrected, Correction, GlobalModel, ResidualModel, position_residuals};
 
 /// The project's portable random generator (`Xoshiro256PlusPlus`): same seed, same numbers on
 /// every platform.

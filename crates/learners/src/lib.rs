@@ -15,6 +15,9 @@
 //! - [`GmmSpec`] / [`GmmModel`]: a Gaussian mixture over `(joints, pose entries)` regressed by
 //!   conditioning on the joints (GMR), from grid or random samples, with a fixed or selected
 //!   number of components; offline only.
+//! - [`KernelRidgeSpec`] / [`KernelRidgeModel`]: a local residual learner `R^k → R^m` (kernel
+//!   ridge regression with a periodic feature map for angles, hyper-parameters by
+//!   leave-one-out cross-validation), the residual model of `kinedec_core::Corrected`.
 //! - [`AnySpec`] / [`AnyModel`]: serde-tagged enums (`"kind": "psom" | "gmm"`) so tools can save
 //!   and load `Decomposed<AnyModel>` without generics.
 //! - [`LearnerChoice`] / [`block_specs`]: a learner as people name it (`psom-trig`, `gmm:40`)
@@ -68,6 +71,7 @@ mod any;
 mod choice;
 mod error;
 mod gmm;
+mod kernel;
 mod local;
 mod psom;
 mod scratch;
@@ -77,6 +81,7 @@ pub use any::{AnyModel, AnySpec};
 pub use choice::{LEARNER_HINT, LearnerChoice, LearnerKind, OptionNames, SpecOptions, block_specs};
 pub use error::LearnerError;
 pub use gmm::{GmmComponents, GmmInputs, GmmModel, GmmSpec};
+pub use kernel::{InputKind, KernelRidgeModel, KernelRidgeSpec};
 pub use local::{LocalPsomModel, LocalPsomSpec};
 pub use psom::{DEFAULT_RIDGE, PsomFit, PsomModel, PsomSamples, PsomSpec};
 

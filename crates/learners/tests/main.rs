@@ -5,6 +5,7 @@
 //! `cargo test -p kinedec-learners --test integration <file>::`.
 
 mod adapters;
+mod kernel;
 // The counting global allocator of `kinedec-gmm`'s tests (one allocator, two test binaries).
 #[path = "../../gmm/tests/alloc_count.rs"]
 mod alloc_count;
