@@ -9,6 +9,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize, Serializer};
 
 use crate::blocks::{check_inside, check_ranges};
+use crate::free::Observed;
 use crate::model::{Matrix12xX, PoseModel, RawJacobian};
 use crate::project::{OutputProjection, block_matrices_into, to_pose};
 use crate::{Blocks, CoreError, Result};
@@ -86,6 +87,7 @@ pub struct Decomposed<M> {
     projection: OutputProjection,
     decomposition: DecompositionKind,
     samples: usize,
+    observed: Observed,
     models: Vec<M>,
 }
 
@@ -101,6 +103,8 @@ struct DecomposedOut<'a, M> {
     projection: OutputProjection,
     decomposition: DecompositionKind,
     samples: usize,
+    #[serde(skip_serializing_if = "Observed::is_pose")]
+    observed: &'a Observed,
     checksums: Vec<String>,
     models: &'a [M],
 }
@@ -123,6 +127,7 @@ impl<M: Serialize> Serialize for Decomposed<M> {
             projection: self.projection,
             decomposition: self.decomposition,
             samples: self.samples,
+            observed: &self.observed,
             checksums,
             models: &self.models,
         }
@@ -154,6 +159,8 @@ struct DecomposedRepr<M> {
     #[serde(default)]
     decomposition: DecompositionKind,
     samples: usize,
+    #[serde(default)]
+    observed: Observed,
     #[serde(default)]
     checksums: Option<Vec<String>>,
     models: Vec<M>,
@@ -222,7 +229,7 @@ impl<M: PoseModel + Serialize> TryFrom<DecomposedRepr<M>> for Decomposed<M> {
                 }
             }
         }
-        Decomposed::from_parts(DecomposedParts {
+        let mut model = Decomposed::from_parts(DecomposedParts {
             blocks: r.blocks,
             ranges: r.ranges,
             reference: r.reference,
@@ -231,7 +238,9 @@ impl<M: PoseModel + Serialize> TryFrom<DecomposedRepr<M>> for Decomposed<M> {
             decomposition: r.decomposition,
             models: r.models,
             samples: r.samples,
-        })
+        })?;
+        model.set_observed(r.observed)?;
+        Ok(model)
     }
 }
 
@@ -301,6 +310,7 @@ impl<M: PoseModel> Decomposed<M> {
             projection: p.projection,
             decomposition: p.decomposition,
             samples: p.samples,
+            observed: Observed::Pose,
             models: p.models,
         })
     }
@@ -319,10 +329,12 @@ impl<M: PoseModel> Decomposed<M> {
         }
     }
 
-    /// Converts every sub-model (e.g. into a serialisable enum), re-validating.
+    /// Converts every sub-model (e.g. into a serialisable enum), re-validating; what was
+    /// observed ([`Decomposed::observed`]) is kept.
     pub fn map_models<N: PoseModel>(self, f: impl FnMut(M) -> N) -> Result<Decomposed<N>> {
+        let observed = self.observed.clone();
         let p = self.into_parts();
-        Decomposed::from_parts(DecomposedParts {
+        let mut model = Decomposed::from_parts(DecomposedParts {
             blocks: p.blocks,
             ranges: p.ranges,
             reference: p.reference,
@@ -331,7 +343,9 @@ impl<M: PoseModel> Decomposed<M> {
             decomposition: p.decomposition,
             models: p.models.into_iter().map(f).collect(),
             samples: p.samples,
-        })
+        })?;
+        model.observed = observed;
+        Ok(model)
     }
 
     /// Number of joints `n`.
@@ -374,6 +388,34 @@ impl<M: PoseModel> Decomposed<M> {
     /// Overrides the sample count.
     pub fn set_samples(&mut self, samples: usize) {
         self.samples = samples;
+    }
+    /// What the training data observed: full poses (the default, and what every model file
+    /// written before this field existed holds) or positions only (docs/THEORY.md §12).
+    pub fn observed(&self) -> &Observed {
+        &self.observed
+    }
+    /// Records what the training data observed. Positions-only models need the raw affine
+    /// product ([`OutputProjection::None`]), which this sets; at most
+    /// [`crate::MAX_REFLECTORS`] finite reflector offsets.
+    pub fn set_observed(&mut self, observed: Observed) -> Result<()> {
+        if let Observed::Positions { points } = &observed {
+            if points.is_empty() || points.len() > crate::MAX_REFLECTORS {
+                return Err(CoreError::InvalidModel(format!(
+                    "a positions-only model has 1 to {} reflectors, not {}",
+                    crate::MAX_REFLECTORS,
+                    points.len()
+                )));
+            }
+            if let Some(v) = points.iter().flatten().find(|v| !v.is_finite()) {
+                return Err(CoreError::NonFinite {
+                    what: "reflector offset".into(),
+                    value: *v,
+                });
+            }
+            self.projection = OutputProjection::None;
+        }
+        self.observed = observed;
+        Ok(())
     }
     /// The sub-models, one per block.
     pub fn models(&self) -> &[M] {

@@ -111,6 +111,52 @@ pub enum CoreError {
         /// The limit in bytes.
         limit: u64,
     },
+    /// Free observations too few for the model's identifiable parameters
+    /// ([`crate::fit_free`]).
+    #[error(
+        "{samples} samples give {equations} equations for {identifiable} identifiable \
+         parameters ({parameters} weights minus {gauge} of the product's gauge freedom); give \
+         at least {needed} samples or a smaller basis"
+    )]
+    TooFewSamples {
+        /// Samples given.
+        samples: usize,
+        /// Scalar equations they give (rows per sample × samples).
+        equations: usize,
+        /// Weights of the model's blocks.
+        parameters: usize,
+        /// Directions of the weights that do not change the product.
+        gauge: usize,
+        /// `parameters − gauge`.
+        identifiable: usize,
+        /// The fewest samples that give as many equations.
+        needed: usize,
+    },
+    /// A joint that never moves in the data while its block's basis depends on it.
+    #[error(
+        "joint {} never moves in the data (always {value}): what moving it does cannot be \
+         learned; hold it constant (a basis without it)",
+        .joint + 1
+    )]
+    StaticJoint {
+        /// Joint index, from 0 (shown from 1).
+        joint: usize,
+        /// Its value in every sample.
+        value: f64,
+    },
+    /// No start of a fit from the data alone reached a residual consistent with the data.
+    #[error(
+        "no start reached a residual consistent with the data: the best of {starts} starts \
+         left {best_rms_mm:.3} mm RMS{detail}"
+    )]
+    NoStart {
+        /// Starts tried.
+        starts: usize,
+        /// The lowest RMS residual reached (mm).
+        best_rms_mm: f64,
+        /// Why it was not accepted.
+        detail: String,
+    },
     /// A model file could not be read or written.
     #[error("{path}: {message}")]
     Io {

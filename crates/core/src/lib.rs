@@ -82,6 +82,7 @@ mod blocks;
 mod decomposed;
 mod error;
 mod eval;
+mod free;
 mod gauge;
 mod ik;
 mod learn;
@@ -100,6 +101,11 @@ pub use decomposed::{
 pub use error::{CoreError, Result};
 pub use eval::{
     ErrorStats, evaluate, evaluate_robot, quantile, uniform_configs, uniform_configs_within,
+};
+pub use free::{
+    DEFAULT_FREE_RIDGE, FreeFitOptions, FreeObservations, FreeReport, MAX_REFLECTORS, Measured,
+    Observed, PositionErrors, STATIC_TOLERANCE, StartOutcome, fit_free, fit_free_from_data,
+    parameter_count, pose_errors,
 };
 pub use gauge::Gauged;
 pub use ik::{IkMode, IkOptions, IkSolution, solve_ik};

@@ -114,7 +114,7 @@ fn residual2(m: &Matrix4<f64>, y: &Vec12, w: f64) -> f64 {
 
 /// The linear map `n ↦ vec12(P·raw_affine(n)·S)` as `(A, b)` with `vec12 = A·n + b`
 /// ([`Vec12`] layout on both sides).
-fn sandwich(p: &Matrix4<f64>, s: &Matrix4<f64>) -> ([[f64; 12]; 12], [f64; 12]) {
+pub(crate) fn sandwich(p: &Matrix4<f64>, s: &Matrix4<f64>) -> ([[f64; 12]; 12], [f64; 12]) {
     let mut a = [[0.0; 12]; 12];
     let mut b = [0.0; 12];
     for i in 0..3 {

@@ -15,6 +15,10 @@
 //! - [`GmmSpec`] / [`GmmModel`]: a Gaussian mixture over `(joints, pose entries)` regressed by
 //!   conditioning on the joints (GMR), from grid or random samples, with a fixed or selected
 //!   number of components; offline only.
+//! - [`FourierSpec`] / [`FourierModel`]: for free observations over the joints' whole ranges
+//!   (more than 2π included), a Fourier series per revolute joint and a polynomial per
+//!   prismatic one, exact for a rigid chain at order 1, with the exact conversion of a known
+//!   block function into the basis; fitted jointly by `kinedec_core::fit_free`.
 //! - [`AnySpec`] / [`AnyModel`]: serde-tagged enums (`"kind": "psom" | "gmm"`) so tools can save
 //!   and load `Decomposed<AnyModel>` without generics.
 //! - [`LearnerChoice`] / [`block_specs`]: a learner as people name it (`psom-trig`, `gmm:40`)
@@ -67,6 +71,7 @@
 mod any;
 mod choice;
 mod error;
+mod fourier;
 mod gmm;
 mod local;
 mod psom;
@@ -76,6 +81,7 @@ mod size;
 pub use any::{AnyModel, AnySpec};
 pub use choice::{LEARNER_HINT, LearnerChoice, LearnerKind, OptionNames, SpecOptions, block_specs};
 pub use error::LearnerError;
+pub use fourier::{FourierAxis, FourierJoint, FourierModel, FourierSpec, MAX_BASIS, MAX_ORDER};
 pub use gmm::{GmmComponents, GmmInputs, GmmModel, GmmSpec};
 pub use local::{LocalPsomModel, LocalPsomSpec};
 pub use psom::{DEFAULT_RIDGE, PsomFit, PsomModel, PsomSamples, PsomSpec};
