@@ -18,6 +18,10 @@
 //! - [`KernelRidgeSpec`] / [`KernelRidgeModel`]: a local residual learner `R^k → R^m` (kernel
 //!   ridge regression with a periodic feature map for angles, hyper-parameters by
 //!   leave-one-out cross-validation), the residual model of `kinedec_core::Corrected`.
+//! - [`FourierSpec`] / [`FourierModel`]: for free observations over the joints' whole ranges
+//!   (more than 2π included), a Fourier series per revolute joint and a polynomial per
+//!   prismatic one, exact for a rigid chain at order 1, with the exact conversion of a known
+//!   block function into the basis; fitted jointly by `kinedec_core::fit_free`.
 //! - [`AnySpec`] / [`AnyModel`]: serde-tagged enums (`"kind": "psom" | "gmm"`) so tools can save
 //!   and load `Decomposed<AnyModel>` without generics.
 //! - [`LearnerChoice`] / [`block_specs`]: a learner as people name it (`psom-trig`, `gmm:40`)
@@ -70,6 +74,7 @@
 mod any;
 mod choice;
 mod error;
+mod fourier;
 mod gmm;
 mod kernel;
 mod local;
@@ -80,6 +85,7 @@ mod size;
 pub use any::{AnyModel, AnySpec};
 pub use choice::{LEARNER_HINT, LearnerChoice, LearnerKind, OptionNames, SpecOptions, block_specs};
 pub use error::LearnerError;
+pub use fourier::{FourierAxis, FourierJoint, FourierModel, FourierSpec, MAX_BASIS, MAX_ORDER};
 pub use gmm::{GmmComponents, GmmInputs, GmmModel, GmmSpec};
 pub use kernel::{InputKind, KernelRidgeModel, KernelRidgeSpec};
 pub use local::{LocalPsomModel, LocalPsomSpec};
