@@ -37,6 +37,7 @@ pub mod offline;
 pub mod online;
 pub mod plot;
 pub mod progress;
+pub mod real_study;
 pub mod report;
 pub mod results;
 pub mod runner;

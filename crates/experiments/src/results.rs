@@ -45,6 +45,8 @@ pub enum ExperimentResult {
     NonRigid(crate::nonrigid_study::NonRigidResult),
     /// Precision against movements under noise (docs/THEORY.md §11).
     NoiseFloor(crate::noise_study::NoiseFloorResult),
+    /// A real robot's campaign: calibration against learning, held out by row (R1).
+    RealArm(crate::real_study::RealArmResult),
 }
 
 /// One learned model and its test error.
@@ -498,6 +500,7 @@ impl ResultFile {
                 }
             }
             ExperimentResult::NoiseFloor(r) => out.push_str(&r.to_csv()),
+            ExperimentResult::RealArm(r) => out.push_str(&r.to_csv()),
             ExperimentResult::Arms(r) => {
                 let _ = writeln!(
                     out,

@@ -17,6 +17,7 @@ use crate::nonrigid_study;
 use crate::offline;
 use crate::online;
 use crate::progress::{ProgressMode, Task};
+use crate::real_study;
 use crate::report::{self, Summary};
 use crate::results::{ExperimentResult, ResultFile, write_json};
 use crate::testset::learning_error;
@@ -96,6 +97,9 @@ pub fn run_experiment(
         ExperimentKind::NoiseFloor(s) => {
             let robot = robot(id, s.robot)?;
             ExperimentResult::NoiseFloor(noise_study::run(id, s, &robot, seed, task_for)?)
+        }
+        ExperimentKind::RealArm(s) => {
+            ExperimentResult::RealArm(real_study::run(id, s, seed, task_for)?)
         }
     })
 }

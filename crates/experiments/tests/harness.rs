@@ -95,6 +95,17 @@ fn shrink(e: &mut Experiment) {
             s.levels[0].methods = vec![2, 3];
             s.goal.samples = 800;
         }
+        ExperimentKind::RealArm(s) => {
+            use kinedec_experiments::config::ModelKind;
+            s.curve = vec![60, 120];
+            s.goals.small_samples = 60;
+            s.models = vec![ModelKind::NominalFrames, ModelKind::LearnedNominalStart];
+            s.curve_residuals = false;
+            s.transfer.truncate(1);
+            for t in &mut s.transfer {
+                t.max_predicted = 40;
+            }
+        }
     }
 }
 

@@ -17,6 +17,7 @@ mod noise;
 mod nonrigid;
 mod offline;
 mod online;
+mod real;
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -34,6 +35,7 @@ pub use offline::{
     VariantLearner,
 };
 pub use online::{Deformation, OnlineStudy};
+pub use real::{ModelKind, RealArmStudy, RealGoals, RealReference, TransferSet};
 
 use crate::Error;
 
@@ -91,6 +93,9 @@ pub enum ExperimentKind {
     /// Precision against movements under tracker noise, and the headline run that the command
     /// line reproduces (docs/THEORY.md §11).
     NoiseFloor(NoiseFloorStudy),
+    /// A real robot's measurement campaign: calibration against learning from free
+    /// observations, positions only (R1).
+    RealArm(RealArmStudy),
 }
 
 impl ExperimentKind {
@@ -104,6 +109,7 @@ impl ExperimentKind {
             ExperimentKind::Arms(_) => "arms",
             ExperimentKind::NonRigid(_) => "non_rigid",
             ExperimentKind::NoiseFloor(_) => "noise_floor",
+            ExperimentKind::RealArm(_) => "real_arm",
         }
     }
 
@@ -117,6 +123,7 @@ impl ExperimentKind {
             ExperimentKind::Arms(s) => s.validate(),
             ExperimentKind::NonRigid(s) => s.validate(),
             ExperimentKind::NoiseFloor(s) => s.validate(),
+            ExperimentKind::RealArm(s) => s.validate(),
         }
     }
 }

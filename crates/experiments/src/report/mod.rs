@@ -15,6 +15,7 @@ pub mod noise;
 pub mod nonrigid;
 pub mod offline;
 pub mod online;
+pub mod real;
 pub mod references;
 mod table;
 
@@ -154,6 +155,7 @@ pub fn generate(out: &Path) -> Result<Summary, Error> {
             ExperimentResult::Arms(r) => arms::section(f, r, &mut page)?,
             ExperimentResult::NonRigid(r) => nonrigid::section(f, r, &mut page)?,
             ExperimentResult::NoiseFloor(r) => noise::section(f, r, &mut page)?,
+            ExperimentResult::RealArm(r) => real::section(f, r, &mut page)?,
         }
     }
     let mut md = String::new();
