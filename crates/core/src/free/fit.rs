@@ -3,19 +3,26 @@
 use std::ops::Range;
 
 use kinedec_lie::{Projection, Se3};
+use nalgebra::{DMatrix, DVector};
 use rand::Rng;
 
 use super::solve::{
-    LmOutcome, Problem, Target, als_sweep, block_normal, cost, fit_block, levenberg_marquardt,
-    mean_diagonal, prediction, residuals,
+    LmOutcome, Problem, Target, cost, fit_block, levenberg_marquardt, prediction, residuals,
 };
 use super::start::random_start;
+use super::sweep::Sweeper;
 use super::{FreeFitOptions, FreeObservations, Measured, Observed};
 use crate::{CoreError, Decomposed, OutputProjection, PoseModel, Result};
 
 /// A joint whose values over all samples differ by at most this much (radians or metres)
 /// never moved: the data cannot tell what moving it does.
 pub const STATIC_TOLERANCE: f64 = 1e-9;
+
+/// Sweeps after which a start still above [`STALL_FACTOR`] times the best start's RMS residual
+/// is abandoned.
+const STALL_SWEEPS: usize = 30;
+/// See [`STALL_SWEEPS`].
+const STALL_FACTOR: f64 = 5.0;
 
 /// How one start of a fit went.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -194,7 +201,55 @@ fn rms(pb: &Problem, w: &[Vec<f64>]) -> f64 {
     (residuals(pb, w).iter().sum::<f64>() / points as f64).sqrt()
 }
 
-/// Fits from `w` (the start) in place: sweeps, then the joint polish.
+/// Anderson mixing depth of the accelerated sweeps (docs/THEORY.md §12).
+const ANDERSON_DEPTH: usize = 6;
+
+fn flatten(w: &[Vec<f64>]) -> Vec<f64> {
+    w.iter().flatten().copied().collect()
+}
+
+fn unflatten(x: &[f64], w: &mut [Vec<f64>]) {
+    let mut o = 0;
+    for b in w.iter_mut() {
+        let n = b.len();
+        b.copy_from_slice(&x[o..o + n]);
+        o += n;
+    }
+}
+
+/// Anderson's extrapolation of the sweep map from its last iterates `g` and residuals
+/// `f = g(x) − x`: `g_k − ΔG·γ` with `γ = argmin ‖f_k − ΔF·γ‖`.
+fn anderson(g: &[Vec<f64>], f: &[Vec<f64>]) -> Option<Vec<f64>> {
+    let k = g.len();
+    if k < 2 {
+        return None;
+    }
+    let n = g[0].len();
+    let cols = k - 1;
+    let df = DMatrix::<f64>::from_fn(n, cols, |r, c| f[c + 1][r] - f[c][r]);
+    let fk = DVector::<f64>::from_column_slice(&f[k - 1]);
+    let mut h = df.transpose() * &df;
+    let scale = (0..cols).map(|c| h[(c, c)]).fold(0.0, f64::max);
+    if !(scale > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    for c in 0..cols {
+        h[(c, c)] += 1e-12 * scale;
+    }
+    let gamma = h.cholesky()?.solve(&(df.transpose() * fk));
+    let mut x = g[k - 1].clone();
+    for c in 0..cols {
+        for (r, xr) in x.iter_mut().enumerate() {
+            *xr -= gamma[c] * (g[c + 1][r] - g[c][r]);
+        }
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// Fits from `w` (the start) in place: alternating least-squares sweeps accelerated by Anderson
+/// mixing (an extrapolated iterate is kept only when it lowers the cost, so the cost never
+/// rises), then the joint polish. `stall`: `(sweeps, cost)`, give up when the cost is still
+/// above `cost` after that many sweeps.
 fn run(
     pb: &Problem,
     w: &mut [Vec<f64>],
@@ -202,34 +257,70 @@ fn run(
     stall: Option<(usize, f64)>,
 ) -> Result<StartOutcome> {
     let w0 = w.to_vec();
-    let lam: Vec<f64> = (0..pb.d())
-        .map(|j| options.ridge * mean_diagonal(&block_normal(pb, w, j).0))
-        .collect();
+    let mut sweeper = Sweeper::new(pb, w);
+    let lam: Vec<f64> = sweeper.scales().iter().map(|s| options.ridge * s).collect();
     let rms_before = rms(pb, w);
     let mut last = cost(pb, w, &w0, &lam);
     let mut sweeps = 0;
+    let mut quiet = 0;
+    let mut x = flatten(w);
+    let (mut gs, mut fs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = (Vec::new(), Vec::new());
+    let mut stalled = false;
     while sweeps < options.sweeps {
-        als_sweep(pb, w, &w0, &lam)?;
+        if let Some((after, level)) = stall
+            && sweeps >= after
+            && last > level
+        {
+            stalled = true;
+            break;
+        }
+        sweeper.sweep(w, &w0, &lam)?;
         sweeps += 1;
-        let c = cost(pb, w, &w0, &lam);
-        let done = last - c <= options.tolerance * last;
+        let g = flatten(w);
+        let cg = cost(pb, w, &w0, &lam);
+        fs.push(g.iter().zip(&x).map(|(a, b)| a - b).collect());
+        gs.push(g.clone());
+        if gs.len() > ANDERSON_DEPTH + 1 {
+            gs.remove(0);
+            fs.remove(0);
+        }
+        let mut c = cg;
+        x = g;
+        if let Some(xa) = anderson(&gs, &fs) {
+            let mut trial = w.to_vec();
+            unflatten(&xa, &mut trial);
+            let ca = cost(pb, &trial, &w0, &lam);
+            if ca.is_finite() && ca < cg {
+                w.clone_from_slice(&trial);
+                sweeper.reset(w);
+                x = xa;
+                c = ca;
+            }
+        }
+        quiet = if last - c <= options.tolerance * last {
+            quiet + 1
+        } else {
+            0
+        };
         last = c;
-        if done {
+        if quiet >= 3 {
             break;
         }
     }
-    let LmOutcome {
-        iterations,
-        stalled,
-    } = levenberg_marquardt(
-        pb,
-        w,
-        &w0,
-        &lam,
-        options.max_iterations,
-        options.tolerance,
-        stall,
-    )?;
+    let iterations = if stalled || options.max_iterations == 0 {
+        0
+    } else {
+        let LmOutcome { iterations, .. } = levenberg_marquardt(
+            pb,
+            w,
+            &w0,
+            &lam,
+            options.max_iterations,
+            options.tolerance,
+            None,
+        )?;
+        iterations
+    };
     let rms_after = rms(pb, w);
     if !rms_after.is_finite() {
         return Err(CoreError::NonFinite {
@@ -493,7 +584,7 @@ pub fn fit_free_from_data<M: PoseModel>(
     let mut results: Vec<(StartOutcome, Vec<Vec<f64>>, Vec<f64>)> = Vec::new();
     let one = |seed: u64, best: Option<f64>| -> Result<(StartOutcome, Vec<Vec<f64>>, Vec<f64>)> {
         let (mut w, last_full) = random_start(&s.pb, data, &s.ranges, seed)?;
-        let stall = best.map(|b| (10, (10.0 * b).powi(2) * points as f64));
+        let stall = best.map(|b| (STALL_SWEEPS, (STALL_FACTOR * b).powi(2) * points as f64));
         let outcome = run(&s.pb, &mut w, options, stall)?;
         Ok((outcome, w, last_full))
     };

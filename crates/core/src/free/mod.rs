@@ -35,6 +35,7 @@ mod observed;
 mod predict;
 mod solve;
 mod start;
+mod sweep;
 
 pub use data::{FreeObservations, MAX_REFLECTORS, Measured};
 pub use fit::{
@@ -85,9 +86,9 @@ impl Default for FreeFitOptions {
         Self {
             rotation_weight: 1.0,
             ridge: DEFAULT_FREE_RIDGE,
-            sweeps: 8,
-            max_iterations: 60,
-            tolerance: 1e-10,
+            sweeps: 200,
+            max_iterations: 0,
+            tolerance: 1e-4,
             starts: 8,
             agreement: 0.01,
             accept_rms: None,

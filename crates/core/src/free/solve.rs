@@ -57,12 +57,12 @@ struct Chain<'a> {
     pred: [f64; 12],
 }
 
-fn identity() -> Vec12 {
+pub(crate) fn identity() -> Vec12 {
     [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
 }
 
 /// `m·x + t` for a raw affine 12-vector and a point.
-fn apply(m: &Vec12, x: &[f64]) -> [f64; 3] {
+pub(crate) fn apply(m: &Vec12, x: &[f64]) -> [f64; 3] {
     std::array::from_fn(|i| m[3 * i] * x[0] + m[3 * i + 1] * x[1] + m[3 * i + 2] * x[2] + m[9 + i])
 }
 
@@ -101,14 +101,14 @@ impl Problem {
         self.p[j] * self.q(j)
     }
 
-    fn row_weight(&self, r: usize) -> f64 {
+    pub(crate) fn row_weight(&self, r: usize) -> f64 {
         match self.target {
             Target::Pose(_) if r < 9 => self.rot_w,
             _ => 1.0,
         }
     }
 
-    fn target_row(&self, i: usize) -> [f64; 12] {
+    pub(crate) fn target_row(&self, i: usize) -> [f64; 12] {
         match &self.target {
             Target::Pose(y) => y[i],
             Target::Points { reflectors, points } => {
@@ -122,7 +122,7 @@ impl Problem {
     }
 
     /// Block `j`'s value at sample `i`: `Σ_a φ_a·w_a` (`q` entries).
-    fn value(&self, w: &[f64], j: usize, i: usize) -> [f64; 12] {
+    pub(crate) fn value(&self, w: &[f64], j: usize, i: usize) -> [f64; 12] {
         let (p, q) = (self.p[j], self.q(j));
         let phi = &self.phi[j][i * p..(i + 1) * p];
         let mut v = [0.0; 12];
@@ -197,36 +197,46 @@ impl Problem {
 impl Chain<'_> {
     /// `A` (rows × q) of block `j`: the product's rows are `A·v_j + b`.
     fn design(&self, j: usize) -> [[f64; 12]; 12] {
-        let pb = self.pb;
-        let p = &self.prefix[j];
-        match pb.reflectors() {
-            None => sandwich(&raw_affine(p), &raw_affine(&self.suffix[j])).0,
-            Some(r) => {
-                let mut a = [[0.0; 12]; 12];
-                let pr = raw_rotation(p);
-                if pb.is_point_block(j) {
-                    for k in 0..r {
-                        for i in 0..3 {
-                            for m in 0..3 {
-                                a[3 * k + i][3 * k + m] = pr[(i, m)];
-                            }
-                        }
-                    }
-                } else {
-                    for k in 0..r {
-                        let s = &self.suffix[j][3 * k..3 * k + 3];
-                        for i in 0..3 {
-                            for m in 0..3 {
-                                for (n, &sn) in s.iter().enumerate() {
-                                    a[3 * k + i][3 * m + n] = pr[(i, m)] * sn;
-                                }
-                                a[3 * k + i][9 + m] = pr[(i, m)];
-                            }
+        design(self.pb, &self.prefix[j], &self.suffix[j], j)
+    }
+}
+
+/// `A` (rows × q) of block `j` from the product `prefix` of the blocks before it and what
+/// follows it (`suffix`: pose, the product of the later blocks; points, the points in block
+/// `j`'s output frame): the product's rows are `A·v_j + b`, `b` the prefix's translation.
+pub(crate) fn design(
+    pb: &Problem,
+    prefix: &Vec12,
+    suffix: &[f64; 12],
+    j: usize,
+) -> [[f64; 12]; 12] {
+    match pb.reflectors() {
+        None => sandwich(&raw_affine(prefix), &raw_affine(suffix)).0,
+        Some(r) => {
+            let mut a = [[0.0; 12]; 12];
+            let pr = raw_rotation(prefix);
+            if pb.is_point_block(j) {
+                for k in 0..r {
+                    for i in 0..3 {
+                        for m in 0..3 {
+                            a[3 * k + i][3 * k + m] = pr[(i, m)];
                         }
                     }
                 }
-                a
+            } else {
+                for k in 0..r {
+                    let s = &suffix[3 * k..3 * k + 3];
+                    for i in 0..3 {
+                        for m in 0..3 {
+                            for (n, &sn) in s.iter().enumerate() {
+                                a[3 * k + i][3 * m + n] = pr[(i, m)] * sn;
+                            }
+                            a[3 * k + i][9 + m] = pr[(i, m)];
+                        }
+                    }
+                }
             }
+            a
         }
     }
 }
@@ -237,10 +247,10 @@ pub(crate) fn residuals(pb: &Problem, w: &[Vec<f64>]) -> Vec<f64> {
         .into_par_iter()
         .with_min_len(CHUNK)
         .map(|i| {
-            let c = pb.chain(w, i);
+            let pred = prediction(pb, w, i);
             let y = pb.target_row(i);
             (0..pb.rows())
-                .map(|r| (pb.row_weight(r) * (c.pred[r] - y[r])).powi(2))
+                .map(|r| (pb.row_weight(r) * (pred[r] - y[r])).powi(2))
                 .sum::<f64>()
                 * pb.sw[i]
         })
@@ -262,130 +272,12 @@ fn ridge_cost(w: &[Vec<f64>], w0: &[Vec<f64>], lam: &[f64]) -> f64 {
 }
 
 /// Sums per-chunk partial results in chunk order (the same bits on any thread count).
-fn chunked<T: Send>(n: usize, f: impl Fn(std::ops::Range<usize>) -> T + Sync) -> Vec<T> {
+pub(crate) fn chunked<T: Send>(n: usize, f: impl Fn(std::ops::Range<usize>) -> T + Sync) -> Vec<T> {
     let starts: Vec<usize> = (0..n).step_by(CHUNK).collect();
     starts
         .into_par_iter()
         .map(|s| f(s..(s + CHUNK).min(n)))
         .collect()
-}
-
-/// The normal equations of block `j` with the others fixed: `(H, g)` of
-/// `min Σ ‖D(A·v − e)‖²`, `e = y − pred + A·v_current`.
-pub(crate) fn block_normal(pb: &Problem, w: &[Vec<f64>], j: usize) -> (DMatrix<f64>, DVector<f64>) {
-    let (p, q) = (pb.p[j], pb.q(j));
-    let len = p * q;
-    let rows = pb.rows();
-    let parts = chunked(pb.n, |range| {
-        let mut h = vec![0.0; len * len];
-        let mut g = vec![0.0; len];
-        for i in range {
-            let c = pb.chain(w, i);
-            let a = c.design(j);
-            let v = &c.vals[j];
-            let y = pb.target_row(i);
-            let mut gm = [[0.0; 12]; 12];
-            let mut e = [0.0; 12];
-            for (r, row) in a.iter().enumerate().take(rows) {
-                let d2 = pb.row_weight(r).powi(2) * pb.sw[i];
-                let av: f64 = (0..q).map(|k| row[k] * v[k]).sum();
-                let rhs = d2 * (y[r] - c.pred[r] + av);
-                for k in 0..q {
-                    if row[k] == 0.0 {
-                        continue;
-                    }
-                    e[k] += row[k] * rhs;
-                    let ak = d2 * row[k];
-                    for kk in 0..q {
-                        gm[k][kk] += ak * row[kk];
-                    }
-                }
-            }
-            let phi = &pb.phi[j][i * p..(i + 1) * p];
-            for (x, &fa) in phi.iter().enumerate() {
-                if fa == 0.0 {
-                    continue;
-                }
-                for k in 0..q {
-                    g[x * q + k] += fa * e[k];
-                }
-                for (y2, &fb) in phi.iter().enumerate().skip(x) {
-                    let f = fa * fb;
-                    if f == 0.0 {
-                        continue;
-                    }
-                    for k in 0..q {
-                        let base = (x * q + k) * len + y2 * q;
-                        for kk in 0..q {
-                            h[base + kk] += f * gm[k][kk];
-                        }
-                    }
-                }
-            }
-        }
-        (h, g)
-    });
-    let mut h = DMatrix::<f64>::zeros(len, len);
-    let mut g = DVector::<f64>::zeros(len);
-    for (ph, pg) in parts {
-        for r in 0..len {
-            for c in 0..len {
-                h[(r, c)] += ph[r * len + c];
-            }
-            g[r] += pg[r];
-        }
-    }
-    // Only basis pairs x ≤ y were summed: mirror the upper block triangle.
-    for x in 0..p {
-        for y2 in 0..x {
-            for k in 0..q {
-                for kk in 0..q {
-                    h[(x * q + k, y2 * q + kk)] = h[(y2 * q + kk, x * q + k)];
-                }
-            }
-        }
-    }
-    (h, g)
-}
-
-/// The mean diagonal of block `j`'s normal equations (the scale of its ridge).
-pub(crate) fn mean_diagonal(h: &DMatrix<f64>) -> f64 {
-    let n = h.nrows().max(1);
-    (0..h.nrows()).map(|r| h[(r, r)]).sum::<f64>() / n as f64
-}
-
-/// One sweep of alternating least squares: every block re-fitted in closed form in turn.
-pub(crate) fn als_sweep(
-    pb: &Problem,
-    w: &mut [Vec<f64>],
-    w0: &[Vec<f64>],
-    lam: &[f64],
-) -> Result<()> {
-    for j in 0..pb.d() {
-        let (mut h, mut g) = block_normal(pb, w, j);
-        for r in 0..h.nrows() {
-            h[(r, r)] += lam[j];
-            g[r] += lam[j] * w0[j][r];
-        }
-        let chol = h.cholesky().ok_or_else(|| {
-            CoreError::InvalidModel(format!(
-                "block {}: the free fit's normal equations are singular ({} samples for {} \
-                 parameters); give more samples or a larger ridge",
-                j + 1,
-                pb.n,
-                pb.len(j)
-            ))
-        })?;
-        let x = chol.solve(&g);
-        if let Some(bad) = x.iter().find(|v| !v.is_finite()) {
-            return Err(CoreError::NonFinite {
-                what: format!("free-fit weight of block {}", j + 1),
-                value: *bad,
-            });
-        }
-        w[j].copy_from_slice(x.as_slice());
-    }
-    Ok(())
 }
 
 /// The Gauss–Newton system of all blocks jointly: `(JᵀJ, Jᵀr, Σ r²)`.
@@ -562,7 +454,7 @@ pub(crate) fn fit_block(
             }
         }
     }
-    let scale = mean_diagonal(&h);
+    let scale = (0..p).map(|a| h[(a, a)]).sum::<f64>() / p.max(1) as f64;
     for a in 0..p {
         h[(a, a)] += ridge * scale + f64::MIN_POSITIVE;
     }
@@ -575,5 +467,21 @@ pub(crate) fn fit_block(
 
 /// The prediction rows of sample `i` (pose: the raw product; points: the reflectors).
 pub(crate) fn prediction(pb: &Problem, w: &[Vec<f64>], i: usize) -> [f64; 12] {
-    pb.chain(w, i).pred
+    let d = pb.d();
+    let affine = if pb.reflectors().is_some() { d - 1 } else { d };
+    let mut acc = identity();
+    for (j, wj) in w.iter().enumerate().take(affine) {
+        acc = compose_raw(&acc, &pb.value(wj, j, i));
+    }
+    match pb.reflectors() {
+        None => acc,
+        Some(r) => {
+            let c = pb.value(&w[d - 1], d - 1, i);
+            let mut pred = [0.0; 12];
+            for k in 0..r {
+                pred[3 * k..3 * k + 3].copy_from_slice(&apply(&acc, &c[3 * k..3 * k + 3]));
+            }
+            pred
+        }
+    }
 }
