@@ -250,6 +250,7 @@ pub fn section(f: &ResultFile, r: &RealArmResult, page: &mut Page<'_>) -> Result
         }
         md.push_str(&tt.render());
         md.push('\n');
+        transfer_paragraph(&mut md, r);
     }
     if !s.references.is_empty() {
         let _ = writeln!(
@@ -287,4 +288,68 @@ pub fn section(f: &ResultFile, r: &RealArmResult, page: &mut Page<'_>) -> Result
     );
     page.md.push_str(&md);
     Ok(())
+}
+
+/// Which model carries best to each placement, against the placed nominal model, and what the
+/// residual adds there.
+fn transfer_paragraph(md: &mut String, r: &RealArmResult) {
+    let mut labels: Vec<&str> = r.transfer.iter().map(|t| t.label.as_str()).collect();
+    labels.dedup();
+    for label in labels {
+        let rows: Vec<_> = r.transfer.iter().filter(|t| t.label == label).collect();
+        let find = |kind: ModelKind| {
+            rows.iter()
+                .find(|t| t.model == kind)
+                .map(|t| t.predicted.mean_mm)
+        };
+        let Some(best) = rows
+            .iter()
+            .min_by(|a, b| a.predicted.mean_mm.total_cmp(&b.predicted.mean_mm))
+        else {
+            continue;
+        };
+        let _ = write!(
+            md,
+            "On {label} the best carried model is *{}* at {:.3} mm",
+            best.model.label(),
+            best.predicted.mean_mm
+        );
+        if let Some(nominal) = find(ModelKind::NominalFrames) {
+            let _ = write!(
+                md,
+                " (the nominal model placed by the same rule: {nominal:.3} mm)"
+            );
+        }
+        if let (Some(free), Some(calib)) = (
+            find(ModelKind::LearnedNoNominal),
+            find(ModelKind::Calibration),
+        ) {
+            let _ = write!(
+                md,
+                "; the model learned without a nominal has {free:.3} mm against calibration's \
+                 {calib:.3} mm"
+            );
+        }
+        for (with, without) in [
+            (ModelKind::CalibrationResidual, ModelKind::Calibration),
+            (ModelKind::HybridResidual, ModelKind::Hybrid),
+        ] {
+            if let (Some(a), Some(b)) = (find(with), find(without)) {
+                let _ = write!(
+                    md,
+                    "; *{}* changes the mean by {:+.3} mm",
+                    with.label(),
+                    a - b
+                );
+            }
+        }
+        md.push_str(".\n\n");
+    }
+    md.push_str(
+        "A residual fitted on Series C corrects only near Series C's configurations (its kernel \
+         decays over its length scale in joint space), so it changes little where another \
+         campaign's poses lie elsewhere; a learned product whose blocks are free affine maps \
+         fits Series C's configurations and need not extrapolate to other regions as a rigid \
+         chain does.\n\n",
+    );
 }
