@@ -59,6 +59,18 @@ pub struct ModelRow {
     pub note: String,
 }
 
+/// A learned model that refused to fit (no start found, too few samples): recorded, not
+/// averaged in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Refusal {
+    /// Which model.
+    pub model: ModelKind,
+    /// Training rows.
+    pub samples: usize,
+    /// The fit's error, as it stated it.
+    pub reason: String,
+}
+
 /// One model carried to another tracker placement.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TransferRow {
@@ -98,6 +110,9 @@ pub struct RealArmResult {
     pub test: usize,
     /// Every model at every curve size (the table is the largest size).
     pub models: Vec<ModelRow>,
+    /// Learned models that refused to fit at a size.
+    #[serde(default)]
+    pub refused: Vec<Refusal>,
     /// The transfer to other placements.
     pub transfer: Vec<TransferRow>,
     /// The goals.
@@ -234,6 +249,7 @@ pub fn run(
     let largest = *study.curve.last().unwrap_or(&0);
     let task = task_for((study.curve.len() * kinds.len() + study.transfer.len()) as u64);
     let mut rows = Vec::new();
+    let mut refused = Vec::new();
     let mut final_models = Vec::new();
     for (ci, &n) in study.curve.iter().enumerate() {
         let data = Training {
@@ -247,8 +263,26 @@ pub fn run(
                 continue;
             }
             let mut rng = task_rng(seed, &format!("{id}/fit"), (ci * kinds.len() + ki) as u64);
-            let outcome = models::fit(kind, study, &nominal, &shared, &data, &mut rng)
-                .map_err(|e| learning_error(id, format!("{} from {n} rows: {e}", kind.label())))?;
+            let outcome = match models::fit(kind, study, &nominal, &shared, &data, &mut rng) {
+                Ok(o) => o,
+                // A learned model may refuse (no start consistent with the data, too few
+                // samples for its parameters); calibration failing is a bug of the study.
+                Err(e) if !kind.is_calibration() && n != largest => {
+                    task.println(&format!("{id}: {} from {n} rows refused: {e}", kind.label()));
+                    refused.push(Refusal {
+                        model: kind,
+                        samples: n,
+                        reason: e,
+                    });
+                    continue;
+                }
+                Err(e) => {
+                    return Err(learning_error(
+                        id,
+                        format!("{} from {n} rows: {e}", kind.label()),
+                    ));
+                }
+            };
             let held = score(&outcome.model, &test_q, &test_t)
                 .map_err(|e| learning_error(id, format!("{}: {e}", kind.label())))?;
             task.println(&format!(
@@ -296,6 +330,7 @@ pub fn run(
         training: train_q.len(),
         test: test_q.len(),
         models: rows,
+        refused,
         transfer,
         goals,
     })

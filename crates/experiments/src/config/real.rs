@@ -122,6 +122,17 @@ impl ModelKind {
         !matches!(self, ModelKind::LearnedNoNominal | ModelKind::LearnedPoses)
     }
 
+    /// Whether the model is a calibration of the nominal chain (with or without residual).
+    pub fn is_calibration(self) -> bool {
+        matches!(
+            self,
+            ModelKind::NominalFrames
+                | ModelKind::Calibration
+                | ModelKind::CalibrationGravity
+                | ModelKind::CalibrationResidual
+        )
+    }
+
     /// Whether the model carries a kernel-ridge residual (an `n × n` fit).
     pub fn has_residual(self) -> bool {
         matches!(

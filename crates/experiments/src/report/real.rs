@@ -210,13 +210,36 @@ pub fn section(f: &ResultFile, r: &RealArmResult, page: &mut Page<'_>) -> Result
     for kind in ModelKind::ALL {
         c.row(
             std::iter::once(kind.label().to_owned())
-                .chain(sizes.iter().map(|&n| at(kind, n).map_or("—".into(), mm)))
+                .chain(sizes.iter().map(|&n| {
+                    at(kind, n).map_or_else(
+                        || {
+                            if r.refused.iter().any(|x| x.model == kind && x.samples == n) {
+                                "refused".into()
+                            } else {
+                                "—".into()
+                            }
+                        },
+                        mm,
+                    )
+                }))
                 .collect(),
         );
     }
     let _ = writeln!(md, "Held-out mean (mm) against training poses:\n");
     md.push_str(&c.render());
     md.push('\n');
+    for x in &r.refused {
+        let _ = writeln!(
+            md,
+            "- *{}* from {} poses refused: {}",
+            x.model.label(),
+            x.samples,
+            x.reason
+        );
+    }
+    if !r.refused.is_empty() {
+        md.push('\n');
+    }
 
     // Transfer.
     if !r.transfer.is_empty() {
