@@ -13,6 +13,7 @@ mod core_model_file;
 mod core_online_faults;
 mod core_psom;
 mod decomposition_oracle;
+mod free_fit;
 mod gmm_paper_arm;
 mod noise_decomposition;
 mod noise_refine;

@@ -8,6 +8,7 @@ mod adapters;
 // The counting global allocator of `kinedec-gmm`'s tests (one allocator, two test binaries).
 #[path = "../../gmm/tests/alloc_count.rs"]
 mod alloc_count;
+mod fourier;
 mod least_squares;
 mod no_alloc;
 mod reference;

@@ -6,9 +6,7 @@ use kinedec_lie::{Projection, Se3};
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
 
-use super::solve::{
-    LmOutcome, Problem, Target, cost, fit_block, levenberg_marquardt, prediction, residuals,
-};
+use super::solve::{Problem, Target, cost, fit_block, levenberg_marquardt, prediction, residuals};
 use super::start::random_start;
 use super::sweep::Sweeper;
 use super::{FreeFitOptions, FreeObservations, Measured, Observed};
@@ -23,6 +21,11 @@ pub const STATIC_TOLERANCE: f64 = 1e-9;
 const STALL_SWEEPS: usize = 30;
 /// See [`STALL_SWEEPS`].
 const STALL_FACTOR: f64 = 5.0;
+
+/// Two starts whose RMS residuals differ by at most this much (m) agree whatever
+/// [`FreeFitOptions::agreement`] says: a micrometre is below any measurement, and noise-free
+/// data leave residuals of rounding size that differ by large factors.
+const AGREEMENT_FLOOR: f64 = 1e-6;
 
 /// How one start of a fit went.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -310,16 +313,7 @@ fn run(
     let iterations = if stalled || options.max_iterations == 0 {
         0
     } else {
-        let LmOutcome { iterations, .. } = levenberg_marquardt(
-            pb,
-            w,
-            &w0,
-            &lam,
-            options.max_iterations,
-            options.tolerance,
-            None,
-        )?;
-        iterations
+        levenberg_marquardt(pb, w, &w0, &lam, options.max_iterations, options.tolerance)?
     };
     let rms_after = rms(pb, w);
     if !rms_after.is_finite() {
@@ -619,7 +613,7 @@ pub fn fit_free_from_data<M: PoseModel>(
             break;
         }
         if let Some(&second) = order.get(1)
-            && results[second].0.rms_after - best <= options.agreement * best + 1e-9
+            && results[second].0.rms_after - best <= options.agreement * best + AGREEMENT_FLOOR
         {
             accepted = Some(first);
             break;

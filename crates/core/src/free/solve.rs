@@ -48,7 +48,6 @@ pub(crate) struct Problem {
 /// One sample's product: every block's value, the prediction, and the design of a block.
 struct Chain<'a> {
     pb: &'a Problem,
-    vals: Vec<[f64; 12]>,
     /// `prefix[j] = N_0 ∘ … ∘ N_{j−1}` over the affine blocks.
     prefix: Vec<Vec12>,
     /// Pose: `suffix[j] = N_{j+1} ∘ … ∘ N_{d−1}`. Points: the points carried back to the
@@ -186,7 +185,6 @@ impl Problem {
         }
         Chain {
             pb: self,
-            vals,
             prefix,
             suffix,
             pred,
@@ -339,17 +337,9 @@ fn joint_normal(pb: &Problem, w: &[Vec<f64>]) -> (DMatrix<f64>, DVector<f64>, f6
     (h, g, c)
 }
 
-/// How a Levenberg–Marquardt run ended.
-pub(crate) struct LmOutcome {
-    pub iterations: usize,
-    /// Stopped early because the cost stayed above the stall level.
-    pub stalled: bool,
-}
-
 /// Joint Levenberg–Marquardt (Marquardt's diagonal scaling) on all blocks from `w`, with the
 /// ridge toward `w0`; stops when a step lowers the cost by less than `tolerance` (relative),
-/// after `max_iterations`, or — when `stall` is given as `(after, level)` — when the cost is
-/// still above `level` after `after` iterations.
+/// when no damping gives a lower cost, or after `max_iterations`. Returns the iterations made.
 pub(crate) fn levenberg_marquardt(
     pb: &Problem,
     w: &mut [Vec<f64>],
@@ -357,22 +347,12 @@ pub(crate) fn levenberg_marquardt(
     lam: &[f64],
     max_iterations: usize,
     tolerance: f64,
-    stall: Option<(usize, f64)>,
-) -> Result<LmOutcome> {
+) -> Result<usize> {
     let d = pb.d();
     let mut mu = 1e-3;
     let mut current = cost(pb, w, w0, lam);
     let mut iterations = 0;
     while iterations < max_iterations {
-        if let Some((after, level)) = stall
-            && iterations >= after
-            && current > level
-        {
-            return Ok(LmOutcome {
-                iterations,
-                stalled: true,
-            });
-        }
         iterations += 1;
         let (mut h, mut g, _) = joint_normal(pb, w);
         let mut o = 0;
@@ -413,10 +393,7 @@ pub(crate) fn levenberg_marquardt(
                 mu = (mu / 3.0).max(1e-12);
                 improved = true;
                 if gain < tolerance {
-                    return Ok(LmOutcome {
-                        iterations,
-                        stalled: false,
-                    });
+                    return Ok(iterations);
                 }
                 break;
             }
@@ -426,10 +403,7 @@ pub(crate) fn levenberg_marquardt(
             break;
         }
     }
-    Ok(LmOutcome {
-        iterations,
-        stalled: false,
-    })
+    Ok(iterations)
 }
 
 /// Least-squares weights of block `j` reproducing `targets[i]` (`q` entries per sample) at
