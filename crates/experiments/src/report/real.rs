@@ -133,21 +133,32 @@ pub fn section(f: &ResultFile, r: &RealArmResult, page: &mut Page<'_>) -> Result
             );
         }
     }
-    let _ = write!(md, "at the smallest size ({}) calibration has ", sizes[0]);
-    if let (Some(c), Some(l)) = (
-        at(ModelKind::Calibration, sizes[0]),
-        at(ModelKind::LearnedNoNominal, sizes[0]),
+    let smallest = sizes[0];
+    match (
+        at(ModelKind::Calibration, smallest),
+        at(ModelKind::LearnedNoNominal, smallest),
     ) {
-        let _ = write!(md, "{c:.3} mm against {l:.3} mm learned. ");
-    } else {
-        md.push_str("no comparison. ");
+        (Some(c), Some(l)) => {
+            let _ = write!(
+                md,
+                "at the smallest size ({smallest}) calibration has {c:.3} mm against {l:.3} mm \
+                 learned. "
+            );
+        }
+        (Some(c), None) => {
+            let _ = write!(
+                md,
+                "at the smallest size ({smallest}) calibration has {c:.3} mm and the model-free \
+                 fit refuses (no start it could trust; listed below the curves). "
+            );
+        }
+        _ => {}
     }
     md.push_str(
         "A global model (calibrated chain or Fourier product) leaves a residual that is local in \
-         the joints; the kernel-ridge residual takes part of it up. The test rows are \
-         interleaved in time with the training rows, so a local learner also profits from \
-         nearby measurements taken minutes apart (the tracker's drift): a split by time would \
-         give it less.\n\n",
+         the joints; the kernel-ridge residual takes part of it up. This split interleaves the test rows in \
+         time with the training rows, which favours a local learner: its neighbours were \
+         measured minutes apart.\n\n",
     );
 
     // Goals.
