@@ -82,6 +82,7 @@ mod blocks;
 mod decomposed;
 mod error;
 mod eval;
+mod free;
 mod gauge;
 mod ik;
 mod learn;
@@ -90,6 +91,7 @@ mod model;
 mod online;
 mod project;
 mod refine;
+mod residual;
 
 pub use blocks::{Blocks, check_inside, check_ranges, middle};
 pub use decomposed::{
@@ -100,6 +102,11 @@ pub use error::{CoreError, Result};
 pub use eval::{
     ErrorStats, evaluate, evaluate_robot, quantile, uniform_configs, uniform_configs_within,
 };
+pub use free::{
+    DEFAULT_FREE_RIDGE, FreeFitOptions, FreeObservations, FreeReport, MAX_REFLECTORS, Measured,
+    Observed, PositionErrors, STATIC_TOLERANCE, StartOutcome, fit_free, fit_free_from_data,
+    parameter_count, pose_errors,
+};
 pub use gauge::Gauged;
 pub use ik::{IkMode, IkOptions, IkSolution, solve_ik};
 pub use learn::{LearnOptions, Observer, PrefixMode, learn, learn_with, uniform_in};
@@ -108,6 +115,7 @@ pub use model::{LearnerSpec, Matrix12xX, PoseModel, RawJacobian, TrainingSize, c
 pub use online::{OnlineOptions, OnlineReport, OnlineStep, Rates, adapt, adapt_on};
 pub use project::OutputProjection;
 pub use refine::{MAX_REFINE_WEIGHTS, RefineOptions, RefineReport, refine};
+pub use residual::{Corrected, Correction, GlobalModel, ResidualModel, position_residuals};
 
 /// The project's portable random generator (`Xoshiro256PlusPlus`): same seed, same numbers on
 /// every platform.
