@@ -50,6 +50,7 @@ mod error;
 mod extract;
 mod options;
 pub mod settle;
+mod snap;
 mod tf;
 mod write;
 
@@ -64,4 +65,5 @@ pub use options::{
     DEFAULT_SETTLE_SPEED, DEFAULT_SETTLE_TIME, DEFAULT_STEADY_POSITION, DEFAULT_STEADY_ROTATION,
     MAX_POSES_PER_SAMPLE, PoseSource,
 };
+pub use snap::snap_to_plan;
 pub use write::{JOINT_STATE_SCHEMA, McapRecorder, POSE_STAMPED_SCHEMA};

@@ -26,8 +26,8 @@ fn segment(
 
 #[test]
 fn dwells_become_samples_and_the_rest_is_reported() {
-    let dir = tempdir();
-    let path = dir.join("profile.mcap");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("profile.mcap");
     let mut bag = McapRecorder::create(&path, names(), "/tracker", "world").unwrap();
     let still = Se3::from_translation(Vector3::new(0.4, 0.0, 0.1));
     // 1 s at rest, a 1 s move, 1 s at rest, 0.3 s stop, 1 s dwell with a wobbling tracker.
@@ -58,14 +58,4 @@ fn dwells_become_samples_and_the_rest_is_reported() {
         "{why:?}"
     );
     assert_eq!(settled.report.tracker, "/tracker");
-}
-
-fn tempdir() -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "kinedec-bag-test-{}-{:?}",
-        std::process::id(),
-        std::thread::current().id()
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 use kinedec_core::{ErrorStats, OnlineOptions, adapt_on, seeded_rng, uniform_configs_within};
-use kinedec_driver::{ObservationRobot, Observations};
+use kinedec_driver::ObservationRobot;
 use kinedec_lie::Se3;
 use kinedec_robot::Robot;
 use serde_json::json;
@@ -98,7 +98,7 @@ pub fn run(args: AdaptArgs) -> Result<()> {
         Some(path) => {
             // Recorded observations: adapt on the rows in file order (at most --samples),
             // errors measured on every row's observed pose.
-            let observations = Observations::load(path)?;
+            let observations = crate::bag::load_observations(&args.source, path)?;
             check_dof(&model, observations.dof(), &path.display().to_string())?;
             let rows: Vec<Vec<f64>> = observations
                 .rows()

@@ -5,7 +5,6 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 use kinedec_core::{ErrorStats, evaluate_robot};
-use kinedec_driver::Observations;
 use kinedec_lie::Se3;
 use kinedec_robot::Robot;
 use serde_json::json;
@@ -59,7 +58,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let model = load_model(&args.model)?;
     if let Some(path) = &args.source.observations {
         // Recorded observations: the error on every row, no movement made.
-        let observations = Observations::load(path)?;
+        let observations = crate::bag::load_observations(&args.source, path)?;
         if model.dof() != observations.dof() {
             bail!(
                 "the model has {} joints but the observations in {} have {}",

@@ -11,7 +11,7 @@ use kinedec_core::{
     seeded_rng,
 };
 use kinedec_dh::{DhRobot, ObservationNoise};
-use kinedec_driver::{ObservationRobot, Observations, PlanRecorder, plan_lines};
+use kinedec_driver::{ObservationRobot, PlanRecorder, plan_lines};
 use kinedec_learners::{AnySpec, LearnerChoice, OptionNames, SpecOptions, block_specs};
 use kinedec_robot::Robot;
 use serde_json::json;
@@ -472,7 +472,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
             if noise.is_some() {
                 bail!("--noise is for simulated robots; recorded observations carry their own");
             }
-            let observations = Observations::load(path)?;
+            let observations = crate::bag::load_observations(&args.source, path)?;
             let n = observations.dof();
             if let Some(dof) = args.source.dof
                 && dof != n
@@ -485,6 +485,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
             let rotary = vec![true; n];
             let limits = ranges_or_unbounded(&args, n)?;
             let plan = plan_movements(&args, limits.clone(), &rotary)?;
+            let observations = crate::bag::fit_plan(&args.source, observations, &plan)?;
             observations.check_plan(&plan)?;
             let setup = setup(&args, &rotary)?;
             let mut robot = ObservationRobot::new(observations, Some(limits))?;

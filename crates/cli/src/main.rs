@@ -10,6 +10,7 @@
 //! failure is one line `kinedec: error: …` on stderr and exit status 2 (see [`io::finish`]).
 
 mod adapt;
+mod bag;
 mod chain;
 mod common;
 mod eval;

@@ -17,6 +17,7 @@ use kinedec_driver::{
 use kinedec_lie::Se3;
 use kinedec_robot::{Robot, RobotError};
 
+use crate::bag::{McapRecorded, model_joint_names};
 use crate::io::load_robot_file;
 
 /// The true kinematics of a robot kinedec simulates.
@@ -152,7 +153,7 @@ impl ModelArgs {
 #[group(skip)]
 #[command(group(clap::ArgGroup::new("robot-source")
     .multiple(false)
-    .args(["robot", "preset", "urdf", "driver", "observations"])))]
+    .args(["robot", "preset", "urdf", "driver"])))]
 pub struct SourceArgs {
     /// The simulated model (`--robot`, `--preset`, `--urdf` with `--base`/`--tip`).
     #[command(flatten)]
@@ -165,8 +166,14 @@ pub struct SourceArgs {
 
     /// learn, adapt and eval: recorded observations (the --record format, or CSV with a header
     /// q1..qn then x,y,z,qw,qx,qy,qz or r11..r33,x,y,z).
-    #[arg(long, value_name = "FILE")]
+    /// A ROS 2 bag (a .mcap file or a rosbag2 directory) gives its settled samples; a robot
+    /// beside it (--urdf) names the joints.
+    #[arg(long, value_name = "FILE|BAG", conflicts_with = "driver")]
     pub observations: Option<PathBuf>,
+
+    /// Reading ROS 2 bags, and `--record-mcap`.
+    #[command(flatten)]
+    pub bag: crate::bag::BagArgs,
 
     /// Number of joints of a robot given by --observations (a check) or, for plan, of a
     /// robot kinedec does not see (with --ranges).
@@ -255,6 +262,8 @@ pub enum Live {
     Recorded(Recorder<Base>),
     /// `--resume FILE` (appending to it or to `--record FILE`).
     Resumed(Replay<Recorder<Base>>),
+    /// Any of the above, also written to `--record-mcap FILE`.
+    Mcap(Box<McapRecorded<Live>>),
 }
 
 impl Robot for Live {
@@ -263,6 +272,7 @@ impl Robot for Live {
             Live::Plain(r) => r.dof(),
             Live::Recorded(r) => r.dof(),
             Live::Resumed(r) => r.dof(),
+            Live::Mcap(r) => r.dof(),
         }
     }
 
@@ -271,6 +281,7 @@ impl Robot for Live {
             Live::Plain(r) => r.limits(),
             Live::Recorded(r) => r.limits(),
             Live::Resumed(r) => r.limits(),
+            Live::Mcap(r) => r.limits(),
         }
     }
 
@@ -279,6 +290,7 @@ impl Robot for Live {
             Live::Plain(r) => r.move_and_observe(q),
             Live::Recorded(r) => r.move_and_observe(q),
             Live::Resumed(r) => r.move_and_observe(q),
+            Live::Mcap(r) => r.move_and_observe(q),
         }
     }
 
@@ -287,6 +299,7 @@ impl Robot for Live {
             Live::Plain(r) => r.movements(),
             Live::Recorded(r) => r.movements(),
             Live::Resumed(r) => r.movements(),
+            Live::Mcap(r) => r.movements(),
         }
     }
 }
@@ -306,6 +319,7 @@ impl Live {
                 );
                 r.into_inner().into_inner()?.finish()
             }
+            Live::Mcap(r) => r.finish()?.finish(),
         }
     }
 }
@@ -365,6 +379,14 @@ impl SourceArgs {
                 let recorder = Recorder::append(record, base, SyncPolicy::EveryLine)?;
                 Live::Resumed(Replay::new(recorded.observations, recorder)?)
             }
+        };
+        let live = match &self.bag.record_mcap {
+            Some(path) => Live::Mcap(Box::new(McapRecorded::new(
+                live,
+                path,
+                model_joint_names(model.as_ref()),
+            )?)),
+            None => live,
         };
         Ok(Opened { model, live, name })
     }
