@@ -57,10 +57,10 @@ pub fn bag_files(path: &Path) -> Result<Vec<PathBuf>, BagError> {
     }
     let meta = path.join("metadata.yaml");
     if meta.exists() {
-        let text = std::fs::read_to_string(&meta).map_err(|source| BagError::File {
+        let text = std::fs::read_to_string(&meta).map_err(|error| BagError::File {
             path: meta.clone(),
             what: "cannot read the bag's metadata",
-            source,
+            error,
         })?;
         let fields = metadata(&text).map_err(|reason| BagError::NotABag {
             path: meta.clone(),
@@ -82,10 +82,10 @@ pub fn bag_files(path: &Path) -> Result<Vec<PathBuf>, BagError> {
         }
         return Ok(fields.files.iter().map(|f| path.join(f)).collect());
     }
-    let listing = std::fs::read_dir(path).map_err(|source| BagError::File {
+    let listing = std::fs::read_dir(path).map_err(|error| BagError::File {
         path: path.to_path_buf(),
         what: "cannot list the bag directory",
-        source,
+        error,
     })?;
     let mut files: Vec<PathBuf> = listing
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -190,10 +190,10 @@ pub fn each_message(
     mut visit: impl FnMut(&Path, RawMessage<'_>) -> Result<(), BagError>,
 ) -> Result<(), BagError> {
     for path in files {
-        let file = File::open(path).map_err(|source| BagError::File {
+        let file = File::open(path).map_err(|error| BagError::File {
             path: path.clone(),
             what: "cannot open the bag file",
-            source,
+            error,
         })?;
         let options = LinearReaderOptions::default()
             .with_validate_chunk_crcs(true)
@@ -203,9 +203,9 @@ pub fn each_message(
             options,
         );
         for message in reader {
-            let message = message.map_err(|source| BagError::Mcap {
+            let message = message.map_err(|error| BagError::Mcap {
                 path: path.clone(),
-                source,
+                error,
             })?;
             let channel = &message.channel;
             let schema = channel.schema.as_ref().map_or("", |s| s.name.as_str());

@@ -8,14 +8,14 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum BagError {
     /// A file or directory could not be read.
-    #[error("{}: {what}: {source}", path.display())]
+    #[error("{}: {what}: {error}", path.display())]
     File {
         /// The file.
         path: PathBuf,
         /// What was being done.
         what: &'static str,
         /// The I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The path is not a bag: neither an `.mcap` file nor a rosbag2 directory.
     #[error("{}: {reason}", path.display())]
@@ -26,12 +26,12 @@ pub enum BagError {
         reason: String,
     },
     /// The MCAP container is broken (truncated, a corrupted chunk, a bad record).
-    #[error("{}: not a readable MCAP file: {source}", path.display())]
+    #[error("{}: not a readable MCAP file: {error}", path.display())]
     Mcap {
         /// The file.
         path: PathBuf,
         /// The container error.
-        source: mcap::McapError,
+        error: mcap::McapError,
     },
     /// A message could not be decoded.
     #[error("{}: message {index} on {topic} (log time {log_time_ns} ns): {reason}", path.display())]
@@ -102,11 +102,11 @@ pub enum BagError {
     #[error("{0}")]
     Invalid(String),
     /// The MCAP writer failed.
-    #[error("{}: cannot write the MCAP file: {source}", path.display())]
+    #[error("{}: cannot write the MCAP file: {error}", path.display())]
     Write {
         /// The file.
         path: PathBuf,
         /// The container error.
-        source: mcap::McapError,
+        error: mcap::McapError,
     },
 }

@@ -64,14 +64,14 @@ impl McapRecorder {
         let mut part = path.clone().into_os_string();
         part.push(".part");
         let part = PathBuf::from(part);
-        let file = File::create(&part).map_err(|source| BagError::File {
+        let file = File::create(&part).map_err(|error| BagError::File {
             path: part.clone(),
             what: "cannot create the MCAP file",
-            source,
+            error,
         })?;
-        let failed = |source| BagError::Write {
+        let failed = |error| BagError::Write {
             path: path.clone(),
-            source,
+            error,
         };
         let mut writer = WriteOptions::new()
             .profile("ros2")
@@ -115,9 +115,9 @@ impl McapRecorder {
                 self.path.display()
             )));
         }
-        let failed = |source| BagError::Write {
+        let failed = |error| BagError::Write {
             path: self.path.clone(),
-            source,
+            error,
         };
         let js = encode_joint_state(stamp_ns, &self.joint_names, joints);
         let ps = encode_pose_stamped(stamp_ns, &self.frame_id, pose);
@@ -144,14 +144,14 @@ impl McapRecorder {
 
     /// Writes the summary and moves the file to its name.
     pub fn finish(mut self) -> Result<PathBuf, BagError> {
-        self.writer.finish().map_err(|source| BagError::Write {
+        self.writer.finish().map_err(|error| BagError::Write {
             path: self.path.clone(),
-            source,
+            error,
         })?;
-        std::fs::rename(&self.part, &self.path).map_err(|source| BagError::File {
+        std::fs::rename(&self.part, &self.path).map_err(|error| BagError::File {
             path: self.path.clone(),
             what: "cannot move the finished MCAP file into place",
-            source,
+            error,
         })?;
         Ok(self.path)
     }

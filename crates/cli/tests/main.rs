@@ -4,6 +4,7 @@
 //! file here is not declared below. Run one file's tests with
 //! `cargo test -p kinedec-cli --test integration <file>::`.
 
+mod bag_cli;
 mod common;
 mod core_cli;
 mod driver_cli;
