@@ -83,7 +83,11 @@ fn bad_bags_are_one_line() {
         *b ^= 0x5a;
     }
     std::fs::write(d.join("corrupted.mcap"), &corrupted).unwrap();
-    let zstd = fixture("planar-zstd");
+    let (zstd, offset, point) = (
+        fixture("planar-zstd"),
+        fixture("planar-offset"),
+        fixture("planar-point"),
+    );
     let zstd = zstd.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (
@@ -104,11 +108,11 @@ fn bad_bags_are_one_line() {
             "no settled sample: 3 interval(s) rejected: 3 too short",
         ),
         (
-            vec!["--observations", fixture("planar-offset").to_str().unwrap()],
+            vec!["--observations", offset.to_str().unwrap()],
             "do not overlap: a gap of 997.",
         ),
         (
-            vec!["--observations", fixture("planar-point").to_str().unwrap()],
+            vec!["--observations", point.to_str().unwrap()],
             "gives positions only",
         ),
     ];
