@@ -104,7 +104,9 @@ pub fn run(args: AdaptArgs) -> Result<()> {
             // errors measured on every row's observed pose.
             // Kept per row besides: the joints and the pose copied below.
             let extra = Observations::bytes_per_row(model.dof());
-            let observations = load_observations(path, &args.memory.budget(), extra)?;
+            let observations = crate::bag::load_observations(&args.source, path, || {
+                load_observations(path, &args.memory.budget(), extra)
+            })?;
             check_dof(&model, observations.dof(), &path.display().to_string())?;
             let rows: Vec<Vec<f64>> = observations
                 .rows()

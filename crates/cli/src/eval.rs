@@ -59,7 +59,9 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let model = load_model(&args.model)?;
     if let Some(path) = &args.source.observations {
         // Recorded observations: the error on every row, no movement made.
-        let observations = load_observations_for_eval(path, &args.memory.budget())?;
+        let observations = crate::bag::load_observations(&args.source, path, || {
+            load_observations_for_eval(path, &args.memory.budget())
+        })?;
         if model.dof() != observations.dof() {
             bail!(
                 "the model has {} joints but the observations in {} have {}",

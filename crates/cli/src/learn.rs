@@ -508,7 +508,9 @@ pub fn run(args: LearnArgs) -> Result<()> {
             if noise.is_some() {
                 bail!("--noise is for simulated robots; recorded observations carry their own");
             }
-            let observations = load_observations(path, &args.memory.budget(), 1)?;
+            let observations = crate::bag::load_observations(&args.source, path, || {
+                load_observations(path, &args.memory.budget(), 1)
+            })?;
             repeats = Some(repeats_json(&observations));
             let n = observations.dof();
             if let Some(dof) = args.source.dof
@@ -523,6 +525,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
             let limits = ranges_or_unbounded(&request, n)?;
             let run = validate(&request, &rotary, None)?;
             let plan = plan_movements(&run, limits.clone())?;
+            let observations = crate::bag::fit_plan(&args.source, observations, &plan)?;
             observations.check_plan(&plan)?;
             let mut robot = ObservationRobot::new(observations, Some(limits))?;
             let model = learn(
