@@ -136,7 +136,7 @@ pub fn run(args: ObservationsArgs) -> Result<()> {
             text
         }
     };
-    kinedec_core::write_atomic(&args.out, text.as_bytes())
+    kinedec_core::atomic::write_atomic(&args.out, text.as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     let sigmas = campaign.rows.iter().any(|r| r.sigmas.is_some());
     let report = json!({
