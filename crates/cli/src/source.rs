@@ -166,7 +166,8 @@ pub struct SourceArgs {
     pub driver: Option<String>,
 
     /// learn, adapt and eval: recorded observations (the --record format, or CSV with a header
-    /// q1..qn then x,y,z,qw,qx,qy,qz or r11..r33,x,y,z).
+    /// q1..qn then x,y,z,qw,qx,qy,qz or r11..r33,x,y,z). Rows of one movement are averaged when
+    /// their poses agree within 1 mm and 0.01 rad, an error naming both lines otherwise.
     #[arg(long, value_name = "FILE")]
     pub observations: Option<PathBuf>,
 

@@ -14,7 +14,14 @@
 //!   observation is appended to a file as it arrives, and a killed run resumes from the file,
 //!   moving the robot only for the movements it lacks.
 //! * [`Observations`] and [`ObservationRobot`] learn from recorded files (JSON lines or CSV),
-//!   with a whole plan checked up front ([`Observations::check_plan`]).
+//!   with a whole plan checked up front ([`Observations::check_plan`]), read as streams under
+//!   a memory budget ([`Observations::load_with`]).
+//! * [`find_repeats`] finds the same movement measured twice in any reader's rows, with the
+//!   comparison of two measurements as a parameter ([`PoseTolerance`] for poses and
+//!   positions): rows that agree are averaged or kept, rows that disagree an error naming both.
+//!
+//! Every reader caps its lines at [`MAX_LINE_BYTES`]: a file without newlines costs one capped
+//! line of memory before it is refused, and a file that is not a record is never "repaired".
 //! * [`PlanRecorder`] lists the movements learning will need, so they can be recorded
 //!   elsewhere and learned from later.
 //! * [`serve`] is the other side: any `Robot` served over the protocol (the simulated driver

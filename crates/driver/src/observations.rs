@@ -17,7 +17,7 @@ use kinedec_lie::Se3;
 use kinedec_robot::{Robot, RobotError, check_joints};
 
 use crate::error::show_joints;
-use crate::repeats::find_repeats;
+use crate::repeats::pose_repeats;
 use crate::{DriverError, JOINT_MATCH, PoseTolerance};
 
 mod csv;
@@ -171,17 +171,7 @@ impl Observations {
                 ),
             });
         }
-        let groups = find_repeats(
-            rows.len(),
-            |i| &rows[i].joints,
-            |a, b| tolerance.pose_disagreement(&rows[a].pose, &rows[b].pose),
-        )
-        .map_err(|c| DriverError::Disagree {
-            path: path.to_path_buf(),
-            first: lines[c.first],
-            second: lines[c.second],
-            reason: c.reason,
-        })?;
+        let groups = pose_repeats(path, &rows, &lines, tolerance)?;
         let repeats = merge_repeats(path, &mut rows, &mut lines, &groups)?;
         let index = JointIndex::new(&rows);
         Ok(Observations {

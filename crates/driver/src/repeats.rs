@@ -12,9 +12,12 @@
 //! consecutive values differ by more than [`JOINT_MATCH`], so rows that match on every joint end
 //! in the same cluster however many other rows share their first joints.
 
+use std::path::Path;
+
 use kinedec_lie::{Se3, Vector3};
 
-use crate::JOINT_MATCH;
+use crate::observations::Observation;
+use crate::{DriverError, JOINT_MATCH};
 
 /// How far apart two measurements of the same movement may be before they contradict each
 /// other.
@@ -164,6 +167,27 @@ pub fn find_repeats<'a>(
         Some(c) => Err(c),
         None => Ok(groups),
     }
+}
+
+/// [`find_repeats`] on the observations of a file (`lines[i]`: row `i`'s line), their poses
+/// compared with `tolerance`; a conflict is [`DriverError::Disagree`] naming both lines.
+pub(crate) fn pose_repeats(
+    path: &Path,
+    rows: &[Observation],
+    lines: &[usize],
+    tolerance: &PoseTolerance,
+) -> Result<Vec<Vec<usize>>, DriverError> {
+    find_repeats(
+        rows.len(),
+        |i| &rows[i].joints,
+        |a, b| tolerance.pose_disagreement(&rows[a].pose, &rows[b].pose),
+    )
+    .map_err(|c| DriverError::Disagree {
+        path: path.to_path_buf(),
+        first: lines[c.first],
+        second: lines[c.second],
+        reason: c.reason,
+    })
 }
 
 /// Splits a cluster (rows in order, every joint within a chain of [`JOINT_MATCH`] steps) into

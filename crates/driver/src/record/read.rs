@@ -10,7 +10,7 @@ use crate::DriverError;
 use crate::lines::{CappedLines, LineError};
 use crate::observations::Observation;
 use crate::protocol::excerpt;
-use crate::repeats::{PoseTolerance, find_repeats};
+use crate::repeats::{PoseTolerance, pose_repeats};
 
 use super::parse_record_line;
 
@@ -146,17 +146,7 @@ pub(crate) fn parse_record(
             Some(Err(reason)) => return Err(line_error(raw.number, reason)),
         }
     }
-    let repeats = find_repeats(
-        observations.len(),
-        |i| &observations[i].joints,
-        |a, b| tolerance.pose_disagreement(&observations[a].pose, &observations[b].pose),
-    )
-    .map_err(|c| DriverError::Disagree {
-        path: path.to_path_buf(),
-        first: lines[c.first],
-        second: lines[c.second],
-        reason: c.reason,
-    })?;
+    let repeats = pose_repeats(path, &observations, &lines, tolerance)?;
     Ok(RecordFile {
         observations,
         lines,
