@@ -125,14 +125,12 @@ fn the_file_form_is_checked_before_allocating() {
     let back: FourierModel = serde_json::from_str(&json).unwrap();
     assert_eq!(back, model);
     // Too few weights for the axes.
-    let short = json
-        .replacen("[", "[", 1)
-        .replace(",\"weights\":[", ",\"weights\":[0.0,");
+    let short = json.replace(",\"weights\":[", ",\"weights\":[0.0,");
     assert!(serde_json::from_str::<FourierModel>(&short).is_err());
     // Axes whose tensor basis would be astronomically large are refused from the axes alone.
     let huge = format!(
         "{{\"axes\":[{}],\"weights\":[]}}",
-        vec![r#"{"kind":"periodic","order":32}"#; 8].join(",")
+        [r#"{"kind":"periodic","order":32}"#; 8].join(",")
     );
     let e = serde_json::from_str::<FourierModel>(&huge)
         .unwrap_err()

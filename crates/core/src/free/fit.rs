@@ -6,7 +6,9 @@ use kinedec_lie::{Projection, Se3};
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
 
-use super::solve::{Problem, Target, cost, fit_block, levenberg_marquardt, prediction, residuals};
+use super::solve::{
+    Problem, Target, cost, fit_block, levenberg_marquardt, prediction, residuals, ridge_cost,
+};
 use super::start::random_start;
 use super::sweep::Sweeper;
 use super::{FreeFitOptions, FreeObservations, Measured, Observed};
@@ -280,7 +282,7 @@ fn run(
         sweeper.sweep(w, &w0, &lam)?;
         sweeps += 1;
         let g = flatten(w);
-        let cg = cost(pb, w, &w0, &lam);
+        let cg = sweeper.data_cost() + ridge_cost(w, &w0, &lam);
         fs.push(g.iter().zip(&x).map(|(a, b)| a - b).collect());
         gs.push(g.clone());
         if gs.len() > ANDERSON_DEPTH + 1 {
@@ -447,13 +449,13 @@ fn finish<M: PoseModel>(
     let pb = &s.pb;
     let d = pb.d();
     let offsets = reflector_offsets(data)?;
-    for j in 0..d {
+    for (j, wj) in w.iter().enumerate() {
         let weights = if pb.is_point_block(j) {
             let q = pb.q(j);
             let mut full = last_full.clone();
             let o = &offsets;
             for a in 0..pb.p[j] {
-                let c = |r: usize, m: usize| w[j][a * q + 3 * r + m];
+                let c = |r: usize, m: usize| wj[a * q + 3 * r + m];
                 for m in 0..3 {
                     full[a * 12 + 9 + m] = c(0, m);
                 }
@@ -471,7 +473,7 @@ fn finish<M: PoseModel>(
             }
             full
         } else {
-            w[j].clone()
+            wj.clone()
         };
         model.models_mut()[j]
             .set_linear_weights(weights)
@@ -558,8 +560,8 @@ pub fn fit_free<M: PoseModel>(
 /// Fits every block of `model` jointly to free observations **without any model of the robot**:
 /// the model's current weights are not used, only its bases. Seeded random starts (each block a
 /// rigid motion about random axes, fitted into its basis; docs/THEORY.md §12) are tried in
-/// rounds of two, each fitted as by [`fit_free`]; a start still far above the best one after
-/// ten joint iterations is abandoned. The search stops when the two best starts agree
+/// rounds of two, each fitted as by [`fit_free`]; a start still more than five times above the
+/// best one's RMS residual after 30 sweeps is abandoned. The search stops when the two best starts agree
 /// ([`FreeFitOptions::agreement`]) or one reaches [`FreeFitOptions::accept_rms`], and keeps the
 /// best.
 ///

@@ -11,10 +11,11 @@
 //! are fixed:
 //!
 //! - block-wise alternating least squares ([`FreeFitOptions::sweeps`]), each step the
-//!   closed-form minimiser for its block, so the cost never rises;
-//! - then a joint Levenberg–Marquardt polish over all blocks
-//!   ([`FreeFitOptions::max_iterations`]), which converges in a few iterations where
-//!   alternation crawls along the valleys the gauge freedom and the coupled blocks make;
+//!   closed-form minimiser for its block, accelerated by Anderson mixing of the sweeps (an
+//!   extrapolated iterate is kept only when it is better), so the cost never rises;
+//! - optionally a joint Levenberg–Marquardt polish over all blocks
+//!   ([`FreeFitOptions::max_iterations`], off by default: on the real UR10 data it gains less
+//!   per iteration than a sweep and costs several);
 //! - a ridge toward the start ([`FreeFitOptions::ridge`]) on every block's departure from its
 //!   start weights, which also fixes the gauge directions the data leave free.
 //!
@@ -65,11 +66,13 @@ pub struct FreeFitOptions {
     /// the mean diagonal of its normal equations at the start. Default
     /// [`DEFAULT_FREE_RIDGE`]; larger values keep a nominal start where data are scarce.
     pub ridge: f64,
-    /// Alternating least-squares sweeps before the joint polish (default 8).
+    /// Alternating least-squares sweeps at most (default 200).
     pub sweeps: usize,
-    /// Levenberg–Marquardt iterations at most (default 60).
+    /// Levenberg–Marquardt iterations of the joint polish after the sweeps, at most (default
+    /// 0: no polish).
     pub max_iterations: usize,
-    /// Relative decrease of the cost below which an iteration ends the fit (default `1e-10`).
+    /// The sweeps end when three in a row lower the cost by at most this fraction of it, the
+    /// polish when one iteration does (default `1e-4`).
     pub tolerance: f64,
     /// Random starts [`fit_free_from_data`] tries at most (default 8), in rounds of two.
     pub starts: usize,

@@ -5,7 +5,6 @@ use kinedec_lie::{Vector3, raw_rotation, raw_translation};
 use serde::{Deserialize, Serialize};
 
 use super::{FreeObservations, Measured, Observed};
-use crate::eval::quantile;
 use crate::{CoreError, Decomposed, ErrorStats, PoseModel, Result};
 
 impl<M: PoseModel> Decomposed<M> {
@@ -15,6 +14,18 @@ impl<M: PoseModel> Decomposed<M> {
         let v = self.predict_raw(q)?;
         let (r, t) = (raw_rotation(&v), raw_translation(&v));
         Ok(self.observed().points().iter().map(|o| r * o + t).collect())
+    }
+
+    /// [`Decomposed::predict_position`] for many joint vectors, in parallel over the inputs
+    /// with each block evaluated in place (no per-block copies of the inputs): the fast path
+    /// for large test sets.
+    pub fn predict_positions_batch(&self, qs: &[Vec<f64>]) -> Result<Vec<Vector3<f64>>> {
+        use rayon::prelude::*;
+        qs.par_iter()
+            .with_min_len(1024)
+            .enumerate()
+            .map(|(i, q)| self.predict_position(q).map_err(|e| e.at_sample(i)))
+            .collect()
     }
 
     /// Where the first reflector (a pose model: the end-effector origin) is at `q`.
@@ -72,26 +83,21 @@ impl From<InMm> for PositionErrors {
 }
 
 impl PositionErrors {
-    /// Statistics of per-sample distances (m); at least one, all finite.
+    /// Statistics of per-sample distances (m); at least one, all finite (the position half of
+    /// [`ErrorStats::from_errors`]).
     pub fn from_errors(errors: &[f64]) -> Result<Self> {
-        if errors.is_empty() {
-            return Err(CoreError::InvalidParameter(
-                "no position errors to summarise".into(),
-            ));
-        }
         if let Some(&bad) = errors.iter().find(|e| !e.is_finite()) {
             return Err(CoreError::NonFinite {
                 what: "position error".into(),
                 value: bad,
             });
         }
-        let mut sorted = errors.to_vec();
-        sorted.sort_by(f64::total_cmp);
+        let s = ErrorStats::from_errors(errors, &vec![0.0; errors.len()])?;
         Ok(Self {
-            count: errors.len(),
-            mean: errors.iter().sum::<f64>() / errors.len() as f64,
-            q95: quantile(&sorted, 0.95),
-            max: sorted[sorted.len() - 1],
+            count: s.count,
+            mean: s.position_mean,
+            q95: s.position_q95,
+            max: s.position_max,
         })
     }
 

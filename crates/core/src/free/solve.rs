@@ -261,7 +261,7 @@ pub(crate) fn cost(pb: &Problem, w: &[Vec<f64>], w0: &[Vec<f64>], lam: &[f64]) -
     data + ridge_cost(w, w0, lam)
 }
 
-fn ridge_cost(w: &[Vec<f64>], w0: &[Vec<f64>], lam: &[f64]) -> f64 {
+pub(crate) fn ridge_cost(w: &[Vec<f64>], w0: &[Vec<f64>], lam: &[f64]) -> f64 {
     w.iter()
         .zip(w0)
         .zip(lam)

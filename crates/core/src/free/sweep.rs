@@ -115,8 +115,8 @@ impl<'a> Sweeper<'a> {
                         }
                         e[k] += ak * rhs;
                         let dk = d2 * ak;
-                        for kk in k..q {
-                            gm[o] += dk * row[kk];
+                        for &akk in &row[k..q] {
+                            gm[o] += dk * akk;
                             o += 1;
                         }
                     }
@@ -182,6 +182,33 @@ impl<'a> Sweeper<'a> {
                 self.prefix[i] = compose_raw(&self.prefix[i], &self.vals[i * d + j]);
             }
         }
+    }
+
+    /// The weighted squared residual summed over the samples, after a sweep (when the prefixes
+    /// hold the whole product), without evaluating any block again.
+    pub fn data_cost(&self) -> f64 {
+        let (pb, d) = (self.pb, self.pb.d());
+        (0..pb.n)
+            .map(|i| {
+                let y = pb.target_row(i);
+                let pred = match pb.reflectors() {
+                    None => self.prefix[i],
+                    Some(r) => {
+                        let c = &self.vals[i * d + d - 1];
+                        let mut pred = [0.0; 12];
+                        for k in 0..r {
+                            pred[3 * k..3 * k + 3]
+                                .copy_from_slice(&apply(&self.prefix[i], &c[3 * k..3 * k + 3]));
+                        }
+                        pred
+                    }
+                };
+                (0..pb.rows())
+                    .map(|r| (pb.row_weight(r) * (pred[r] - y[r])).powi(2))
+                    .sum::<f64>()
+                    * pb.sw[i]
+            })
+            .sum()
     }
 
     /// The mean diagonal of every block's normal equations at the current weights (the scale
