@@ -42,7 +42,8 @@ pub struct HeldOut {
     pub orientation_mean_deg: Option<f64>,
 }
 
-/// One model at one training size.
+/// One model at one training size (no wall times: result files are byte-identical run to
+/// run; fit times go to the progress lines).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelRow {
     /// Which model.
@@ -53,8 +54,6 @@ pub struct ModelRow {
     pub nominal: bool,
     /// Held-out errors.
     pub held_out: HeldOut,
-    /// Wall time of the fit, seconds.
-    pub fit_s: f64,
     /// How the fit went.
     pub note: String,
 }
@@ -299,7 +298,6 @@ pub fn run(
                 samples: n,
                 nominal: kind.uses_nominal(),
                 held_out: held,
-                fit_s: outcome.fit_s,
                 note: outcome.note,
             });
             if n == largest {
@@ -412,12 +410,12 @@ impl RealArmResult {
     pub fn to_csv(&self) -> String {
         use std::fmt::Write as _;
         let mut out = String::from(
-            "set,model,samples,nominal,count,mean_mm,p95_mm,max_mm,orientation_mean_deg,fit_s\n",
+            "set,model,samples,nominal,count,mean_mm,p95_mm,max_mm,orientation_mean_deg\n",
         );
         for r in &self.models {
             let _ = writeln!(
                 out,
-                "test,{:?},{},{},{},{},{},{},{},{}",
+                "test,{:?},{},{},{},{},{},{},{}",
                 r.model,
                 r.samples,
                 r.nominal,
@@ -427,14 +425,13 @@ impl RealArmResult {
                 r.held_out.max_mm,
                 r.held_out
                     .orientation_mean_deg
-                    .map_or(String::new(), |d| d.to_string()),
-                r.fit_s
+                    .map_or(String::new(), |d| d.to_string())
             );
         }
         for t in &self.transfer {
             let _ = writeln!(
                 out,
-                "{},{:?},{},,{},{},{},{},,",
+                "{},{:?},{},,{},{},{},{},",
                 t.label.replace(',', " "),
                 t.model,
                 t.fit_rows.len(),

@@ -50,7 +50,6 @@ pub fn section(f: &ResultFile, r: &RealArmResult, page: &mut Page<'_>) -> Result
         ("95 % (mm)", Align::Right),
         ("max (mm)", Align::Right),
         ("orientation (°)", Align::Right),
-        ("fit (s)", Align::Right),
         ("how the fit went", Align::Left),
     ]);
     for row in &table {
@@ -63,7 +62,6 @@ pub fn section(f: &ResultFile, r: &RealArmResult, page: &mut Page<'_>) -> Result
             row.held_out
                 .orientation_mean_deg
                 .map_or("—".into(), |d| format!("{d:.3}")),
-            format!("{:.1}", row.fit_s),
             row.note.clone(),
         ]);
     }
