@@ -581,8 +581,9 @@ mod tests {
     use super::LearnArgs;
 
     /// The options of `kinedec learn` that are not request fields: where the robot comes
-    /// from, where the model goes, and the request file itself.
+    /// from, where the model goes, the request file itself, and clap's `--help`.
     const NOT_FIELDS: &[&str] = &[
+        "help",
         "robot",
         "preset",
         "urdf",
@@ -600,7 +601,10 @@ mod tests {
 
     #[test]
     fn every_learning_option_is_a_request_field_and_every_field_an_option() {
-        let command = LearnArgs::augment_args(Command::new("learn"));
+        let mut command = LearnArgs::augment_args(Command::new("learn"));
+        // Group membership given on the arguments (`group = "learning"`) is filled in by
+        // the build.
+        command.build();
         let mut options: Vec<String> = command
             .get_arguments()
             .filter_map(|a| a.get_long())
