@@ -153,7 +153,10 @@ fn gmm_specs(r: &SpecRequest<'_>) -> Result<Vec<AnySpec>, LearnerError> {
             k.parse::<usize>()
                 .ok()
                 .filter(|&k| k > 0)
-                .ok_or_else(|| LearnerError::BadComponentCount { text: k.to_owned() })
+                .ok_or_else(|| LearnerError::BadValue {
+                    option: r.option("learner"),
+                    message: format!("the component count {k:?} is not a positive number"),
+                })
         })
         .transpose()?;
     if r.request.samples.is_some() {

@@ -28,12 +28,6 @@ pub enum LearnerError {
         /// The names that are registered.
         hint: String,
     },
-    /// `gmm:K` with a `K` that is not a positive whole number.
-    #[error("the component count {text:?} is not a positive number")]
-    BadComponentCount {
-        /// The text after `gmm:`.
-        text: String,
-    },
     /// `NAME:ARG` for a learner that takes no argument.
     #[error("only {takes} (use {hint})")]
     NoArgument {

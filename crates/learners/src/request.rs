@@ -400,25 +400,29 @@ impl LearnRequest {
             Some((name, arg)) => (name, Some(arg)),
             None => (self.learner.as_str(), None),
         };
-        let registration = registry::by_name(name).ok_or_else(|| LearnerError::UnknownLearner {
-            name: self.learner.clone(),
-            hint: registry::learner_names(),
-        })?;
+        let learner_error = |e: LearnerError| LearnerError::BadValue {
+            option: spelling.name("learner"),
+            message: e.to_string(),
+        };
+        let unknown = || {
+            learner_error(LearnerError::UnknownLearner {
+                name: self.learner.clone(),
+                hint: registry::learner_names(),
+            })
+        };
+        let registration = registry::by_name(name).ok_or_else(unknown)?;
         if argument.is_some() && registration.argument.is_none() {
-            return Err(LearnerError::NoArgument {
+            return Err(learner_error(LearnerError::NoArgument {
                 takes: registry::registered()
                     .iter()
                     .filter_map(|r| Some(format!("{} takes {}", r.names.first()?, r.argument?)))
                     .collect::<Vec<_>>()
                     .join(", "),
                 hint: registry::learner_names(),
-            });
+            }));
         }
         let Some(specs_of) = registration.specs else {
-            return Err(LearnerError::UnknownLearner {
-                name: self.learner.clone(),
-                hint: registry::learner_names(),
-            });
+            return Err(unknown());
         };
         self.check_values(n, spelling)?;
         let blocks = if registration.whole_chain {

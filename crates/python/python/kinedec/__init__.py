@@ -12,12 +12,16 @@ poses from the base frame to the end effector):
   learning from the poses recorded there;
 - :class:`Model`: ``predict``, ``jacobian``, ``ik``, ``adapt``, ``save`` / ``Model.load``
   (the files of the ``kinedec`` command line);
-- :func:`evaluate`: position (mm) and orientation (degrees) error statistics.
+- :func:`evaluate`: position (mm) and orientation (degrees) error statistics;
+- ``LEARN_REQUEST_FIELDS``: the learning options :func:`learn` takes, the fields of the
+  request file saved beside a model (``m.request.json``) and, with dashes, the options of
+  ``kinedec learn``.
 
 Bad input raises ``ValueError`` (or ``TypeError``) with the Rust error's message.
 """
 
 from ._kinedec import (
+    LEARN_REQUEST_FIELDS,
     IkResult,
     Model,
     Robot,
@@ -29,6 +33,7 @@ from ._kinedec import (
 )
 
 __all__ = [
+    "LEARN_REQUEST_FIELDS",
     "IkResult",
     "Model",
     "Robot",
