@@ -525,7 +525,7 @@ impl LearnRequest {
             if r.len() != n {
                 return Err(bad(
                     "ranges",
-                    format!("{} entries for a robot with {n} joints", r.len()),
+                    format!("{} rows for a robot with {n} joints", r.len()),
                 ));
             }
         }
