@@ -65,7 +65,12 @@ impl AdaptRequest {
             message,
         };
         let budget = match self.max_memory {
-            Some(0) => return Err(bad("max_memory", "must be at least 1 byte".into())),
+            Some(0) => {
+                return Err(LearnerError::BadRequest(format!(
+                    "{} must be at least 1 byte",
+                    spelling.name("max_memory")
+                )));
+            }
             Some(b) => MemoryBudget::new(b),
             None => MemoryBudget::available(),
         };

@@ -592,7 +592,10 @@ impl LearnRequest {
         }
         self.checked_noise(spelling)?;
         if self.max_memory == Some(0) {
-            return Err(bad("max_memory", "must be at least 1 byte".into()));
+            return Err(LearnerError::BadRequest(format!(
+                "{} must be at least 1 byte",
+                spelling.name("max_memory")
+            )));
         }
         Ok(())
     }

@@ -97,10 +97,16 @@ fn validation_speaks_the_callers_spelling() {
     let mut r = LearnRequest::default();
     r.learner = "psom:3".into();
     let e = r.validate(&robot, Spelling::Cli).unwrap_err().to_string();
-    assert!(e.starts_with("--learner: only gmm takes a component count"), "{e}");
+    assert!(
+        e.starts_with("--learner: only gmm takes a component count"),
+        "{e}"
+    );
     r.learner = "svm".into();
     let e = r.validate(&robot, Spelling::Cli).unwrap_err().to_string();
-    assert!(e.starts_with("--learner: unknown \"svm\" (use psom, "), "{e}");
+    assert!(
+        e.starts_with("--learner: unknown \"svm\" (use psom, "),
+        "{e}"
+    );
 }
 
 #[test]
