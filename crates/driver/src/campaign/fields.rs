@@ -1,5 +1,6 @@
 //! Lines and fields: a table is read a line at a time (at most [`crate::MAX_LINE_BYTES`] each,
-//! so a file without newlines cannot fill the memory), each line split at the separator with
+//! so a file without newlines cannot fill the memory; a UTF-8 byte-order mark before the first
+//! line is dropped), each line split at the separator with
 //! `"…"` quoting (a quoted field may hold the separator; `""` is a quote; a field cannot span
 //! lines), and numbers parsed with the table's decimal mark.
 
@@ -54,7 +55,14 @@ impl<R: BufRead> Lines<R> {
         if self.buffer.len() > MAX_LINE_BYTES {
             return Err(LineError::TooLong(self.number));
         }
-        Ok(Some((self.number, &self.buffer)))
+        // Spreadsheets often start a UTF-8 export with a byte-order mark; it is not part of
+        // the first column's name.
+        let start = if self.number == 1 && self.buffer.starts_with(b"\xEF\xBB\xBF") {
+            3
+        } else {
+            0
+        };
+        Ok(Some((self.number, &self.buffer[start..])))
     }
 }
 
@@ -239,6 +247,14 @@ mod tests {
         assert_eq!(lines.next_line().ok().flatten(), Some((2, &b"b"[..])));
         assert_eq!(lines.next_line().ok().flatten(), Some((3, &b""[..])));
         assert!(matches!(lines.next_line(), Err(LineError::TooLong(4))));
+        // A byte-order mark is dropped from the first line only.
+        let text = b"\xEF\xBB\xBFq1\n\xEF\xBB\xBFq1\n";
+        let mut lines = Lines::new(&text[..]);
+        assert_eq!(lines.next_line().ok().flatten(), Some((1, &b"q1"[..])));
+        assert_eq!(
+            lines.next_line().ok().flatten(),
+            Some((2, &b"\xEF\xBB\xBFq1"[..]))
+        );
         // Exactly at the cap, with its CRLF: read.
         let mut text = vec![b'1'; MAX_LINE_BYTES];
         text.extend_from_slice(b"\r\n");
