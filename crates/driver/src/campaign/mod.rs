@@ -264,6 +264,11 @@ impl Campaign {
                         if bytes.last() == Some(&b'\r') {
                             bytes.pop();
                         }
+                        // Spreadsheets often start a UTF-8 export with a byte-order mark; it
+                        // is not part of the first column's name.
+                        if number == 1 && bytes.starts_with(b"\xEF\xBB\xBF") {
+                            bytes.drain(..3);
+                        }
                         if bytes.iter().all(u8::is_ascii_whitespace) {
                             continue;
                         }

@@ -344,3 +344,20 @@ fn read_bytes(bytes: &[u8]) -> String {
         .unwrap_err()
         .to_string()
 }
+
+#[test]
+fn a_byte_order_mark_before_the_header_is_dropped_only_there() {
+    let plain = Mapping::plain();
+    let table = "\u{feff}q1,x,y,z\n0.5,1,2,3\n";
+    let c = Campaign::from_reader("t.csv", table.as_bytes(), &plain, ReadOptions::default())
+        .expect("a BOM before the header is not part of the first column's name");
+    assert_eq!(c.format.joints, vec!["q1".to_owned()]);
+    assert_eq!(c.rows.len(), 1);
+    assert_eq!(c.rows[0].joints, vec![0.5]);
+    // Anywhere else it is text, and a row that starts with it is not a number.
+    let table = "q1,x,y,z\n\u{feff}0.5,1,2,3\n";
+    let e = Campaign::from_reader("t.csv", table.as_bytes(), &plain, ReadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("t.csv") && e.contains("line 2") || e.contains(":2"), "{e}");
+}
