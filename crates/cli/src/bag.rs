@@ -10,18 +10,21 @@
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use kinedec_bag::{
     BagOptions, DEFAULT_JOINT_TOPIC, DEFAULT_MAX_GAP, DEFAULT_MIN_TRACKER_SAMPLES,
     DEFAULT_SETTLE_SPEED, DEFAULT_SETTLE_TIME, DEFAULT_STEADY_POSITION, DEFAULT_STEADY_ROTATION,
     McapRecorder, Measurement, PoseSource, Settled, is_bag, read_settled, snap_to_plan,
 };
-use kinedec_driver::{Observation, Observations};
+use kinedec_driver::campaign::{self, CampaignRow, plain_csv_header, plain_csv_row};
+use kinedec_driver::{Observation, Observations, record_line};
 use kinedec_lie::Se3;
 use kinedec_robot::{Robot, RobotError};
+use serde_json::json;
 
-use crate::source::{Model, SourceArgs};
+use crate::common::print_json;
+use crate::source::{Model, ModelArgs, SourceArgs};
 
 /// How settled samples are found in a bag given to `--observations`.
 #[derive(Debug, Clone, Args)]
@@ -105,7 +108,12 @@ pub struct BagArgs {
         help_heading = "ROS 2 bags (--observations BAG)"
     )]
     pub plan_tolerance: f64,
+}
 
+/// `--record-mcap FILE` of a live run.
+#[derive(Debug, Clone, Args)]
+#[group(skip)]
+pub struct RecordMcapArgs {
     /// Also write every movement and observation of a live run to FILE as a rosbag2 MCAP
     /// (sensor_msgs/msg/JointState on /joint_states, geometry_msgs/msg/PoseStamped on
     /// /kinedec/pose), for the ROS 2 tools.
@@ -141,11 +149,11 @@ impl BagArgs {
 }
 
 /// The robot's joint names for a bag: `--joint-names`, else the URDF chain's.
-fn joint_names(source: &SourceArgs) -> Result<Vec<String>> {
-    if let Some(names) = &source.bag.joint_names {
+fn joint_names(model: &ModelArgs, bag: &BagArgs) -> Result<Vec<String>> {
+    if let Some(names) = &bag.joint_names {
         return Ok(names.clone());
     }
-    match source.model.load()? {
+    match model.load()? {
         Some(Model::Chain(c)) => Ok(c.joints().iter().map(|j| j.name.clone()).collect()),
         Some(Model::Dh(r)) => bail!(
             "{} has no joint names to match a bag's joint states: give --joint-names NAME,...",
@@ -158,9 +166,9 @@ fn joint_names(source: &SourceArgs) -> Result<Vec<String>> {
 }
 
 /// Reads a bag's settled samples with the command's options, saying on stderr what was found.
-pub fn read(source: &SourceArgs, path: &Path) -> Result<Settled> {
-    let names = joint_names(source)?;
-    let settled = read_settled(path, &source.bag.options(names)?)?;
+pub fn read(model: &ModelArgs, bag: &BagArgs, path: &Path) -> Result<Settled> {
+    let names = joint_names(model, bag)?;
+    let settled = read_settled(path, &bag.options(names)?)?;
     let r = &settled.report;
     eprintln!(
         "kinedec: {}: {} settled samples from {} joint states on {} and {} tracker messages on {}; {}",
@@ -187,7 +195,7 @@ pub fn load_observations(source: &SourceArgs, path: &Path) -> Result<Observation
         }
         return Ok(Observations::load(path)?);
     }
-    let settled = read(source, path)?;
+    let settled = read(&source.model, &source.bag, path)?;
     if settled.positions_only() {
         bail!(
             "{}: the tracker {} gives positions only (geometry_msgs/msg/PointStamped); learning from positions is not available in this build (`kinedec observations` extracts them)",
@@ -227,6 +235,72 @@ pub fn fit_plan(
         source.bag.plan_tolerance,
     );
     Ok(Observations::from_rows(observations.path(), rows)?)
+}
+
+/// `kinedec observations BAG --out FILE`: the settled samples of a bag written as record lines
+/// (`.jsonl`, poses only) or in the plain CSV form (`.csv`, positions-only samples as `x, y, z`),
+/// atomically; prints the report as JSON.
+pub fn extract(model: &ModelArgs, bag: &BagArgs, path: &Path, out: &Path, csv: bool) -> Result<()> {
+    let settled = read(model, bag, path)?;
+    let rows: Vec<CampaignRow> = settled
+        .samples
+        .iter()
+        .enumerate()
+        .map(|(k, s)| CampaignRow {
+            line: k + 1,
+            joints: s.joints.clone(),
+            measurement: match s.measurement {
+                Measurement::Pose(p) => campaign::Measurement::Pose(p),
+                Measurement::Position(p) => campaign::Measurement::Points(vec![p]),
+            },
+            sigmas: None,
+        })
+        .collect();
+    let mut text = String::new();
+    if csv {
+        text += &plain_csv_header(&rows).context("the samples differ in shape")?;
+        text.push('\n');
+        for row in &rows {
+            text += &plain_csv_row(row);
+            text.push('\n');
+        }
+    } else {
+        for row in &rows {
+            let campaign::Measurement::Pose(pose) = &row.measurement else {
+                bail!(
+                    "{}: positions only, and record lines carry poses: write --out FILE.csv",
+                    path.display()
+                );
+            };
+            text += &record_line(&row.joints, pose);
+            text.push('\n');
+        }
+    }
+    kinedec_core::write_atomic(out, text.as_bytes())
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    let r = &settled.report;
+    let (short, lost, unsteady) = r.rejection_counts();
+    print_json(&json!({
+        "input": path.display().to_string(),
+        "out": out.display().to_string(),
+        "form": if csv { "csv" } else { "jsonl" },
+        "samples": rows.len(),
+        "dof": rows.first().map_or(0, |r| r.joints.len()),
+        "positions_only": settled.positions_only(),
+        "joint_topic": r.joint_topic,
+        "tracker": r.tracker,
+        "joint_states": r.joint_states,
+        "tracker_messages": r.tracker_messages,
+        "rejected": {"too_short": short, "tracker_lost": lost, "not_steady": unsteady},
+        "intervals": settled.samples.iter().map(|s| json!({
+            "start_s": s.start,
+            "end_s": s.end,
+            "joint_states": s.joint_states,
+            "tracker_messages": s.tracker_messages,
+            "position_spread_mm": s.position_spread * 1e3,
+            "rotation_spread_deg": s.rotation_spread.to_degrees(),
+        })).collect::<Vec<_>>(),
+    }))
 }
 
 /// A live robot whose every observation is also written to a rosbag2 MCAP.

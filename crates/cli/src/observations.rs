@@ -42,8 +42,9 @@ kinedec observations data/ipa-robot-accuracy/Series_C/measurements_random_poses.
 /// Arguments of `kinedec observations`.
 #[derive(Debug, Args)]
 pub struct ObservationsArgs {
-    /// The measurement table.
-    #[arg(value_name = "FILE")]
+    /// The measurement table, or a ROS 2 bag (a .mcap file or a rosbag2 directory: its
+    /// settled samples, joints named by --urdf or --joint-names).
+    #[arg(value_name = "FILE|BAG")]
     input: PathBuf,
 
     /// The column mapping (JSON); the plain CSV form when absent.
@@ -57,6 +58,14 @@ pub struct ObservationsArgs {
     /// Leave out the rows that cannot be read (and list them) instead of failing.
     #[arg(long)]
     skip_invalid_rows: bool,
+
+    /// A ROS 2 bag's robot: a URDF (--urdf) names its joints.
+    #[command(flatten)]
+    model: crate::source::ModelArgs,
+
+    /// How a ROS 2 bag's settled samples are found.
+    #[command(flatten)]
+    bag: crate::bag::BagArgs,
 }
 
 /// The output forms.
@@ -109,6 +118,15 @@ pub fn run(args: ObservationsArgs) -> Result<()> {
                 args.out.display()
             );
         }
+    }
+    if kinedec_bag::is_bag(&args.input) {
+        return crate::bag::extract(
+            &args.model,
+            &args.bag,
+            &args.input,
+            &args.out,
+            form == Form::Csv,
+        );
     }
     let mapping = match &args.mapping {
         Some(path) => Mapping::load(path)?,

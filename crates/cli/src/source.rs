@@ -171,9 +171,13 @@ pub struct SourceArgs {
     #[arg(long, value_name = "FILE|BAG", conflicts_with = "driver")]
     pub observations: Option<PathBuf>,
 
-    /// Reading ROS 2 bags, and `--record-mcap`.
+    /// Reading ROS 2 bags.
     #[command(flatten)]
     pub bag: crate::bag::BagArgs,
+
+    /// `--record-mcap FILE`.
+    #[command(flatten)]
+    pub mcap: crate::bag::RecordMcapArgs,
 
     /// Number of joints of a robot given by --observations (a check) or, for plan, of a
     /// robot kinedec does not see (with --ranges).
@@ -380,7 +384,7 @@ impl SourceArgs {
                 Live::Resumed(Replay::new(recorded.observations, recorder)?)
             }
         };
-        let live = match &self.bag.record_mcap {
+        let live = match &self.mcap.record_mcap {
             Some(path) => Live::Mcap(Box::new(McapRecorded::new(
                 live,
                 path,

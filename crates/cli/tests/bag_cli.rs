@@ -139,3 +139,32 @@ fn bad_bags_are_one_line() {
         "has no joint names to match a bag's joint states: give --joint-names",
     );
 }
+
+#[test]
+fn observations_extracts_a_bags_samples() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let zstd = fixture("planar-zstd");
+    let mut args = vec!["observations", zstd.to_str().unwrap(), "--out", "s.jsonl"];
+    args.extend(NAMES);
+    let out = run_ok(&args, d);
+    assert_eq!(out["samples"], 3, "{out}");
+    assert_eq!(out["rejected"]["too_short"], 0, "{out}");
+    // The record lines read back as observations: the movements, in time order.
+    let text = std::fs::read_to_string(d.join("s.jsonl")).unwrap();
+    let o = kinedec_driver::Observations::parse("s.jsonl", &text).unwrap();
+    let joints: Vec<&[f64]> = o.rows().iter().map(|r| r.joints.as_slice()).collect();
+    assert_eq!(joints, [&[0.0, 0.0][..], &[0.5, -0.25], &[1.0, 0.75]]);
+    // Positions only: the plain CSV form, x, y, z; record lines refused.
+    let point = fixture("planar-point");
+    let mut args = vec!["observations", point.to_str().unwrap(), "--out", "p.csv"];
+    args.extend(NAMES);
+    let out = run_ok(&args, d);
+    assert_eq!(out["positions_only"], true, "{out}");
+    let csv = std::fs::read_to_string(d.join("p.csv")).unwrap();
+    assert_eq!(csv.lines().next(), Some("q1,q2,x,y,z"), "{csv}");
+    assert_eq!(csv.lines().count(), 4);
+    let mut args = vec!["observations", point.to_str().unwrap(), "--out", "p.jsonl"];
+    args.extend(NAMES);
+    run_bad(&args, d, "positions only, and record lines carry poses");
+}

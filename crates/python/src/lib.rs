@@ -1,5 +1,5 @@
 //! The compiled core of the Python package `kinedec` (`kinedec._kinedec`): PyO3 bindings over
-//! kinedec-chain, -dh, -core, -learners and -driver, numpy arrays in and out.
+//! kinedec-chain, -dh, -core, -learners, -driver and -bag, numpy arrays in and out.
 //!
 //! Why a separate crate outside the workspace: pyo3 and numpy are large builds that the
 //! workspace's tests, clippy and docs need not pay for; `pip install ./crates/python` builds
@@ -15,6 +15,7 @@
 //! to call a Python robot object ([`pyrobot`]), whose exceptions propagate unchanged.
 
 mod arrays;
+mod bag;
 mod errors;
 mod learn;
 mod model;
@@ -33,6 +34,7 @@ fn _kinedec(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learn::plan, m)?)?;
     m.add_function(wrap_pyfunction!(learn::learn_from_observations, m)?)?;
     m.add_function(wrap_pyfunction!(learn::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(bag::observations_from_bag, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -12,7 +12,8 @@ poses from the base frame to the end effector):
   learning from the poses recorded there;
 - :class:`Model`: ``predict``, ``jacobian``, ``ik``, ``adapt``, ``save`` / ``Model.load``
   (the files of the ``kinedec`` command line);
-- :func:`evaluate`: position (mm) and orientation (degrees) error statistics.
+- :func:`evaluate`: position (mm) and orientation (degrees) error statistics;
+- :func:`observations_from_bag`: the settled samples of a ROS 2 bag (joints and poses).
 
 Bad input raises ``ValueError`` (or ``TypeError``) with the Rust error's message.
 """
@@ -25,6 +26,7 @@ from ._kinedec import (
     evaluate,
     learn,
     learn_from_observations,
+    observations_from_bag,
     plan,
 )
 
@@ -36,5 +38,6 @@ __all__ = [
     "evaluate",
     "learn",
     "learn_from_observations",
+    "observations_from_bag",
     "plan",
 ]

@@ -6,5 +6,6 @@ from ._kinedec import (
     evaluate as evaluate,
     learn as learn,
     learn_from_observations as learn_from_observations,
+    observations_from_bag as observations_from_bag,
     plan as plan,
 )

@@ -166,3 +166,20 @@ def evaluate(
     *,
     max_memory: Optional[int] = None,
 ) -> Dict[str, float]: ...
+def observations_from_bag(
+    path: Union[str, "os.PathLike[str]"],
+    joint_names: Sequence[str],
+    *,
+    joint_topic: str = "/joint_states",
+    pose_topic: Optional[str] = None,
+    tf_frames: Optional[Tuple[str, str]] = None,
+    settle_speed: float = 0.005,
+    settle_time: float = 0.5,
+    clock_offset: float = 0.0,
+    max_gap: float = 0.25,
+    min_tracker_samples: int = 5,
+    steady_position: float = 0.002,
+    steady_rotation: float = 0.017453292519943295,
+    plan: Optional[ArrayLike] = None,
+    plan_tolerance: float = 0.001,
+) -> Tuple[FloatArray, FloatArray, Dict[str, Any]]: ...
