@@ -16,6 +16,7 @@ poses from the base frame to the end effector):
 - ``LEARN_REQUEST_FIELDS``: the learning options :func:`learn` takes, the fields of the
   request file saved beside a model (``m.request.json``) and, with dashes, the options of
   ``kinedec learn``.
+- :func:`observations_from_bag`: the settled samples of a ROS 2 bag (joints and poses).
 
 Bad input raises ``ValueError`` (or ``TypeError``) with the Rust error's message.
 """
@@ -29,6 +30,7 @@ from ._kinedec import (
     evaluate,
     learn,
     learn_from_observations,
+    observations_from_bag,
     plan,
 )
 
@@ -41,5 +43,6 @@ __all__ = [
     "evaluate",
     "learn",
     "learn_from_observations",
+    "observations_from_bag",
     "plan",
 ]
