@@ -281,7 +281,7 @@ pub fn extract(model: &ModelArgs, bag: &BagArgs, path: &Path, out: &Path, csv: b
             text.push('\n');
         }
     }
-    kinedec_core::write_atomic(out, text.as_bytes())
+    kinedec_core::atomic::write_atomic(out, text.as_bytes())
         .with_context(|| format!("cannot write {}", out.display()))?;
     let r = &settled.report;
     let (short, lost, unsteady) = r.rejection_counts();
