@@ -359,5 +359,5 @@ fn a_byte_order_mark_before_the_header_is_dropped_only_there() {
     let e = Campaign::from_reader("t.csv", table.as_bytes(), &plain, ReadOptions::default())
         .unwrap_err()
         .to_string();
-    assert!(e.contains("t.csv") && e.contains("line 2") || e.contains(":2"), "{e}");
+    assert!(e.starts_with("t.csv:2: "), "{e}");
 }
