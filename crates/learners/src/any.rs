@@ -6,7 +6,7 @@ use kinedec_lie::Vec12;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::{GmmModel, GmmSpec, PsomModel, PsomSpec};
+use crate::{FourierModel, GmmModel, GmmSpec, PsomModel, PsomSpec};
 
 /// Any learner's hyper-parameters, tagged by `kind` in JSON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -19,7 +19,7 @@ pub enum AnySpec {
     Gmm(GmmSpec),
 }
 
-/// Any fitted learner, tagged by `kind` in JSON (`"psom"`, `"gmm"` or `"gauged"`).
+/// Any fitted learner, tagged by `kind` in JSON (`"psom"`, `"gmm"`, `"fourier"` or `"gauged"`).
 ///
 /// `"gauged"` is a sub-model re-expressed by constant poses ([`Gauged`]), what
 /// [`kinedec_core::Decomposed::with_reference`] and [`kinedec_core::Decomposed::gauge`] return;
@@ -33,6 +33,8 @@ pub enum AnyModel {
     Psom(PsomModel),
     /// A GMM (boxed: its conditional is large).
     Gmm(Box<GmmModel>),
+    /// A Fourier block of a free-observation fit ([`FourierModel`]).
+    Fourier(FourierModel),
     /// A sub-model with gauge constants on both sides (a change of reference).
     Gauged(Box<Gauged<AnyModel>>),
 }
@@ -43,6 +45,7 @@ impl AnyModel {
         match self {
             AnyModel::Psom(_) => "psom",
             AnyModel::Gmm(_) => "gmm",
+            AnyModel::Fourier(_) => "fourier",
             AnyModel::Gauged(_) => "gauged",
         }
     }
@@ -57,6 +60,12 @@ impl From<PsomModel> for AnyModel {
 impl From<GmmModel> for AnyModel {
     fn from(m: GmmModel) -> Self {
         AnyModel::Gmm(Box::new(m))
+    }
+}
+
+impl From<FourierModel> for AnyModel {
+    fn from(m: FourierModel) -> Self {
+        AnyModel::Fourier(m)
     }
 }
 
@@ -83,6 +92,7 @@ impl PoseModel for AnyModel {
         match self {
             AnyModel::Psom(m) => m.dof(),
             AnyModel::Gmm(m) => m.dof(),
+            AnyModel::Fourier(m) => m.dof(),
             AnyModel::Gauged(m) => m.dof(),
         }
     }
@@ -90,6 +100,7 @@ impl PoseModel for AnyModel {
         match self {
             AnyModel::Psom(m) => m.predict_raw(q),
             AnyModel::Gmm(m) => m.predict_raw(q),
+            AnyModel::Fourier(m) => m.predict_raw(q),
             AnyModel::Gauged(m) => m.predict_raw(q),
         }
     }
@@ -97,6 +108,7 @@ impl PoseModel for AnyModel {
         match self {
             AnyModel::Psom(m) => m.jacobian_raw(q),
             AnyModel::Gmm(m) => m.jacobian_raw(q),
+            AnyModel::Fourier(m) => m.jacobian_raw(q),
             AnyModel::Gauged(m) => m.jacobian_raw(q),
         }
     }
@@ -104,6 +116,7 @@ impl PoseModel for AnyModel {
         match self {
             AnyModel::Psom(m) => m.jacobian_raw_into(q, value, jacobian),
             AnyModel::Gmm(m) => m.jacobian_raw_into(q, value, jacobian),
+            AnyModel::Fourier(m) => m.jacobian_raw_into(q, value, jacobian),
             AnyModel::Gauged(m) => m.jacobian_raw_into(q, value, jacobian),
         }
     }
@@ -111,6 +124,7 @@ impl PoseModel for AnyModel {
         match self {
             AnyModel::Psom(m) => m.predict_raw_batch(qs),
             AnyModel::Gmm(m) => m.predict_raw_batch(qs),
+            AnyModel::Fourier(m) => m.predict_raw_batch(qs),
             AnyModel::Gauged(m) => m.predict_raw_batch(qs),
         }
     }
@@ -118,6 +132,7 @@ impl PoseModel for AnyModel {
         match self {
             AnyModel::Psom(m) => m.update(q, target, rate),
             AnyModel::Gmm(m) => m.update(q, target, rate),
+            AnyModel::Fourier(m) => m.update(q, target, rate),
             AnyModel::Gauged(m) => m.update(q, target, rate),
         }
     }
@@ -125,6 +140,7 @@ impl PoseModel for AnyModel {
         match self {
             AnyModel::Psom(m) => m.linear_basis(q),
             AnyModel::Gmm(m) => m.linear_basis(q),
+            AnyModel::Fourier(m) => m.linear_basis(q),
             AnyModel::Gauged(m) => m.linear_basis(q),
         }
     }
@@ -132,6 +148,7 @@ impl PoseModel for AnyModel {
         match self {
             AnyModel::Psom(m) => m.set_linear_weights(weights),
             AnyModel::Gmm(m) => m.set_linear_weights(weights),
+            AnyModel::Fourier(m) => m.set_linear_weights(weights),
             AnyModel::Gauged(m) => m.set_linear_weights(weights),
         }
     }
