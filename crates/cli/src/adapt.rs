@@ -94,6 +94,7 @@ pub fn run(args: AdaptArgs) -> Result<()> {
     let mut model = load_model(&args.model)?;
     // The robot, the movements to adapt on, the test set and, without a true model, the
     // observed test poses the errors are measured against.
+    args.source.model_beside_observations()?;
     let (mut robot, truth, configs, tests, observed) = match &args.source.observations {
         Some(path) => {
             // Recorded observations: adapt on the rows in file order (at most --samples),

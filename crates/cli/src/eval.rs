@@ -4,9 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use kinedec_core::{ErrorStats, evaluate_robot};
-use kinedec_driver::Observations;
-use kinedec_lie::Se3;
+use kinedec_core::evaluate_robot;
 use kinedec_robot::Robot;
 use serde_json::json;
 
@@ -23,14 +21,20 @@ pub const LONG_ABOUT: &str = "Draws --test uniformly random joint vectors inside
 ranges (seeded), and compares the model's poses with the robot's true forward kinematics \
 (--robot, --preset, --urdf) or, with --driver, with the poses the robot reports after moving \
 to each (the movements can be --record-ed and --resume-d), or with --observations FILE with \
-every recorded row of the file (no --test set then). \
+every row of the file (no --test set then): a record file, a plain CSV (q1..qn, x, y, z and \
+optionally qw, qx, qy, qz; metres, radians) or any table through --mapping FILE. \
 Prints JSON: the model's sample count, blocks, and the position error (mean, std, 95 % \
-quantile, max; mm) and orientation error (degrees).";
+quantile, max; mm) and orientation error (degrees). Positions-only data or models (learned \
+from positions) give position errors only (count, mean, 95 % quantile, max), never an \
+orientation figure; rows whose error is beyond 5 × the median are listed by file line \
+(\"outliers\").";
 
 /// Examples of `kinedec eval`.
 pub const AFTER_HELP: &str = "Example:\n  \
 kinedec eval --preset paper-arm-8 --model model.json --test 1000 --seed 1\n  \
-kinedec eval --driver \"kinedec-sim-driver --preset ur5\" --model ur5.json --test 200";
+kinedec eval --driver \"kinedec-sim-driver --preset ur5\" --model ur5.json --test 200\n  \
+kinedec eval --observations test.csv --model m.json\n  \
+kinedec eval --observations measurements.csv --mapping ipa-ur10.json --model m.json";
 
 /// Arguments of `kinedec eval`.
 #[derive(Debug, Args)]
@@ -41,6 +45,14 @@ pub struct EvalArgs {
     /// The model file written by `kinedec learn` or `kinedec adapt`.
     #[arg(long, value_name = "FILE")]
     model: PathBuf,
+
+    /// --observations: the column mapping of the table (default: the plain CSV form).
+    #[arg(long, value_name = "FILE", requires = "observations")]
+    mapping: Option<PathBuf>,
+
+    /// --observations: compare the measured positions only.
+    #[arg(long, requires = "observations")]
+    positions_only: bool,
 
     /// Number of test configurations.
     #[arg(long, default_value_t = 1000)]
@@ -56,32 +68,20 @@ pub struct EvalArgs {
 
 /// Runs `kinedec eval`.
 pub fn run(args: EvalArgs) -> Result<()> {
-    let model = load_model(&args.model)?;
+    args.source.model_beside_observations()?;
     if let Some(path) = &args.source.observations {
-        // Recorded observations: the error on every row, no movement made.
-        let observations = Observations::load(path)?;
-        if model.dof() != observations.dof() {
-            bail!(
-                "the model has {} joints but the observations in {} have {}",
-                model.dof(),
-                path.display(),
-                observations.dof()
-            );
-        }
-        let qs: Vec<Vec<f64>> = observations
-            .rows()
-            .iter()
-            .map(|o| o.joints.clone())
-            .collect();
-        let poses: Vec<Se3> = observations.rows().iter().map(|o| o.pose).collect();
-        let stats = ErrorStats::from_poses(&model.predict_batch(&qs)?, &poses)?;
-        return print_json(&json!({
-            "samples": model.samples(),
-            "blocks": model.blocks().sizes(),
-            "test": qs.len(),
-            "error": stats,
-        }));
+        // Recorded or free observations: the error on every row, no movement made.
+        return crate::free::eval(
+            &args.model,
+            path,
+            args.mapping.as_deref(),
+            args.positions_only,
+        );
     }
+    if args.mapping.is_some() || args.positions_only {
+        bail!("--mapping and --positions-only are for --observations FILE");
+    }
+    let model = load_model(&args.model)?;
     let mut opened = args.source.open(None, 0)?;
     let stats = match &opened.model {
         Some(robot) => {

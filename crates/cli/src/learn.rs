@@ -17,6 +17,7 @@ use kinedec_robot::Robot;
 use serde_json::json;
 
 use crate::common::{MemoryArgs, check_finite, print_json, save_model, show};
+use crate::free::{FreeArgs, FreeLearn, FreeLearner};
 use crate::source::SourceArgs;
 
 /// One-line help of `kinedec learn`.
@@ -34,6 +35,23 @@ record and moves only for the missing movements), or recorded observations (--ob
 FILE, in the --record format or CSV, any row order; give the same options as for `kinedec \
 plan` and --ranges; the plan's movements are checked up front). Without a robot model \
 (driver, observations) psom-trig treats every joint as revolute.\n\n\
+Free observations (any joint configurations with measured poses or positions, e.g. a laser-tracker \
+campaign; used when --observations comes without a planned --learner and without --ranges): a \
+plain CSV (header q1..qn,x,y,z for positions only, or with qw,qx,qy,qz; metres, radians, joints \
+over any range, several reflectors as x1,y1,z1,x2,...) or any table through --mapping FILE \
+(separator, decimal comma, named columns, units, Euler conventions; examples/campaigns/). All \
+blocks are fitted jointly (alternating least squares, then Levenberg–Marquardt) on the product \
+of Fourier blocks (--order, default 1: exact for a rigid chain; default one block per joint). \
+With --robot/--preset/--urdf beside the data the fit starts from that nominal robot's exact \
+conversion; without one, from seeded random starts (--restarts) until two agree, or it says \
+that none was found. The tracker's frame and the probe's offset are absorbed by the first and \
+last blocks. --learner calib calibrates the nominal robot instead (Levenberg–Marquardt over \
+every joint frame, the tip, the tracker frame and the probe offsets); --learner hybrid starts \
+the Fourier model from that calibration with a ridge toward it. --holdout, --folds and \
+--learning-curve report held-out errors; rows whose residual exceeds 5 × the median are \
+listed by file line. Refused up front, naming the numbers: fewer samples than identifiable \
+parameters, rows with the same joints that disagree (--duplicate-tolerance); a joint that \
+never moves is reported and held constant.\n\n\
 Learners: psom (equidistant nodes, the paper's), psom-chebyshev (C-PSOM), psom-trig \
 (trigonometric basis on revolute joints, 2 linear nodes on prismatic ones: exact with 3 nodes), \
 gmm or gmm:K (Gaussian mixture regression with K components; grid data from --nodes, or \
@@ -63,7 +81,12 @@ kinedec learn --preset paper-arm-8 --learner psom-trig --blocks 4,4 --noise 0.00
 kinedec learn --driver \"kinedec-sim-driver --preset ur5\" --ranges -1:1,-1:1,-1:1,-1:1,-1:1,-1:1 \
 --learner psom-trig --record ur5.jsonl --out ur5.json\n  \
 kinedec learn --observations ur5.jsonl --ranges -1:1,-1:1,-1:1,-1:1,-1:1,-1:1 --learner psom-trig \
---out ur5.json";
+--out ur5.json\n  \
+kinedec learn --observations train.csv --out m.json\n  \
+kinedec learn --observations measurements.csv --mapping examples/campaigns/ipa-ur10.json \
+--positions-only --holdout 0.25 --learning-curve curve.svg --out ur10.json\n  \
+kinedec learn --observations measurements.csv --mapping examples/campaigns/ipa-ur10.json \
+--positions-only --preset ur10 --learner calib --out calib.json";
 
 /// Arguments of `kinedec learn`.
 #[derive(Debug, Args)]
@@ -74,9 +97,10 @@ pub struct LearnArgs {
     #[command(flatten)]
     memory: MemoryArgs,
 
-    /// psom, psom-chebyshev, psom-trig, gmm or gmm:K.
-    #[arg(long, default_value = "psom", value_parser = parse_learner)]
-    learner: LearnerChoice,
+    /// psom, psom-chebyshev, psom-trig, gmm or gmm:K (planned learning; default psom);
+    /// fourier, calib or hybrid (free observations; default fourier).
+    #[arg(long, value_parser = parse_learner)]
+    learner: Option<LearnerArg>,
 
     /// Nodes per joint: one number for all joints, or one per joint (5,5,4,...).
     /// Default 5 (3 for psom-trig).
@@ -183,15 +207,57 @@ pub struct LearnArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
 
+    #[command(flatten)]
+    free: FreeArgs,
+
     /// Where to write the model (plan: the plan, instead of stdout).
     #[arg(long, value_name = "FILE", required = true)]
     out: Option<PathBuf>,
 }
 
-/// Parses `--learner` ([`LearnerChoice`]: a family name, and `:K` after `gmm`).
-fn parse_learner(text: &str) -> Result<LearnerChoice, String> {
+/// A `--learner`: a planned learner, or one of free observations.
+#[derive(Debug, Clone)]
+enum LearnerArg {
+    /// A learner of planned movements.
+    Planned(LearnerChoice),
+    /// A learner of free observations.
+    Free(FreeLearner),
+}
+
+/// Parses `--learner` ([`LearnerChoice`]: a family name, and `:K` after `gmm`; or `fourier`,
+/// `calib`, `hybrid`).
+fn parse_learner(text: &str) -> Result<LearnerArg, String> {
+    if let Some(free) = FreeLearner::parse(text) {
+        return Ok(LearnerArg::Free(free));
+    }
     text.parse()
+        .map(LearnerArg::Planned)
         .map_err(|e: kinedec_learners::LearnerError| e.to_string())
+}
+
+impl LearnArgs {
+    /// The planned learner (default psom); a free-observation learner is refused.
+    fn planned_learner(&self) -> Result<LearnerChoice> {
+        match &self.learner {
+            None => Ok("psom".parse()?),
+            Some(LearnerArg::Planned(c)) => Ok(c.clone()),
+            Some(LearnerArg::Free(f)) => bail!(
+                "--learner {} learns from free observations: give them with --observations FILE \
+                 (and no --ranges)",
+                f.name()
+            ),
+        }
+    }
+
+    /// Whether `--observations` are free observations rather than a plan's records: no
+    /// planned learner named and no `--ranges` (a plan is defined by its learner and ranges).
+    fn free_observations(&self) -> bool {
+        match &self.learner {
+            Some(LearnerArg::Planned(_)) => false,
+            Some(LearnerArg::Free(_)) => true,
+            None => self.ranges.is_none(),
+        }
+    }
 }
 
 /// How learner messages name this command's options.
@@ -354,7 +420,8 @@ fn setup(args: &LearnArgs, rotary: &[bool]) -> Result<Setup> {
         samples: args.samples,
         gmm_samples: args.gmm_samples,
     };
-    let specs = block_specs(&args.learner, &spec_options, rotary, &blocks, &OPTION_NAMES)?;
+    let learner = args.planned_learner()?;
+    let specs = block_specs(&learner, &spec_options, rotary, &blocks, &OPTION_NAMES)?;
     let mut options = LearnOptions::new(blocks.clone())
         .projection(args.projection.into())
         .max_memory(args.memory.budget());
@@ -429,6 +496,9 @@ pub fn plan(args: LearnArgs) -> Result<()> {
     if args.noise.is_some() {
         bail!("--noise is for learning on a simulated robot; a plan has no observations");
     }
+    if let Some(name) = args.free.first_given() {
+        bail!("{name} is for learning from free observations; a plan has none");
+    }
     let (limits, rotary) = match (args.source.model.load()?, args.source.dof) {
         (Some(model), _) => (model.limits(), model.rotary()),
         (None, Some(dof)) => {
@@ -465,6 +535,33 @@ pub fn run(args: LearnArgs) -> Result<()> {
         bail!("--out FILE is required: where to write the model");
     };
     let noise = args.noise.as_deref().map(noise_from).transpose()?;
+    if let Some(path) = &args.source.observations
+        && args.free_observations()
+    {
+        if noise.is_some() {
+            bail!("--noise is for simulated robots; recorded observations carry their own");
+        }
+        let learner = match &args.learner {
+            Some(LearnerArg::Free(f)) => *f,
+            _ => FreeLearner::Fourier,
+        };
+        return crate::free::learn(
+            &args.free,
+            FreeLearn {
+                path,
+                learner,
+                blocks: args.blocks.as_deref(),
+                chains: args.chains,
+                nominal: args.source.model.load()?,
+                seed: args.seed,
+                out: &out,
+            },
+        );
+    }
+    if let Some(name) = args.free.first_given() {
+        bail!("{name} is for free observations (--observations FILE without a plan's --ranges)");
+    }
+    args.source.model_beside_observations()?;
     // The noise stream must not replay the training-input stream: derive its seed.
     let noise_seed = ObservationNoise::stream_seed(args.seed);
     let (model, blocks) = match &args.source.observations {
@@ -510,7 +607,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
                     "kinedec: learning {} ({} joints) with {} in blocks {:?}",
                     opened.name,
                     n,
-                    args.learner,
+                    args.planned_learner()?,
                     setup.blocks.sizes()
                 );
             }
@@ -527,7 +624,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
     let mut result = json!({
         "samples": model.samples(),
         "blocks": blocks.sizes(),
-        "learner": args.learner.to_string(),
+        "learner": args.planned_learner()?.to_string(),
         "reference": model.reference(),
         "fit": if args.samples.is_some() { "least-squares" } else { "one-per-node" },
         "out": out.display().to_string(),

@@ -14,6 +14,7 @@ mod chain;
 mod common;
 mod eval;
 mod fk;
+mod free;
 mod ik;
 mod io;
 mod learn;

@@ -147,12 +147,14 @@ impl ModelArgs {
 }
 
 /// The robot of `learn`, `eval`, `adapt` and `plan`: exactly one of a simulated model, a
-/// driver, recorded observations (learn, adapt) or a bare joint count (plan).
+/// driver, recorded observations (learn, adapt) or a bare joint count (plan); `learn` on free
+/// observations takes a model beside them as the nominal robot (the others refuse it,
+/// [`SourceArgs::model_beside_observations`]).
 #[derive(Debug, Clone, Args)]
 #[group(skip)]
 #[command(group(clap::ArgGroup::new("robot-source")
     .multiple(false)
-    .args(["robot", "preset", "urdf", "driver", "observations"])))]
+    .args(["robot", "preset", "urdf", "driver"])))]
 pub struct SourceArgs {
     /// The simulated model (`--robot`, `--preset`, `--urdf` with `--base`/`--tip`).
     #[command(flatten)]
@@ -165,7 +167,7 @@ pub struct SourceArgs {
 
     /// learn, adapt and eval: recorded observations (the --record format, or CSV with a header
     /// q1..qn then x,y,z,qw,qx,qy,qz or r11..r33,x,y,z).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "driver")]
     pub observations: Option<PathBuf>,
 
     /// Number of joints of a robot given by --observations (a check) or, for plan, of a
@@ -186,6 +188,23 @@ pub struct SourceArgs {
     /// Driver only: seconds to wait for each answer (and for the hello line).
     #[arg(long, value_name = "SECONDS", default_value_t = 60.0, value_parser = parse_timeout)]
     pub move_timeout: f64,
+}
+
+impl SourceArgs {
+    /// Refuses a robot model given beside `--observations` (only `learn` on free
+    /// observations uses one, as the nominal robot).
+    pub fn model_beside_observations(&self) -> Result<()> {
+        let m = &self.model;
+        if self.observations.is_some()
+            && (m.robot.is_some() || m.preset.is_some() || m.urdf.is_some())
+        {
+            bail!(
+                "--observations is the robot here: drop --robot, --preset or --urdf (a nominal \
+                 robot goes beside free observations in `kinedec learn` only)"
+            );
+        }
+        Ok(())
+    }
 }
 
 /// Parses `--move-timeout SECONDS`: positive and finite.

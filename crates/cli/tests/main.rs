@@ -8,6 +8,7 @@ mod common;
 mod core_cli;
 mod driver_cli;
 mod fk;
+mod free_cli;
 mod hardening_cli;
 mod limits_cli;
 mod noise_cli;
