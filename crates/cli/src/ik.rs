@@ -19,7 +19,9 @@ pub const ABOUT: &str = "Inverse kinematics on a learned model";
 /// Full help of `kinedec ik`.
 pub const LONG_ABOUT: &str = "Solves N(θ) = T on the composed model by Levenberg–Marquardt \
 within the model's joint ranges, from several seeded starts. --target is a JSON array of \
-row-major 4×4 poses (or a single 4×4 pose). Prints a JSON array with, per target, the joint \
+row-major 4×4 poses (or a single 4×4 pose); for a model learned from positions only, a JSON \
+array of [x, y, z] positions (metres, the measuring device's frame; or a single one), solved \
+for the position alone. Prints a JSON array with, per target, the joint \
 vector, the residual on the model (mm, degrees), the iterations and whether it converged; \
 with --robot/--preset/--urdf also the error of the solution on the true robot.";
 
@@ -60,9 +62,39 @@ pub struct IkArgs {
     seed: u64,
 }
 
-fn read_targets(path: &Path) -> Result<Vec<Se3>> {
+/// Reads targets: 4×4 poses, or `[x, y, z]` positions (metres) when `positions` — the
+/// form a positions-only model takes.
+fn read_targets(path: &Path, positions: bool) -> Result<Vec<Se3>> {
     let (source, text) = io::read_input(Some(path))?;
     let value = io::parse_json(&text, &source)?;
+    if positions {
+        let points: Vec<[f64; 3]> = match &value {
+            Value::Array(v) if v.len() == 3 && v.iter().all(Value::is_number) => {
+                vec![serde_json::from_value(value.clone())?]
+            }
+            _ => serde_json::from_value(value).with_context(|| {
+                format!(
+                    "{source}: this model was learned from positions only: give position \
+                     targets, a JSON array of [x, y, z] (metres)"
+                )
+            })?,
+        };
+        return points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                if let Some(x) = p
+                    .iter()
+                    .find(|x| !x.is_finite() || x.abs() > DhRobot::MAX_MAGNITUDE)
+                {
+                    bail!("{source}: target {i}: {x:e} m is not a position any robot reaches");
+                }
+                Ok(Se3::from_translation(kinedec_lie::Vector3::new(
+                    p[0], p[1], p[2],
+                )))
+            })
+            .collect();
+    }
     let single = matches!(&value, Value::Array(rows)
         if rows.len() == 4 && rows.iter().all(|r| matches!(r, Value::Array(e) if e.iter().all(Value::is_number))));
     let matrices: Vec<[[f64; 4]; 4]> = if single {
@@ -95,7 +127,10 @@ fn read_targets(path: &Path) -> Result<Vec<Se3>> {
 /// Runs `kinedec ik`.
 pub fn run(args: IkArgs) -> Result<()> {
     let model = load_model(&args.model)?;
-    let targets = read_targets(&args.target)?;
+    // A positions-only model predicts where its reflector is, not how the last link is turned:
+    // its targets are positions.
+    let positions = !model.observed().orientation_determined();
+    let targets = read_targets(&args.target, positions)?;
     let robot = args.robot.load()?;
     if let Some(r) = &robot {
         check_model_robot(&model, r)?;
@@ -104,7 +139,7 @@ pub fn run(args: IkArgs) -> Result<()> {
         bail!("--orientation-weight must be finite and ≥ 0");
     }
     let mut options = IkOptions::new();
-    if args.position_only {
+    if args.position_only || positions {
         options = options.position_only();
     }
     options.orientation_weight = args.orientation_weight;
@@ -123,13 +158,17 @@ pub fn run(args: IkArgs) -> Result<()> {
             "iterations": sol.iterations,
             "starts": sol.starts,
             "model_position_residual_mm": sol.position_residual * 1e3,
-            "model_orientation_residual_deg": sol.orientation_residual.to_degrees(),
         });
+        if !positions {
+            entry["model_orientation_residual_deg"] = json!(sol.orientation_residual.to_degrees());
+        }
         if let Some(r) = &robot {
             let reached = r.fk(&sol.joints)?;
             entry["true_position_error_mm"] = json!(reached.translation_distance(target) * 1e3);
-            entry["true_orientation_error_deg"] =
-                json!(reached.rotation_angle(target).to_degrees());
+            if !positions {
+                entry["true_orientation_error_deg"] =
+                    json!(reached.rotation_angle(target).to_degrees());
+            }
         }
         out.push(entry);
     }

@@ -25,7 +25,7 @@ fn gauss(rng: &mut Xoshiro256PlusPlus) -> f64 {
 }
 
 /// `n` plain CSV rows of `arm` at joints uniform in `±span` (radians), positions only (or with
-/// the quaternion), each coordinate with Gaussian noise `SIGMA`.
+/// the rotation matrix), each position coordinate with Gaussian noise `SIGMA`.
 fn csv(arm: &DhRobot, n: usize, span: f64, poses: bool, seed: u64) -> String {
     csv_held(arm, n, span, poses, seed, None)
 }
@@ -44,7 +44,7 @@ fn csv_held(
     let mut head: Vec<String> = (1..=dof).map(|j| format!("q{j}")).collect();
     head.extend(["x", "y", "z"].map(String::from));
     if poses {
-        head.extend(["qw", "qx", "qy", "qz"].map(String::from));
+        head.extend((1..=3).flat_map(|i| (1..=3).map(move |j| format!("r{i}{j}"))));
     }
     let mut text = head.join(",") + "\n";
     for _ in 0..n {
@@ -57,8 +57,8 @@ fn csv_held(
         let mut row: Vec<f64> = q.clone();
         row.extend([0, 1, 2].map(|k| p[k] + SIGMA * gauss(&mut rng)));
         if poses {
-            let u = nalgebra::UnitQuaternion::from_matrix(t.rotation());
-            row.extend([u.w, u.i, u.j, u.k]);
+            let r = t.rotation();
+            row.extend((0..3).flat_map(|i| (0..3).map(move |j| r[(i, j)])));
         }
         let fields: Vec<String> = row.iter().map(|x| format!("{x:?}")).collect();
         text += &(fields.join(",") + "\n");
@@ -97,7 +97,12 @@ fn plain_csv_positions_learn_and_eval_round_trip_without_a_nominal_model() {
     assert_eq!(learned["model"]["blocks"], serde_json::json!([1, 1, 1, 1]));
     assert_eq!(learned["start"]["from"], "data");
     assert_eq!(learned["measured"]["kind"], "positions");
-    assert!(learned["undetermined"].as_str().unwrap().contains("orientation"));
+    assert!(
+        learned["undetermined"]
+            .as_str()
+            .unwrap()
+            .contains("orientation")
+    );
     // The noise is 0.1 mm per axis: a distance of about 0.16 mm; the fit must reach it.
     let train = mm(&learned["training"], "position_mean_mm");
     assert!(train < 0.2, "{learned}");
@@ -108,8 +113,40 @@ fn plain_csv_positions_learn_and_eval_round_trip_without_a_nominal_model() {
     let held = mm(&eval["error"], "position_mean_mm");
     assert!((0.08..0.3).contains(&held), "{eval}");
     // Positions only: never an orientation figure.
-    assert!(eval["error"].get("orientation_mean_deg").is_none(), "{eval}");
+    assert!(
+        eval["error"].get("orientation_mean_deg").is_none(),
+        "{eval}"
+    );
     assert_eq!(eval["test"], 40);
+    // IK takes position targets for a positions-only model: measured training positions.
+    let targets: Vec<Vec<f64>> = std::fs::read_to_string(d.join("train.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .take(3)
+        .map(|l| l.split(',').skip(4).map(|x| x.parse().unwrap()).collect())
+        .collect();
+    write(d, "targets.json", &serde_json::to_string(&targets).unwrap());
+    let ik = run_ok(
+        &[
+            "ik",
+            "--model",
+            "m.json",
+            "--target",
+            "targets.json",
+            "--robot",
+            "arm.json",
+            "--starts",
+            "32",
+        ],
+        d,
+    );
+    for entry in ik.as_array().unwrap() {
+        assert!(mm(entry, "model_position_residual_mm") < 0.01, "{entry}");
+        // The true arm at the solution: within the model's error of the target.
+        assert!(mm(entry, "true_position_error_mm") < 1.0, "{entry}");
+        assert!(entry.get("true_orientation_error_deg").is_none(), "{entry}");
+    }
 }
 
 #[test]
@@ -140,7 +177,10 @@ fn poses_from_the_nominal_start_and_holdout_and_folds() {
         let e = mm(&learned[part], "position_mean_mm");
         assert!(e < 0.3, "{part}: {learned}");
         // The orientation is exact in the data: learned to far below a degree.
-        assert!(mm(&learned[part], "orientation_mean_deg") < 0.05, "{learned}");
+        assert!(
+            mm(&learned[part], "orientation_mean_deg") < 0.05,
+            "{learned}"
+        );
     }
     let cv = &learned["cross_validation"];
     assert_eq!(cv["folds"].as_array().unwrap().len(), 3);
@@ -163,8 +203,30 @@ fn learning_curve_json_and_svg_and_outliers_by_line() {
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
     let mut f: Vec<f64> = lines[10].split(',').map(|x| x.parse().unwrap()).collect();
     f[4] += 0.05;
-    lines[10] = f.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
-    write(d, "train.csv", &(lines.join("\n") + "\n"));
+    lines[10] = f
+        .iter()
+        .map(|x| format!("{x:?}"))
+        .collect::<Vec<_>>()
+        .join(",");
+    write(d, "outlier.csv", &(lines.join("\n") + "\n"));
+    let learned = run_ok(
+        &["learn", "--observations", "outlier.csv", "--out", "o.json"],
+        d,
+    );
+    let rows = learned["outliers"]["rows"].as_array().unwrap();
+    let outlier_lines: Vec<i64> = rows.iter().map(|r| r["line"].as_i64().unwrap()).collect();
+    // Least squares spreads a 5 cm error over its neighbours (60 rows, 81 identifiable
+    // parameters), so a neighbour may cross the threshold too; the bad row is listed and is the
+    // worst.
+    assert!(outlier_lines.contains(&11), "{learned}");
+    let worst = rows
+        .iter()
+        .max_by(|a, b| mm(a, "position_error_mm").total_cmp(&mm(b, "position_error_mm")))
+        .unwrap();
+    assert_eq!(worst["line"], 11, "{learned}");
+    assert!(mm(worst, "position_error_mm") > 20.0, "{learned}");
+    // The learning curve on the clean rows: held out a quarter, fitted on 40 and 45 poses.
+    write(d, "train.csv", &text);
     let learned = run_ok(
         &[
             "learn",
@@ -173,26 +235,24 @@ fn learning_curve_json_and_svg_and_outliers_by_line() {
             "--learning-curve",
             "curve.svg",
             "--curve-sizes",
-            "30,45",
+            "40,45",
             "--out",
             "m.json",
         ],
         d,
     );
-    let rows = learned["outliers"]["rows"].as_array().unwrap();
-    let outlier_lines: Vec<i64> = rows.iter().map(|r| r["line"].as_i64().unwrap()).collect();
-    if learned["held_out"].is_object() && outlier_lines.is_empty() {
-        // The moved row was drawn into the held-out quarter: it must show there instead.
-        assert!(mm(&learned["held_out"], "position_max_mm") > 20.0, "{learned}");
-    } else {
-        assert_eq!(outlier_lines, vec![11], "{learned}");
-    }
     let curve = learned["learning_curve"]["points"].as_array().unwrap();
-    assert_eq!(curve.len(), 2);
-    assert_eq!(curve[0]["train"], 30);
+    assert_eq!(curve.len(), 2, "{learned}");
+    for point in curve {
+        assert!(mm(&point["held_out"], "position_mean_mm") < 0.3, "{point}");
+    }
+    assert_eq!(curve[0]["train"], 40);
     assert_eq!(curve[1]["train"], 45);
     let svg = std::fs::read_to_string(d.join("curve.svg")).unwrap();
-    assert!(svg.starts_with("<svg") && svg.contains("training poses"), "{svg}");
+    assert!(
+        svg.starts_with("<svg") && svg.contains("training poses"),
+        "{svg}"
+    );
 }
 
 #[test]
@@ -236,7 +296,8 @@ fn ipa_ur10_campaign_through_its_mapping() {
     let lines: Vec<&str> = text.lines().collect();
     let (mut train, mut test) = (vec![lines[0]], vec![lines[0]]);
     for (k, l) in lines[1..241].iter().enumerate() {
-        if k % 4 == 3 { &mut test } else { &mut train }.push(l);
+        let part = if k % 4 == 3 { &mut test } else { &mut train };
+        part.push(l);
     }
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -292,7 +353,12 @@ fn refusals_name_the_numbers_in_one_line() {
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
     let mut f: Vec<f64> = lines[1].split(',').map(|x| x.parse().unwrap()).collect();
     f[4] += 0.01;
-    lines.push(f.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(","));
+    lines.push(
+        f.iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(","),
+    );
     write(d, "dup.csv", &(lines.join("\n") + "\n"));
     run_bad(
         &["learn", "--observations", "dup.csv", "--out", "m.json"],
@@ -302,18 +368,42 @@ fn refusals_name_the_numbers_in_one_line() {
     // Calibration needs a nominal robot.
     write(d, "ok.csv", &csv(&arm, 30, 4.0, false, 9));
     run_bad(
-        &["learn", "--observations", "ok.csv", "--learner", "calib", "--out", "m.json"],
+        &[
+            "learn",
+            "--observations",
+            "ok.csv",
+            "--learner",
+            "calib",
+            "--out",
+            "m.json",
+        ],
         d,
         "give it with --robot, --preset or --urdf",
     );
     // Free options on the planned path.
     run_bad(
-        &["learn", "--preset", "paper-arm-4", "--holdout", "0.2", "--out", "m.json"],
+        &[
+            "learn",
+            "--preset",
+            "paper-arm-4",
+            "--holdout",
+            "0.2",
+            "--out",
+            "m.json",
+        ],
         d,
         "--holdout is for free observations",
     );
     run_bad(
-        &["learn", "--observations", "ok.csv", "--holdout", "1.5", "--out", "m.json"],
+        &[
+            "learn",
+            "--observations",
+            "ok.csv",
+            "--holdout",
+            "1.5",
+            "--out",
+            "m.json",
+        ],
         d,
         "not a fraction",
     );

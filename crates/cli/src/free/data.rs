@@ -202,9 +202,7 @@ impl FreeData {
     /// deviations the position tolerance is at least five times the pair's combined one.
     pub fn check_duplicates(&self, tolerance: f64, angle: f64) -> Result<()> {
         let key = |q: &[f64]| -> Vec<i64> {
-            q.iter()
-                .map(|x| (x / SAME_JOINTS).round() as i64)
-                .collect()
+            q.iter().map(|x| (x / SAME_JOINTS).round() as i64).collect()
         };
         let mut first: HashMap<Vec<i64>, usize> = HashMap::with_capacity(self.len());
         let points = self.points();
@@ -214,9 +212,9 @@ impl FreeData {
                 first.insert(key(&self.joints[i]), i);
                 continue;
             };
-            let stated = sigmas
-                .as_ref()
-                .map_or(0.0, |s| 5.0 * (s[i] * s[i] + s[j] * s[j]).sqrt() * 3f64.sqrt());
+            let stated = sigmas.as_ref().map_or(0.0, |s| {
+                5.0 * (s[i] * s[i] + s[j] * s[j]).sqrt() * 3f64.sqrt()
+            });
             let allowed = tolerance.max(stated);
             let apart = points[i]
                 .iter()

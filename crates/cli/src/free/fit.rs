@@ -210,20 +210,19 @@ impl FreeRequest {
         let inverse = pose(&reference)?.inverse();
         let ranges = self.blocks.ranges();
         let mut failure = None;
-        let model =
-            FourierSpec::decomposed_from(&self.specs(), &self.blocks, spans, |j, theta| {
-                let mut q = reference.clone();
-                q[ranges[j].clone()].copy_from_slice(theta);
-                match pose(&q) {
-                    Ok(t) if j == 0 => Ok(t.to_vec12()),
-                    Ok(t) => Ok((inverse * t).to_vec12()),
-                    Err(e) => {
-                        let text = e.to_string();
-                        failure = Some(e);
-                        Err(kinedec_core::CoreError::InvalidModel(text))
-                    }
+        let model = FourierSpec::decomposed_from(&self.specs(), &self.blocks, spans, |j, theta| {
+            let mut q = reference.clone();
+            q[ranges[j].clone()].copy_from_slice(theta);
+            match pose(&q) {
+                Ok(t) if j == 0 => Ok(t.to_vec12()),
+                Ok(t) => Ok((inverse * t).to_vec12()),
+                Err(e) => {
+                    let text = e.to_string();
+                    failure = Some(e);
+                    Err(kinedec_core::CoreError::InvalidModel(text))
                 }
-            });
+            }
+        });
         match (model, failure) {
             (Ok(m), _) => Ok(m),
             (Err(_), Some(e)) => Err(e),
@@ -235,15 +234,16 @@ impl FreeRequest {
 /// The saved model and its report: training errors and how the start was found.
 fn finish(model: Decomposed<FourierModel>, r: &FreeReport, start: Value) -> Result<Fitted> {
     let mut start = start;
-    start["starts"] = json!(r
-        .starts
-        .iter()
-        .map(|s| json!({
-            "rms_before_mm": s.rms_before * 1e3,
-            "rms_after_mm": s.rms_after * 1e3,
-            "stalled": s.stalled,
-        }))
-        .collect::<Vec<_>>());
+    start["starts"] = json!(
+        r.starts
+            .iter()
+            .map(|s| json!({
+                "rms_before_mm": s.rms_before * 1e3,
+                "rms_after_mm": s.rms_after * 1e3,
+                "stalled": s.stalled,
+            }))
+            .collect::<Vec<_>>()
+    );
     let mut report = json!({
         "start": start,
         "fit": {
@@ -330,20 +330,30 @@ fn probe_frame(p: &[[f64; 3]]) -> Se3 {
 }
 
 /// The calibrated model's pose at `q`: the tool frame in the tracker frame, times the measured
-/// frame for pose data.
+/// frame for pose data, or moved to the first reflector for positions (the gauge every
+/// positions-only model keeps: reflector 1 at the last frame's origin, so `ik` on positions
+/// solves for it).
 fn calibrated_pose(calib: &PointCalibration, frame: Option<Se3>, q: &[f64]) -> Result<Se3> {
     let t = calib.tool_pose(q)?;
     Ok(match frame {
         Some(f) => t * f,
-        None => t,
+        None => t * Se3::from_translation(Vector3::from(calib.probes[0])),
     })
 }
 
-/// What a calibration's model observed: poses, or its reflectors in the tool frame.
+/// What a calibration's model observed: poses, or its reflectors relative to the first.
 fn calib_observed(calib: &PointCalibration, frame: Option<Se3>) -> Observed {
     match frame {
         Some(_) => Observed::Pose,
-        None => Observed::positions(&calib.probes),
+        None => {
+            let o = calib.probes[0];
+            let points: Vec<[f64; 3]> = calib
+                .probes
+                .iter()
+                .map(|p| [p[0] - o[0], p[1] - o[1], p[2] - o[2]])
+                .collect();
+            Observed::positions(&points)
+        }
     }
 }
 
@@ -352,13 +362,11 @@ fn calib_observed(calib: &PointCalibration, frame: Option<Se3>) -> Observed {
 pub fn minimum_samples(request: &FreeRequest, data: &FreeObservations) -> Result<usize> {
     let spans = data.joint_spans();
     let model = FourierSpec::decomposed(&request.specs(), &request.blocks, &spans)?;
-    let (parameters, gauge) = kinedec_core::parameter_count(&model, data).or_else(|e| {
-        match e {
-            kinedec_core::CoreError::TooFewSamples {
-                parameters, gauge, ..
-            } => Ok((parameters, gauge)),
-            other => Err(other),
-        }
+    let (parameters, gauge) = kinedec_core::parameter_count(&model, data).or_else(|e| match e {
+        kinedec_core::CoreError::TooFewSamples {
+            parameters, gauge, ..
+        } => Ok((parameters, gauge)),
+        other => Err(other),
     })?;
     let rows = match data.reflectors() {
         None => 12,

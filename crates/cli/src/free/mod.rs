@@ -86,9 +86,14 @@ pub struct FreeArgs {
     #[arg(long, value_name = "SVG")]
     pub learning_curve: Option<PathBuf>,
 
-    /// The learning curve's training sizes (default: six, geometric, from the fewest the
+    /// The learning curve's training sizes (default: six, geometric, from twice the fewest the
     /// model can be fitted from to all training samples).
-    #[arg(long, value_name = "N,N,...", value_delimiter = ',', requires = "learning_curve")]
+    #[arg(
+        long,
+        value_name = "N,N,...",
+        value_delimiter = ',',
+        requires = "learning_curve"
+    )]
     pub curve_sizes: Option<Vec<usize>>,
 }
 
@@ -116,7 +121,10 @@ impl FreeArgs {
 fn parse_ridge(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
         Ok(r) if r.is_finite() && (0.0..=1e6).contains(&r) => Ok(r),
-        _ => Err(format!("{:?} is not a ridge (a number from 0 to 1e6)", text.trim())),
+        _ => Err(format!(
+            "{:?} is not a ridge (a number from 0 to 1e6)",
+            text.trim()
+        )),
     }
 }
 

@@ -34,8 +34,7 @@ pub fn errors(
 ) -> Result<(Value, Vec<f64>)> {
     let obs = data.observations(indices, false)?;
     let (positions, each) = PositionErrors::of(model, &obs).with_context(|| data.source.clone())?;
-    let with_orientation =
-        !data.positions_only() && model.observed().orientation_determined();
+    let with_orientation = !data.positions_only() && model.observed().orientation_determined();
     let value = if with_orientation {
         serde_json::to_value(pose_errors(model, &obs)?)?
     } else {
@@ -137,7 +136,8 @@ pub fn cross_validate(
 }
 
 /// The training sizes of a learning curve: `sizes` when given (each within `min..=train`),
-/// else about six sizes spaced geometrically from `min` to `train`.
+/// else about six sizes spaced geometrically from `2·min` (at the bare minimum the fit is
+/// barely determined and its starts rarely agree) to `train`.
 pub fn curve_sizes(sizes: Option<&[usize]>, min: usize, train: usize) -> Result<Vec<usize>> {
     if let Some(s) = sizes {
         if let Some(&bad) = s.iter().find(|&&m| m < min || m > train) {
@@ -154,9 +154,10 @@ pub fn curve_sizes(sizes: Option<&[usize]>, min: usize, train: usize) -> Result<
              needs"
         );
     }
-    let ratio = (train as f64 / min as f64).max(1.0);
+    let first = (2 * min).min(train);
+    let ratio = (train as f64 / first as f64).max(1.0);
     let mut out: Vec<usize> = (0..6)
-        .map(|i| (min as f64 * ratio.powf(i as f64 / 5.0)).round() as usize)
+        .map(|i| (first as f64 * ratio.powf(i as f64 / 5.0)).round() as usize)
         .collect();
     out.dedup();
     Ok(out)
@@ -189,7 +190,11 @@ pub fn learning_curve(
         let (tr, _) = errors(&fitted.model, data, &subset)?;
         let (te, _) = errors(&fitted.model, data, test)?;
         let held = te["position_mean_mm"].as_f64().unwrap_or(f64::NAN);
-        points.push((m as f64, held, tr["position_mean_mm"].as_f64().unwrap_or(f64::NAN)));
+        points.push((
+            m as f64,
+            held,
+            tr["position_mean_mm"].as_f64().unwrap_or(f64::NAN),
+        ));
         rows.push(json!({"train": m, "training": tr, "held_out": te}));
     }
     plot(&points, request.learner.name(), svg)?;
@@ -224,7 +229,9 @@ fn plot(points: &[(f64, f64, f64)], learner: &str, path: &Path) -> Result<()> {
             .y_desc("mean position error (mm)")
             .draw()
             .map_err(|x| e(&x))?;
-        for (idx, (name, color)) in [("held out", BLUE), ("training", RED)].into_iter().enumerate()
+        for (idx, (name, color)) in [("held out", BLUE), ("training", RED)]
+            .into_iter()
+            .enumerate()
         {
             let series: Vec<(f64, f64)> = points
                 .iter()
@@ -236,7 +243,11 @@ fn plot(points: &[(f64, f64, f64)], learner: &str, path: &Path) -> Result<()> {
                 .label(name)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color));
             chart
-                .draw_series(series.into_iter().map(|p| Circle::new(p, 3, color.filled())))
+                .draw_series(
+                    series
+                        .into_iter()
+                        .map(|p| Circle::new(p, 3, color.filled())),
+                )
                 .map_err(|x| e(&x))?;
         }
         chart
