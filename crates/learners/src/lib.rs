@@ -15,6 +15,9 @@
 //! - [`GmmSpec`] / [`GmmModel`]: a Gaussian mixture over `(joints, pose entries)` regressed by
 //!   conditioning on the joints (GMR), from grid or random samples, with a fixed or selected
 //!   number of components; offline only.
+//! - [`KernelRidgeSpec`] / [`KernelRidgeModel`]: a local residual learner `R^k → R^m` (kernel
+//!   ridge regression with a periodic feature map for angles, hyper-parameters by
+//!   leave-one-out cross-validation), the residual model of `kinedec_core::Corrected`.
 //! - [`FourierSpec`] / [`FourierModel`]: for free observations over the joints' whole ranges
 //!   (more than 2π included), a Fourier series per revolute joint and a polynomial per
 //!   prismatic one, exact for a rigid chain at order 1, with the exact conversion of a known
@@ -73,6 +76,7 @@ mod choice;
 mod error;
 mod fourier;
 mod gmm;
+mod kernel;
 mod local;
 mod psom;
 mod scratch;
@@ -83,6 +87,7 @@ pub use choice::{LEARNER_HINT, LearnerChoice, LearnerKind, OptionNames, SpecOpti
 pub use error::LearnerError;
 pub use fourier::{FourierAxis, FourierJoint, FourierModel, FourierSpec, MAX_BASIS, MAX_ORDER};
 pub use gmm::{GmmComponents, GmmInputs, GmmModel, GmmSpec};
+pub use kernel::{InputKind, KernelRidgeModel, KernelRidgeSpec};
 pub use local::{LocalPsomModel, LocalPsomSpec};
 pub use psom::{DEFAULT_RIDGE, PsomFit, PsomModel, PsomSamples, PsomSpec};
 
