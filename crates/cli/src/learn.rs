@@ -240,7 +240,7 @@ impl LearnArgs {
     fn planned_learner(&self) -> Result<LearnerChoice> {
         match &self.learner {
             None => Ok("psom".parse()?),
-            Some(LearnerArg::Planned(c)) => Ok(c.clone()),
+            Some(LearnerArg::Planned(c)) => Ok(*c),
             Some(LearnerArg::Free(f)) => bail!(
                 "--learner {} learns from free observations: give them with --observations FILE \
                  (and no --ranges)",

@@ -268,7 +268,10 @@ pub fn run(
                 // A learned model may refuse (no start consistent with the data, too few
                 // samples for its parameters); calibration failing is a bug of the study.
                 Err(e) if !kind.is_calibration() && n != largest => {
-                    task.println(&format!("{id}: {} from {n} rows refused: {e}", kind.label()));
+                    task.println(&format!(
+                        "{id}: {} from {n} rows refused: {e}",
+                        kind.label()
+                    ));
                     refused.push(Refusal {
                         model: kind,
                         samples: n,

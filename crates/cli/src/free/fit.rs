@@ -141,9 +141,8 @@ impl FreeRequest {
                 finish(model, &report, json!({"from": "data", "how": how}))
             }
             (FreeLearner::Fourier, Some(nominal)) => {
-                let mut model = self.convert(&spans, |q| {
-                    Ok(nominal.fk(q).map_err(anyhow::Error::from)?)
-                })?;
+                let mut model =
+                    self.convert(&spans, |q| nominal.fk(q).map_err(anyhow::Error::from))?;
                 let report = fit_free(&mut model, &obs, &self.options)?;
                 let how = format!(
                     "from the exact conversion of the nominal robot `{}` into the blocks' bases \
