@@ -9,7 +9,8 @@ use kinedec_robot::Robot;
 use serde_json::json;
 
 use crate::common::{
-    MemoryArgs, check_model_robot, error_against, load_model, print_json, test_configs,
+    MemoryArgs, check_model_robot, error_against, error_on_observations, load_model,
+    load_observations_for_eval, print_json, repeats_json, test_configs,
 };
 use crate::source::SourceArgs;
 
@@ -69,14 +70,37 @@ pub struct EvalArgs {
 /// Runs `kinedec eval`.
 pub fn run(args: EvalArgs) -> Result<()> {
     args.source.model_beside_observations()?;
+    args.source.check_files(&[], &[("--model", &args.model)])?;
     if let Some(path) = &args.source.observations {
-        // Recorded or free observations: the error on every row, no movement made.
-        return crate::free::eval(
-            &args.model,
-            path,
-            args.mapping.as_deref(),
-            args.positions_only,
-        );
+        if args.mapping.is_some() || args.positions_only || !crate::free::is_record_file(path)? {
+            // A table (plain CSV or through --mapping), or positions only: the error on every
+            // row, outliers by file line.
+            return crate::free::eval(
+                &args.model,
+                path,
+                args.mapping.as_deref(),
+                args.positions_only,
+            );
+        }
+        // Recorded observations: the error on every row, no movement made.
+        let model = load_model(&args.model)?;
+        let observations = load_observations_for_eval(path, &args.memory.budget())?;
+        if model.dof() != observations.dof() {
+            bail!(
+                "the model has {} joints but the observations in {} have {}",
+                model.dof(),
+                path.display(),
+                observations.dof()
+            );
+        }
+        let stats = error_on_observations(&model, &observations)?;
+        return print_json(&json!({
+            "samples": model.samples(),
+            "blocks": model.blocks().sizes(),
+            "test": observations.len(),
+            "repeats": repeats_json(&observations),
+            "error": stats,
+        }));
     }
     if args.mapping.is_some() || args.positions_only {
         bail!("--mapping and --positions-only are for --observations FILE");

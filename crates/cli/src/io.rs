@@ -2,7 +2,7 @@
 //! writing poses, and turning every failure into one `kinedec: error: …` line with status 2.
 
 use std::io::{BufWriter, IsTerminal, Read, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, anyhow, bail};
@@ -15,10 +15,65 @@ use crate::source::Model;
 /// Exit status for bad input of any kind (usage, files, values).
 pub const EXIT_BAD_INPUT: u8 = 2;
 
+/// Largest robot (DH JSON) or URDF file kinedec reads: 16 MiB (a URDF of 10 000 joints is
+/// about 3 MiB; meshes are referenced, not inlined).
+pub const MAX_ROBOT_FILE_BYTES: u64 = 16 << 20;
+
+/// Largest model file kinedec reads: 1 GiB (a PSOM of 10⁶ nodes is about 250 MB of JSON).
+pub const MAX_MODEL_FILE_BYTES: u64 = 1 << 30;
+
 /// Loads a robot file; errors say which file and which field.
 pub fn load_robot_file(path: &Path) -> Result<DhRobot> {
-    let (source, text) = read_input(Some(path))?;
-    DhRobot::from_json_str(&text).with_context(|| source.clone())
+    if path == Path::new("-") {
+        let (source, text) = read_input(Some(path))?;
+        return DhRobot::from_json_str(&text).with_context(|| source.clone());
+    }
+    let text = read_capped(path, MAX_ROBOT_FILE_BYTES, "robot file", b'{')?;
+    DhRobot::from_json_str(&text).with_context(|| path.display().to_string())
+}
+
+/// Reads a whole file of at most `cap` bytes whose first non-blank byte must be `first` (`{`
+/// for JSON, `<` for XML): a regular file is measured before it is read, anything else (a
+/// device, a pipe) is read up to the cap; the first bytes are checked before the rest is read,
+/// so `/dev/zero` or a binary file is refused at once. Errors name the file, the `what` and the
+/// cap.
+pub fn read_capped(path: &Path, cap: u64, what: &str, first: u8) -> Result<String> {
+    let name = path.display();
+    let file = std::fs::File::open(path).map_err(|e| anyhow!("cannot read {name}: {e}"))?;
+    let mib = cap >> 20;
+    if let Ok(meta) = file.metadata()
+        && meta.is_file()
+        && meta.len() > cap
+    {
+        bail!(
+            "{name}: {} bytes, more than a {what} may have ({cap} bytes, {mib} MiB)",
+            meta.len()
+        );
+    }
+    let mut reader = std::io::BufReader::new(file.take(cap + 1));
+    let head =
+        std::io::BufRead::fill_buf(&mut reader).map_err(|e| anyhow!("cannot read {name}: {e}"))?;
+    if let Some(&b) = head.iter().find(|b| !b.is_ascii_whitespace())
+        && b != first
+    {
+        bail!(
+            "{name}: not a {what} (it starts with byte 0x{b:02x}, expected {:?})",
+            first as char
+        );
+    }
+    let mut bytes = Vec::new();
+    reader
+        .read_to_end(&mut bytes)
+        .map_err(|e| anyhow!("cannot read {name}: {e}"))?;
+    if bytes.len() as u64 > cap {
+        bail!("{name}: more than a {what} may have ({cap} bytes, {mib} MiB)");
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        anyhow!(
+            "{name}: not a {what} (not UTF-8 at byte {})",
+            e.utf8_error().valid_up_to()
+        )
+    })
 }
 
 /// The name used for a source in messages: the path, or `<stdin>`.
@@ -282,4 +337,72 @@ pub fn install_panic_hook() {
             one_line(&anyhow!("{info}"))
         );
     }));
+}
+
+/// What a path names, to tell whether two paths are one file: the device and inode of an
+/// existing file (after following links), or, for a file not yet written, its canonical
+/// directory and its name (links to it followed as far as they go).
+#[derive(Debug, PartialEq, Eq)]
+enum FileIdentity {
+    Inode(u64, u64),
+    Planned(PathBuf),
+}
+
+/// How many links [`identity`] follows from a path that does not exist yet.
+const MAX_LINKS: usize = 40;
+
+fn identity(path: &Path) -> Option<FileIdentity> {
+    use std::os::unix::fs::MetadataExt;
+    if let Ok(meta) = std::fs::metadata(path) {
+        return Some(FileIdentity::Inode(meta.dev(), meta.ino()));
+    }
+    // Not there (or a dangling link): resolve the links by hand, then the directory.
+    let mut at = path.to_path_buf();
+    for _ in 0..MAX_LINKS {
+        match std::fs::read_link(&at) {
+            Ok(target) => {
+                at = match at.parent() {
+                    Some(dir) => dir.join(target),
+                    None => target,
+                }
+            }
+            Err(_) => break,
+        }
+    }
+    let name = at.file_name()?.to_owned();
+    let dir = match at.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let dir = std::fs::canonicalize(dir).ok()?;
+    Some(FileIdentity::Planned(dir.join(name)))
+}
+
+/// Whether `a` and `b` name the same file, whatever the spelling (links, `./`, relative or
+/// absolute paths, hard links); a path naming nothing that can be written is the same as no
+/// other.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (identity(a), identity(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => false,
+    }
+}
+
+/// Refuses a file kinedec writes (`written`: the option and the path) that is the same file as
+/// one it reads or writes besides (`others`): writing a model over the record of a campaign, or
+/// appending movements to a model file, would destroy it.
+pub fn refuse_same_file(written: (&str, &Path), others: &[(&str, &Path)]) -> Result<()> {
+    let (option, path) = written;
+    if path == Path::new("-") {
+        return Ok(());
+    }
+    if let Some((other, other_path)) = others.iter().find(|(_, p)| same_file(path, p)) {
+        bail!(
+            "{option} {} is the same file as {other} {}: kinedec would overwrite it; give \
+             another file",
+            path.display(),
+            other_path.display()
+        );
+    }
+    Ok(())
 }

@@ -4,8 +4,10 @@
 //! file here is not declared below. Run one file's tests with
 //! `cargo test -p kinedec-cli --test integration <file>::`.
 
+mod bounds_cli;
 mod common;
 mod core_cli;
+mod data_loss;
 mod driver_cli;
 mod fk;
 mod free_cli;
@@ -14,6 +16,7 @@ mod limits_cli;
 mod noise_cli;
 mod noise_floor_cli;
 mod observations_cli;
+mod request_cli;
 mod robustness;
 mod sim_driver;
 mod urdf_cli;

@@ -77,7 +77,7 @@
 //! ```
 #![deny(missing_docs)]
 
-mod atomic;
+pub mod atomic;
 mod blocks;
 mod decomposed;
 mod error;
@@ -93,7 +93,6 @@ mod project;
 mod refine;
 mod residual;
 
-pub use atomic::write_atomic;
 pub use blocks::{Blocks, check_inside, check_ranges, middle};
 pub use decomposed::{
     Decomposed, DecomposedParts, DecompositionKind, JacobianWorkspace, MODEL_FORMAT, MODEL_VERSION,

@@ -22,6 +22,7 @@ use kinedec_robot::{Robot, RobotError, check_joints};
 
 use crate::DriverError;
 use crate::error::show_joints;
+use crate::lines::{CappedLines, LineError};
 use crate::protocol::{Answer, Hello, Request, parse_answer, parse_hello};
 
 /// How many of a driver's last stderr lines are kept for the message when it dies.
@@ -72,6 +73,26 @@ impl DriverOptions {
     }
 }
 
+/// How a driver session ended ([`DriverRobot::finish`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Ending {
+    /// The driver process exited with status 0 after its stdin was closed (or the TCP
+    /// connection was shut down).
+    Exited,
+    /// The driver process did not exit within the grace period after its stdin was closed and
+    /// was killed. Every answer had arrived by then, so the session's results stand: this is
+    /// for a warning, not an error.
+    Killed {
+        /// The grace period it was given, seconds.
+        grace_seconds: f64,
+    },
+}
+
+/// How often a wait for a driver's line also checks whether the driver process has exited
+/// (a grandchild may keep its stdout open after it died).
+const EXIT_POLL: Duration = Duration::from_millis(50);
+
 /// What the reader thread delivers.
 enum Event {
     Line(String),
@@ -79,29 +100,26 @@ enum Event {
     Failed(String),
 }
 
-/// Reads lines (at most [`MAX_LINE_BYTES`] each) from `source` into the channel until EOF.
+/// Reads lines (at most [`MAX_LINE_BYTES`] each, [`CappedLines`]) from `source` into the
+/// channel until EOF.
 fn spawn_reader(source: impl Read + Send + 'static) -> Receiver<Event> {
     let (tx, rx) = channel();
     thread::spawn(move || {
-        let mut reader = BufReader::new(source);
+        let mut lines = CappedLines::new(BufReader::new(source));
         loop {
-            let mut buf = Vec::new();
-            let read = (&mut reader)
-                .take(MAX_LINE_BYTES as u64 + 1)
-                .read_until(b'\n', &mut buf);
-            let event = match read {
-                Ok(0) => Event::Eof,
-                Ok(_) if buf.len() > MAX_LINE_BYTES => {
+            let event = match lines.next() {
+                None => Event::Eof,
+                Some(Err(LineError::TooLong { .. })) => {
                     Event::Failed(format!("a line longer than {MAX_LINE_BYTES} bytes"))
                 }
-                Ok(_) => match String::from_utf8(buf) {
+                Some(Err(LineError::Io(e))) => Event::Failed(e.to_string()),
+                Some(Ok(raw)) => match String::from_utf8(raw.bytes) {
                     Ok(s) => Event::Line(s),
                     Err(e) => Event::Failed(format!(
                         "a line that is not UTF-8: {:?}",
                         crate::protocol::excerpt(&String::from_utf8_lossy(e.as_bytes()))
                     )),
                 },
-                Err(e) => Event::Failed(e.to_string()),
             };
             let stop = !matches!(event, Event::Line(_));
             if tx.send(event).is_err() || stop {
@@ -309,9 +327,9 @@ impl DriverRobot {
             movements: 0,
             broken: None,
         };
-        let line = match robot.lines.recv_timeout(options.move_timeout) {
+        let line = match robot.next_line(options.move_timeout) {
             Ok(Event::Line(line)) => line,
-            Ok(Event::Eof) => return Err(robot.ended(None)),
+            Ok(Event::Eof) | Err(RecvTimeoutError::Disconnected) => return Err(robot.ended(None)),
             Ok(Event::Failed(reason)) => {
                 return Err(DriverError::Io {
                     movement: None,
@@ -347,6 +365,31 @@ impl DriverRobot {
     /// The command or `tcp://` address, for messages.
     pub fn driver(&self) -> &str {
         &self.driver
+    }
+
+    /// The driver's next line within `timeout`. For a process, its exit is watched too: a
+    /// driver that died while a process it started keeps its stdout open ends the wait with
+    /// [`Event::Eof`] (reported with its exit status by [`Self::ended`]), not a timeout.
+    fn next_line(&mut self, timeout: Duration) -> Result<Event, RecvTimeoutError> {
+        let Link::Process { child, .. } = &mut self.link else {
+            return self.lines.recv_timeout(timeout);
+        };
+        let start = Instant::now();
+        loop {
+            let left = timeout.saturating_sub(start.elapsed());
+            match self.lines.recv_timeout(left.min(EXIT_POLL)) {
+                Err(RecvTimeoutError::Timeout) if !left.is_zero() => {
+                    if let Ok(Some(_)) = child.try_wait() {
+                        // Whatever it wrote before dying is in the pipe already.
+                        return match self.lines.recv_timeout(EXIT_POLL) {
+                            Err(RecvTimeoutError::Timeout) => Ok(Event::Eof),
+                            other => other,
+                        };
+                    }
+                }
+                other => return other,
+            }
+        }
     }
 
     /// The error for a driver whose output ended while waiting for `movement`.
@@ -437,7 +480,7 @@ impl DriverRobot {
                 reason: e.to_string(),
             });
         }
-        let answer = match self.lines.recv_timeout(self.options.move_timeout) {
+        let answer = match self.next_line(self.options.move_timeout) {
             Ok(Event::Line(line)) => line,
             Ok(Event::Eof) | Err(RecvTimeoutError::Disconnected) => {
                 return Err(self.ended(Some(id)));
@@ -472,13 +515,14 @@ impl DriverRobot {
     }
 
     /// Closes the connection (EOF on the driver's stdin) and, for a process, waits up to the
-    /// exit grace period for it to exit; reports a non-zero exit or a kill after the grace
-    /// period as an error.
-    pub fn finish(mut self) -> Result<(), DriverError> {
+    /// exit grace period for it to exit. A non-zero exit is an error; a driver still running
+    /// after the grace period is killed and reported as [`Ending::Killed`] (its answers all
+    /// came, so what was learned from them stands).
+    pub fn finish(mut self) -> Result<Ending, DriverError> {
         self.close()
     }
 
-    fn close(&mut self) -> Result<(), DriverError> {
+    fn close(&mut self) -> Result<Ending, DriverError> {
         match &mut self.link {
             Link::Process {
                 child,
@@ -489,7 +533,7 @@ impl DriverRobot {
                 let start = Instant::now();
                 loop {
                     match child.try_wait() {
-                        Ok(Some(status)) if status.success() => return Ok(()),
+                        Ok(Some(status)) if status.success() => return Ok(Ending::Exited),
                         Ok(Some(status)) => {
                             return Err(DriverError::Died {
                                 movement: None,
@@ -501,15 +545,21 @@ impl DriverRobot {
                         Ok(None) if start.elapsed() < self.options.exit_grace => {
                             thread::sleep(Duration::from_millis(10))
                         }
-                        Ok(None) | Err(_) => {
+                        Ok(None) => {
+                            let _ = child.kill();
+                            let _ = child.wait();
+                            return Ok(Ending::Killed {
+                                grace_seconds: self.options.exit_grace.as_secs_f64(),
+                            });
+                        }
+                        Err(e) => {
                             let _ = child.kill();
                             let _ = child.wait();
                             return Err(DriverError::Died {
                                 movement: None,
                                 driver: self.driver.clone(),
                                 status: format!(
-                                    "did not exit within {} s of its stdin being closed and was killed",
-                                    self.options.exit_grace.as_secs_f64()
+                                    "ended after its stdin was closed (its status is unknown: {e})"
                                 ),
                                 stderr_tail: stderr.tail(Duration::from_millis(100)),
                             });
@@ -519,7 +569,7 @@ impl DriverRobot {
             }
             Link::Tcp { stream, .. } => {
                 let _ = stream.shutdown(std::net::Shutdown::Both);
-                Ok(())
+                Ok(Ending::Exited)
             }
         }
     }

@@ -16,10 +16,15 @@ use std::path::{Path, PathBuf};
 use kinedec_lie::Se3;
 use kinedec_robot::{Robot, RobotError, check_joints};
 
-use crate::campaign::{Campaign, Mapping, Measurement, ReadOptions};
 use crate::error::show_joints;
-use crate::record::parse_record_line;
-use crate::{DriverError, JOINT_MATCH};
+use crate::repeats::find_repeats;
+use crate::{DriverError, JOINT_MATCH, PoseTolerance};
+
+mod csv;
+mod load;
+
+use load::Limits;
+pub use load::{LoadOptions, ObservationBudget};
 
 /// How many missing movements [`Observations::check_plan`] lists.
 pub const MISSING_SHOWN: usize = 5;
@@ -80,19 +85,46 @@ pub struct Observations {
     dof: usize,
     path: PathBuf,
     index: JointIndex,
+    repeats: Vec<Vec<usize>>,
 }
 
 impl Observations {
     /// Loads `path`: JSON lines in the record format when its first non-blank character is
-    /// `{`, CSV with a header otherwise.
+    /// `{`, CSV with a header otherwise; no memory budget, repeats checked against
+    /// [`PoseTolerance::DEFAULT`] ([`Self::load_with`]).
     pub fn load(path: impl AsRef<Path>) -> Result<Self, DriverError> {
+        Self::load_with(path, &LoadOptions::default())
+    }
+
+    /// Loads `path` as a stream (no line longer than [`crate::MAX_LINE_BYTES`]): with a budget,
+    /// a regular file's lines are counted first and a file whose rows would need more memory
+    /// than the budget is refused before any row is kept ([`DriverError::TooLarge`]). Rows of
+    /// the same movement are averaged when they agree within `options.tolerance`, an error
+    /// naming both lines when they do not ([`Self::repeats`]).
+    pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Self, DriverError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| DriverError::File {
-            path: path.to_path_buf(),
-            what: "cannot read the observation file",
-            source,
-        })?;
-        Self::parse(path, &text)
+        let (reader, lines, jsonl) = load::open(path)?;
+        let limits = Limits::new(options.budget, lines);
+        let (rows, lines) = if jsonl {
+            load::parse_jsonl(path, reader, &limits)?
+        } else {
+            csv::parse_csv(path, reader, &limits)?
+        };
+        Self::from_parts(path, rows, lines, &options.tolerance)
+    }
+
+    /// Bytes one kept row of `dof` joints takes (232 for 6 joints; 215 measured,
+    /// docs/BENCHMARKS.md): the observation, its joint vector on the heap with the allocator's
+    /// rounding and header, its line number, its index entry, and the row indices the repeat
+    /// check sorts.
+    pub fn bytes_per_row(dof: usize) -> u64 {
+        let heap = (8 * dof as u64).div_ceil(16) * 16 + 16;
+        let index = 16;
+        let repeat_check = 24;
+        (std::mem::size_of::<Observation>() + std::mem::size_of::<usize>()) as u64
+            + heap
+            + index
+            + repeat_check
     }
 
     /// Parses `text` (named `path` in messages), detecting the format like [`Self::load`].
@@ -106,17 +138,18 @@ impl Observations {
     }
 
     /// Observations given in memory (a caller's own arrays): `name` stands for the file in
-    /// messages and row `k` counts as its line `k + 1`. Errors as for a file: no rows, or rows
-    /// of different joint counts.
+    /// messages and row `k` counts as its line `k + 1`. Errors as for a file: no rows, rows
+    /// of different joint counts, or rows of one movement that disagree.
     pub fn from_rows(name: impl AsRef<Path>, rows: Vec<Observation>) -> Result<Self, DriverError> {
         let lines = (1..=rows.len()).collect();
-        Self::from_parts(name.as_ref(), rows, lines)
+        Self::from_parts(name.as_ref(), rows, lines, &PoseTolerance::DEFAULT)
     }
 
     fn from_parts(
         path: &Path,
-        rows: Vec<Observation>,
-        lines: Vec<usize>,
+        mut rows: Vec<Observation>,
+        mut lines: Vec<usize>,
+        tolerance: &PoseTolerance,
     ) -> Result<Self, DriverError> {
         let Some(first) = rows.first() else {
             return Err(DriverError::Invalid(format!(
@@ -135,6 +168,18 @@ impl Observations {
                 ),
             });
         }
+        let groups = find_repeats(
+            rows.len(),
+            |i| &rows[i].joints,
+            |a, b| tolerance.pose_disagreement(&rows[a].pose, &rows[b].pose),
+        )
+        .map_err(|c| DriverError::Disagree {
+            path: path.to_path_buf(),
+            first: lines[c.first],
+            second: lines[c.second],
+            reason: c.reason,
+        })?;
+        let repeats = merge_repeats(path, &mut rows, &mut lines, &groups)?;
         let index = JointIndex::new(&rows);
         Ok(Observations {
             rows,
@@ -142,6 +187,7 @@ impl Observations {
             dof,
             path: path.to_path_buf(),
             index,
+            repeats,
         })
     }
 
@@ -149,50 +195,23 @@ impl Observations {
     /// skipped).
     pub fn from_jsonl(path: impl AsRef<Path>, text: &str) -> Result<Self, DriverError> {
         let path = path.as_ref();
-        let mut rows = Vec::new();
-        let mut lines = Vec::new();
-        for (i, line) in text.lines().enumerate() {
-            if line.trim().is_empty() {
-                continue;
-            }
-            let obs = parse_record_line(line).map_err(|e| DriverError::Line {
-                path: path.to_path_buf(),
-                line: i + 1,
-                reason: e.to_string(),
-            })?;
-            rows.push(obs);
-            lines.push(i + 1);
-        }
-        Self::from_parts(path, rows, lines)
+        let (rows, lines) = load::parse_jsonl(path, text.as_bytes(), &Limits::NONE)?;
+        Self::from_parts(path, rows, lines, &PoseTolerance::DEFAULT)
     }
 
     /// Parses a CSV table in the plain form of [`crate::campaign`] (see the module notes).
     /// Positions-only rows are an error here: an observation is a pose.
     pub fn from_csv(path: impl AsRef<Path>, text: &str) -> Result<Self, DriverError> {
         let path = path.as_ref();
-        let table = Campaign::from_reader(
-            path,
-            text.as_bytes(),
-            &Mapping::plain(),
-            ReadOptions::default(),
-        )?;
-        let mut rows = Vec::with_capacity(table.rows.len());
-        let mut lines = Vec::with_capacity(table.rows.len());
-        for row in table.rows {
-            let Measurement::Pose(pose) = row.measurement else {
-                return Err(DriverError::Line {
-                    path: path.to_path_buf(),
-                    line: row.line,
-                    reason: "positions only (no qw, qx, qy, qz or r11 … r33): an observation of a movement needs the pose".into(),
-                });
-            };
-            rows.push(Observation {
-                joints: row.joints,
-                pose,
-            });
-            lines.push(row.line);
-        }
-        Self::from_parts(path, rows, lines)
+        let (rows, lines) = csv::parse_csv(path, text.as_bytes(), &Limits::NONE)?;
+        Self::from_parts(path, rows, lines, &PoseTolerance::DEFAULT)
+    }
+
+    /// The movements the file held more than once, as the line numbers of their rows (in
+    /// file order, the groups by their first line): each group agreed within the tolerance and
+    /// is one averaged observation ([`Se3::mean`]) at its first line.
+    pub fn repeats(&self) -> &[Vec<usize>] {
+        &self.repeats
     }
 
     /// Number of joints.
@@ -268,6 +287,44 @@ impl Observations {
             .map(|(o, _)| o)
             .collect()
     }
+}
+
+/// Replaces every group of rows of one movement by one row at the group's first row: the
+/// joints of that row, the mean of the poses. Returns the groups as line numbers.
+fn merge_repeats(
+    path: &Path,
+    rows: &mut Vec<Observation>,
+    lines: &mut Vec<usize>,
+    groups: &[Vec<usize>],
+) -> Result<Vec<Vec<usize>>, DriverError> {
+    if groups.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut keep = vec![true; rows.len()];
+    let mut as_lines = Vec::with_capacity(groups.len());
+    for g in groups {
+        let poses: Vec<Se3> = g.iter().map(|&i| rows[i].pose).collect();
+        rows[g[0]].pose = Se3::mean(&poses).map_err(|e| DriverError::Line {
+            path: path.to_path_buf(),
+            line: lines[g[0]],
+            reason: format!("cannot average the {} rows of this movement: {e}", g.len()),
+        })?;
+        for &i in &g[1..] {
+            keep[i] = false;
+        }
+        as_lines.push(g.iter().map(|&i| lines[i]).collect());
+    }
+    let mut k = 0;
+    rows.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+    let mut k = 0;
+    lines.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+    Ok(as_lines)
 }
 
 /// Recorded observations behind the [`Robot`] trait: a request is answered by the first
@@ -451,5 +508,96 @@ mod tests {
         assert!(robot.move_and_observe(&[0.3 + 2e-9, 0.5]).is_err());
         assert_eq!(robot.movements(), 1);
         assert_eq!(robot.unused().len(), 9);
+    }
+
+    #[test]
+    fn repeated_movements_are_averaged_or_refused_naming_both_lines() {
+        let head = "q1,q2,x,y,z,qw,qx,qy,qz\n";
+        let o = csv(&format!(
+            "{head}0.1,0.2,1.0,0,0,1,0,0,0\n0.3,0.2,5,0,0,1,0,0,0\n0.1,0.2,1.0004,0,0,1,0,0,0\n"
+        ))
+        .unwrap();
+        assert_eq!(o.len(), 2);
+        assert_eq!(o.repeats(), &[vec![2, 4]]);
+        assert!((o.rows()[0].pose.translation().x - 1.0002).abs() < 1e-12);
+        assert_eq!(o.line_of(1), Some(3));
+        let e = csv(&format!(
+            "{head}0.1,0.2,1.0,0,0,1,0,0,0\n0.3,0.2,5,0,0,1,0,0,0\n0.1,0.2,2.0,0,0,1,0,0,0\n"
+        ))
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "obs.csv: lines 2 and 4 record the same movement (every joint within 1e-9) but \
+             disagree: positions 1000.000 mm apart (the tolerance is 1.000 mm)"
+        );
+        let a = crate::record_line(&[0.1], &Se3::identity());
+        let b = crate::record_line(&[0.1], &Se3::from_rotation_z(0.5));
+        let e = Observations::from_jsonl("obs.jsonl", &format!("{a}\n\n{b}\n")).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("obs.jsonl: lines 1 and 3 record the same movement"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_table_without_its_header_says_so() {
+        let e = csv("-1.0,-1.0,0,0,0,1,0,0,0\n").unwrap_err().to_string();
+        assert!(
+            e.starts_with(
+                "obs.csv:1: the header row is missing: the first row holds numbers (-1.0, …)"
+            ),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_budget_is_checked_from_the_line_count_before_rows_are_kept() {
+        let dir = std::env::temp_dir().join(format!("kinedec-obs-budget-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("big.csv");
+        let mut text = String::from("q1,q2,x,y,z,qw,qx,qy,qz\n");
+        for i in 0..1000 {
+            text += &format!("{},0.5,{i},0,0,1,0,0,0\n", i as f64 * 1e-3);
+        }
+        std::fs::write(&path, &text).unwrap();
+        let per_row = Observations::bytes_per_row(2);
+        let options = |max_bytes| LoadOptions {
+            budget: Some(ObservationBudget {
+                max_bytes,
+                extra_bytes_per_row: 0,
+            }),
+            ..LoadOptions::default()
+        };
+        let ok = Observations::load_with(&path, &options(1001 * per_row)).unwrap();
+        assert_eq!(ok.len(), 1000);
+        let e = Observations::load_with(&path, &options(1000 * per_row)).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                DriverError::TooLarge {
+                    rows: 1001,
+                    up_front: true,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string()
+                .contains("1001 lines of observations of 2 joints"),
+            "{e}"
+        );
+        // A line beyond the cap is refused by the counting pass, whatever comes after.
+        let zeros = dir.join("zeros.csv");
+        let f = std::fs::File::create(&zeros).unwrap();
+        f.set_len(1 << 30).unwrap();
+        drop(f);
+        let e = Observations::load(&zeros).unwrap_err().to_string();
+        assert!(
+            e.contains("zeros.csv:1: the line is longer than 1048576 bytes"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

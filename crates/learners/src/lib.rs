@@ -22,11 +22,15 @@
 //!   (more than 2π included), a Fourier series per revolute joint and a polynomial per
 //!   prismatic one, exact for a rigid chain at order 1, with the exact conversion of a known
 //!   block function into the basis; fitted jointly by `kinedec_core::fit_free`.
-//! - [`AnySpec`] / [`AnyModel`]: serde-tagged enums (`"kind": "psom" | "gmm"`) so tools can save
-//!   and load `Decomposed<AnyModel>` without generics.
-//! - [`LearnerChoice`] / [`block_specs`]: a learner as people name it (`psom-trig`, `gmm:40`)
-//!   and the per-block specs it means, the one reading of the command line's and the Python
-//!   package's learner options.
+//! - [`AnySpec`] / [`AnyModel`]: any registered learner, boxed and tagged by `kind` in JSON
+//!   (`"psom"`, `"gmm"`, `"local-psom"`, `"gauged"`, and what crates above register, such as
+//!   `"calib"`), so tools save and load `Decomposed<AnyModel>` without generics;
+//! - the registry ([`Registration`], [`register`]): one entry per learner keyed by its `kind`
+//!   — the names people choose it by, how a request becomes its per-block specs, how its
+//!   specs and models are read; a learner is one adapter plus one registration;
+//! - [`LearnRequest`] / [`AdaptRequest`]: a learning (adaptation) run as people ask for it,
+//!   with the one `validate` the command line and the Python package both call (their options
+//!   are its fields, spelled `--gmm-samples` or `gmm_samples`: [`Spelling`]).
 //!
 //! Both adapters return their Jacobians in the core's learner-seam form
 //! ([`kinedec_core::RawJacobian`]: `∂(12-vector)/∂θ_B`, a 12 × k nalgebra matrix), built from
@@ -71,6 +75,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod adapt;
 mod any;
 mod choice;
 mod error;
@@ -79,17 +84,21 @@ mod gmm;
 mod kernel;
 mod local;
 mod psom;
+mod registry;
+mod request;
 mod scratch;
 mod size;
 
-pub use any::{AnyModel, AnySpec};
-pub use choice::{LEARNER_HINT, LearnerChoice, LearnerKind, OptionNames, SpecOptions, block_specs};
+pub use adapt::AdaptRequest;
+pub use any::{AnyModel, AnySpec, LearnedModel};
 pub use error::LearnerError;
 pub use fourier::{FourierAxis, FourierJoint, FourierModel, FourierSpec, MAX_BASIS, MAX_ORDER};
 pub use gmm::{GmmComponents, GmmInputs, GmmModel, GmmSpec};
 pub use kernel::{InputKind, KernelRidgeModel, KernelRidgeSpec};
 pub use local::{LocalPsomModel, LocalPsomSpec};
 pub use psom::{DEFAULT_RIDGE, PsomFit, PsomModel, PsomSamples, PsomSpec};
+pub use registry::{Registration, SpecsFn, by_kind, by_name, learner_names, register, registered};
+pub use request::{LearnRequest, LearningRun, MAX_JOINT_VALUE, RobotFacts, SpecRequest, Spelling};
 
 /// Axis kind of a PSOM grid (equidistant, Chebyshev, trigonometric), the type of
 /// [`PsomSpec::kinds`]; re-exported so callers need not depend on `kinedec-psom`.

@@ -13,3 +13,4 @@ mod fourier;
 mod least_squares;
 mod no_alloc;
 mod reference;
+mod request;

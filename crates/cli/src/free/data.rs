@@ -43,16 +43,27 @@ pub struct FreeData {
     pub format: Option<serde_json::Value>,
 }
 
+/// How far [`is_record_file`] looks for the first non-blank byte.
+const HEAD_BYTES: u64 = 64 * 1024;
+
+/// Whether `path` is a record file (JSON lines: its first non-blank byte is `{`) rather than
+/// a table; only the file's first [`HEAD_BYTES`] are read.
+pub fn is_record_file(path: &Path) -> Result<bool> {
+    use std::io::Read;
+    let mut head = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(HEAD_BYTES).read_to_end(&mut head))
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    Ok(head.iter().find(|c| !c.is_ascii_whitespace()) == Some(&b'{'))
+}
+
 impl FreeData {
     /// Reads `path`: a record file (JSON lines, first character `{`) or a table through
     /// `mapping` (the plain CSV form when `None`). With `positions_only`, measured poses are
     /// reduced to their positions.
     pub fn read(path: &Path, mapping: Option<&Path>, positions_only: bool) -> Result<Self> {
         let source = path.display().to_string();
-        let head = std::fs::read(path)
-            .map(|b| b.iter().copied().find(|c| !c.is_ascii_whitespace()))
-            .with_context(|| format!("cannot read {source}"))?;
-        let mut data = if head == Some(b'{') {
+        let mut data = if is_record_file(path)? {
             if mapping.is_some() {
                 bail!("--mapping is for tables; {source} is a record file (JSON lines)");
             }

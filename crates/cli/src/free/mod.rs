@@ -14,13 +14,13 @@ mod validate;
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use kinedec_core::{Blocks, DEFAULT_FREE_RIDGE, FreeFitOptions};
-use kinedec_learners::FourierSpec;
+use kinedec_learners::{FourierSpec, LearnRequest};
 use serde_json::json;
 
-pub use data::FreeData;
+pub use data::{FreeData, is_record_file};
 pub use fit::FreeLearner;
 use fit::{FreeRequest, HYBRID_RIDGE};
 
@@ -38,47 +38,47 @@ pub struct FreeArgs {
     pub mapping: Option<PathBuf>,
 
     /// Use the measured positions only, even where the table has orientations.
-    #[arg(long)]
+    #[arg(long, group = "learning")]
     pub positions_only: bool,
 
     /// Free fit: the highest Fourier harmonic of revolute joints (the polynomial degree of
     /// prismatic ones); 1 is exact for a rigid chain. Default 1.
-    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u16).range(1..=8))]
+    #[arg(long, group = "learning", value_name = "K", value_parser = clap::value_parser!(u16).range(1..=8))]
     pub order: Option<u16>,
 
     /// Free fit: the ridge toward the start (relative to each block's normal equations).
     /// Default 1e-9 (keeps the directions the data leave free where the start put them),
     /// 1e-4 for the hybrid (keeps it near the calibration where data are few).
-    #[arg(long, value_name = "R", value_parser = parse_ridge)]
+    #[arg(long, group = "learning", value_name = "R", value_parser = parse_ridge)]
     pub ridge: Option<f64>,
 
     /// Free fit on poses: metres per radian on the rotation residuals (sigma_pos /
     /// sigma_rot weighs both by their precision). Default 1.
-    #[arg(long, value_name = "M_PER_RAD", value_parser = parse_positive)]
+    #[arg(long, group = "learning", value_name = "M_PER_RAD", value_parser = parse_positive)]
     pub rotation_weight: Option<f64>,
 
     /// Free fit: weight each sample by its stated position standard deviations (the
     /// table's std_x, std_y, std_z columns or the mapping's "std").
-    #[arg(long)]
+    #[arg(long, group = "learning")]
     pub use_sigmas: bool,
 
     /// Free fit without a nominal robot: the most seeded random starts tried. Default 8.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=256))]
+    #[arg(long, group = "learning", value_name = "N", value_parser = clap::value_parser!(u16).range(1..=256))]
     pub restarts: Option<u16>,
 
     /// Free observations: the same joints measured twice may differ by this much (mm; the
     /// orientation by as many degrees) before the rows are refused as conflicting. Default 1.
-    #[arg(long, value_name = "MM", value_parser = parse_positive)]
+    #[arg(long, group = "learning", value_name = "MM", value_parser = parse_positive)]
     pub duplicate_tolerance: Option<f64>,
 
     /// Hold out this fraction of the samples (seeded random) and report the error on them
     /// beside the training error.
-    #[arg(long, value_name = "FRACTION", value_parser = parse_fraction)]
+    #[arg(long, group = "learning", value_name = "FRACTION", value_parser = parse_fraction)]
     pub holdout: Option<f64>,
 
     /// K-fold cross-validation: fit K times, each fold held out once; report the mean
     /// training and held-out errors (the saved model is fitted on all training samples).
-    #[arg(long, value_name = "K")]
+    #[arg(long, group = "learning", value_name = "K")]
     pub folds: Option<usize>,
 
     /// Write the learning curve (held-out error against training poses) to this SVG file
@@ -92,30 +92,61 @@ pub struct FreeArgs {
         long,
         value_name = "N,N,...",
         value_delimiter = ',',
-        requires = "learning_curve"
+        requires = "learning_curve",
+        group = "learning"
     )]
     pub curve_sizes: Option<Vec<usize>>,
 }
 
 impl FreeArgs {
-    /// The first free-fit option given (for refusing them on the planned path).
+    /// The first input or output option of a free fit given (for refusing them on the planned
+    /// path; the fit's own options are request fields, refused by the request).
     pub fn first_given(&self) -> Option<&'static str> {
         [
             (self.mapping.is_some(), "--mapping"),
-            (self.positions_only, "--positions-only"),
-            (self.order.is_some(), "--order"),
-            (self.ridge.is_some(), "--ridge"),
-            (self.rotation_weight.is_some(), "--rotation-weight"),
-            (self.use_sigmas, "--use-sigmas"),
-            (self.restarts.is_some(), "--restarts"),
-            (self.duplicate_tolerance.is_some(), "--duplicate-tolerance"),
-            (self.holdout.is_some(), "--holdout"),
-            (self.folds.is_some(), "--folds"),
             (self.learning_curve.is_some(), "--learning-curve"),
         ]
         .into_iter()
         .find_map(|(given, name)| given.then_some(name))
     }
+}
+
+/// The highest `--order` of a free fit.
+const MAX_FREE_ORDER: usize = 8;
+
+/// The most `--restarts` of a free fit.
+const MAX_RESTARTS: usize = 256;
+
+/// Checks the free-fit fields of `request` as the command line's parsers do, so a replayed
+/// request file is held to the same bounds as the options.
+fn check_request(request: &LearnRequest) -> Result<()> {
+    let show = |v: f64| v.to_string();
+    if let Some(k) = request.order
+        && !(1..=MAX_FREE_ORDER).contains(&k)
+    {
+        bail!("--order {k}: give 1 to {MAX_FREE_ORDER}");
+    }
+    if let Some(n) = request.restarts
+        && !(1..=MAX_RESTARTS).contains(&n)
+    {
+        bail!("--restarts {n}: give 1 to {MAX_RESTARTS}");
+    }
+    let checks: [(&str, Option<f64>, fn(&str) -> Result<f64, String>); 4] = [
+        ("--ridge", request.ridge, parse_ridge),
+        ("--rotation-weight", request.rotation_weight, parse_positive),
+        (
+            "--duplicate-tolerance",
+            request.duplicate_tolerance,
+            parse_positive,
+        ),
+        ("--holdout", request.holdout, parse_fraction),
+    ];
+    for (option, value, parse) in checks {
+        if let Some(v) = value {
+            parse(&show(v)).map_err(|e| anyhow::anyhow!("{option}: {e}"))?;
+        }
+    }
+    Ok(())
 }
 
 fn parse_ridge(text: &str) -> Result<f64, String> {
@@ -148,27 +179,32 @@ fn parse_fraction(text: &str) -> Result<f64, String> {
     }
 }
 
-/// What `learn` passes besides [`FreeArgs`].
+/// What `learn` passes besides [`FreeArgs`] and the request.
 pub struct FreeLearn<'a> {
     /// The observations file.
     pub path: &'a std::path::Path,
-    /// The learner.
-    pub learner: FreeLearner,
-    /// `--blocks`.
-    pub blocks: Option<&'a [usize]>,
-    /// `--chains`.
-    pub chains: Option<usize>,
     /// The nominal robot, if given.
     pub nominal: Option<Model>,
-    /// `--seed`.
-    pub seed: u64,
     /// `--out`.
     pub out: &'a std::path::Path,
+    /// Where the request is written beside `--out`.
+    pub request_out: &'a std::path::Path,
 }
 
-/// Runs `kinedec learn` on free observations.
-pub fn learn(args: &FreeArgs, run: FreeLearn<'_>) -> Result<()> {
-    let data = FreeData::read(run.path, args.mapping.as_deref(), args.positions_only)?;
+/// Runs `kinedec learn` on free observations: `request` names the learner (`fourier`,
+/// `hybrid` or `calib`, registered names) and the fit's options.
+pub fn learn(args: &FreeArgs, request: &LearnRequest, run: FreeLearn<'_>) -> Result<()> {
+    let Some(learner) = FreeLearner::parse(&request.learner)
+        .filter(|l| kinedec_learners::by_name(l.name()).is_some())
+    else {
+        bail!(
+            "--learner {} does not fit free observations: use fourier, hybrid or calib (or give \
+             the plan's --ranges to learn from its records)",
+            request.learner
+        );
+    };
+    check_request(request)?;
+    let data = FreeData::read(run.path, args.mapping.as_deref(), request.positions_only)?;
     let n = data.dof();
     if let Some(m) = &run.nominal
         && m.dof() != n
@@ -180,11 +216,11 @@ pub fn learn(args: &FreeArgs, run: FreeLearn<'_>) -> Result<()> {
             data.source
         );
     }
-    let tolerance = args.duplicate_tolerance.unwrap_or(1.0);
+    let tolerance = request.duplicate_tolerance.unwrap_or(1.0);
     data.check_duplicates(tolerance * 1e-3, tolerance.to_radians())?;
     // One block per joint: the smallest blocks, so the fewest weights per sample (what a
     // rigid chain needs at order 1, and what calibration's model is converted into).
-    let blocks = match (run.learner, run.blocks, run.chains) {
+    let blocks = match (learner, request.blocks.as_deref(), request.chains) {
         (_, None, None) => Blocks::from_sizes(&vec![1; n])?,
         (FreeLearner::Calib, _, _) => bail!(
             "--learner calib calibrates the whole chain; --blocks and --chains are for fourier \
@@ -193,35 +229,36 @@ pub fn learn(args: &FreeArgs, run: FreeLearn<'_>) -> Result<()> {
         (_, b, c) => Blocks::requested(b, c, n)?,
     };
     let mut options = FreeFitOptions::default();
-    options.ridge = args.ridge.unwrap_or(match run.learner {
+    options.ridge = request.ridge.unwrap_or(match learner {
         FreeLearner::Hybrid => HYBRID_RIDGE,
         _ => DEFAULT_FREE_RIDGE,
     });
-    if let Some(w) = args.rotation_weight {
+    if let Some(w) = request.rotation_weight {
         options.rotation_weight = w;
     }
-    if let Some(r) = args.restarts {
-        options.starts = usize::from(r);
+    if let Some(r) = request.restarts {
+        options.starts = r;
     }
-    let order = usize::from(args.order.unwrap_or(1));
-    let request = FreeRequest {
-        learner: run.learner,
+    let order = request.order.unwrap_or(1);
+    let seed = request.seed;
+    let fit_request = FreeRequest {
+        learner,
         order,
         blocks: blocks.clone(),
         options,
-        weighted: args.use_sigmas,
+        weighted: request.use_sigmas,
         nominal: run.nominal,
-        seed: run.seed,
+        seed,
     };
     let all: Vec<usize> = (0..data.len()).collect();
-    let holdout = match (args.holdout, &args.learning_curve) {
+    let holdout = match (request.holdout, &args.learning_curve) {
         (Some(f), _) => Some(f),
         (None, Some(_)) => Some(0.25),
         (None, None) => None,
     };
     let (train, test) = match holdout {
         Some(f) => {
-            let (train, test) = validate::holdout_split(data.len(), f, run.seed)?;
+            let (train, test) = validate::holdout_split(data.len(), f, seed)?;
             (train, Some(test))
         }
         None => (all.clone(), None),
@@ -238,7 +275,7 @@ pub fn learn(args: &FreeArgs, run: FreeLearn<'_>) -> Result<()> {
             if held.len() == 1 { "it" } else { "them" }
         );
     }
-    let fitted = request.fit(&data, &train)?;
+    let fitted = fit_request.fit(&data, &train)?;
     let (training, residuals) = validate::errors(&fitted.model, &data, &train)?;
     let outliers = validate::outliers(&data, &train, &residuals);
     let mut result = json!({
@@ -250,18 +287,19 @@ pub fn learn(args: &FreeArgs, run: FreeLearn<'_>) -> Result<()> {
             json!({"kind": "poses"})
         },
         "model": {
-            "learner": run.learner.name(),
+            "learner": learner.name(),
             "basis": "fourier",
             "order": order,
             "blocks": blocks.sizes(),
-            "ridge": request.options.ridge,
-            "rotation_weight_m_per_rad": request.options.rotation_weight,
-            "weighted_by_sigmas": args.use_sigmas,
+            "ridge": fit_request.options.ridge,
+            "rotation_weight_m_per_rad": fit_request.options.rotation_weight,
+            "weighted_by_sigmas": request.use_sigmas,
         },
         "held_joints": held.iter().map(|j| j + 1).collect::<Vec<_>>(),
         "training": training,
         "outliers": outliers,
         "out": run.out.display().to_string(),
+        "request": run.request_out.display().to_string(),
     });
     if let Some(obj) = fitted.report.as_object() {
         for (k, v) in obj {
@@ -274,20 +312,22 @@ pub fn learn(args: &FreeArgs, run: FreeLearn<'_>) -> Result<()> {
     if let Some(test) = &test {
         let (held_out, _) = validate::errors(&fitted.model, &data, test)?;
         result["held_out"] = held_out;
-        result["holdout"] = json!({"fraction": holdout, "test": test.len(), "seed": run.seed});
+        result["holdout"] = json!({"fraction": holdout, "test": test.len(), "seed": seed});
     }
-    if let Some(k) = args.folds {
-        result["cross_validation"] = validate::cross_validate(&request, &data, k, run.seed)?;
+    if let Some(k) = request.folds {
+        result["cross_validation"] = validate::cross_validate(&fit_request, &data, k, seed)?;
     }
     if let (Some(svg), Some(test)) = (&args.learning_curve, &test) {
         let obs = data.observations(&train, false)?;
-        let min = fit::minimum_samples(&request, &obs)?;
-        let sizes = validate::curve_sizes(args.curve_sizes.as_deref(), min, train.len())?;
+        let min = fit::minimum_samples(&fit_request, &obs)?;
+        let sizes = validate::curve_sizes(request.curve_sizes.as_deref(), min, train.len())?;
         result["learning_curve"] =
-            validate::learning_curve(&request, &data, &train, test, &sizes, run.seed, svg)?;
+            validate::learning_curve(&fit_request, &data, &train, test, &sizes, seed, svg)?;
     }
     check_finite(&result)?;
     save_model(&fitted.model, run.out)?;
+    kinedec_core::atomic::write_atomic(run.request_out, request.to_json()?.as_bytes())
+        .with_context(|| format!("cannot write the request to {}", run.request_out.display()))?;
     print_json(&result)
 }
 

@@ -258,6 +258,6 @@ fn plot(points: &[(f64, f64, f64)], learner: &str, path: &Path) -> Result<()> {
             .map_err(|x| e(&x))?;
         root.present().map_err(|x| e(&x))?;
     }
-    kinedec_core::write_atomic(path, svg.as_bytes())
+    kinedec_core::atomic::write_atomic(path, svg.as_bytes())
         .with_context(|| format!("cannot write the learning curve to {}", path.display()))
 }

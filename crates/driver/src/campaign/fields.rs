@@ -1,70 +1,12 @@
-//! Lines and fields: a table is read a line at a time (at most [`crate::MAX_LINE_BYTES`] each,
-//! so a file without newlines cannot fill the memory; a UTF-8 byte-order mark before the first
-//! line is dropped), each line split at the separator with
+//! Fields: a table is read a line at a time (at most [`crate::MAX_LINE_BYTES`] each, by the
+//! crate's one capped line reader, so a file without newlines cannot fill the memory), each
+//! line split at the separator with
 //! `"…"` quoting (a quoted field may hold the separator; `""` is a quote; a field cannot span
 //! lines), and numbers parsed with the table's decimal mark.
-
-use std::io::{BufRead, Read};
 
 use std::borrow::Cow;
 
 use super::mapping::{Decimal, Scale};
-use crate::MAX_LINE_BYTES;
-
-/// Reads the lines of a table, counting them from 1.
-pub(crate) struct Lines<R> {
-    reader: R,
-    number: usize,
-    buffer: Vec<u8>,
-}
-
-/// What went wrong reading a line.
-pub(crate) enum LineError {
-    /// The operating system's error.
-    Io(std::io::Error),
-    /// A line longer than the cap (its number).
-    TooLong(usize),
-}
-
-impl<R: BufRead> Lines<R> {
-    pub(crate) fn new(reader: R) -> Self {
-        Lines {
-            reader,
-            number: 0,
-            buffer: Vec::new(),
-        }
-    }
-
-    /// The next line without its `\n` or `\r\n`, with its number; `None` at the end.
-    pub(crate) fn next_line(&mut self) -> Result<Option<(usize, &[u8])>, LineError> {
-        self.buffer.clear();
-        let read = (&mut self.reader)
-            .take(MAX_LINE_BYTES as u64 + 2)
-            .read_until(b'\n', &mut self.buffer)
-            .map_err(LineError::Io)?;
-        if read == 0 {
-            return Ok(None);
-        }
-        self.number += 1;
-        if self.buffer.last() == Some(&b'\n') {
-            self.buffer.pop();
-        }
-        if self.buffer.last() == Some(&b'\r') {
-            self.buffer.pop();
-        }
-        if self.buffer.len() > MAX_LINE_BYTES {
-            return Err(LineError::TooLong(self.number));
-        }
-        // Spreadsheets often start a UTF-8 export with a byte-order mark; it is not part of
-        // the first column's name.
-        let start = if self.number == 1 && self.buffer.starts_with(b"\xEF\xBB\xBF") {
-            3
-        } else {
-            0
-        };
-        Ok(Some((self.number, &self.buffer[start..])))
-    }
-}
 
 /// Splits `line` at `separator`, unquoting `"…"` fields and trimming blanks (spaces and tabs
 /// unless the separator is a tab) around unquoted ones.
@@ -235,34 +177,5 @@ mod tests {
         assert_eq!(e("inf", Decimal::Point), "column x = inf is not finite");
         assert_eq!(e("1e999", Decimal::Point), "column x = 1e999 is not finite");
         assert!(e("0x10", Decimal::Point).contains("is not a number"));
-    }
-
-    #[test]
-    fn lines_are_capped_and_counted() {
-        let long = vec![b'1'; MAX_LINE_BYTES + 1];
-        let mut text = b"a\r\nb\n\n".to_vec();
-        text.extend_from_slice(&long);
-        let mut lines = Lines::new(&text[..]);
-        assert_eq!(lines.next_line().ok().flatten(), Some((1, &b"a"[..])));
-        assert_eq!(lines.next_line().ok().flatten(), Some((2, &b"b"[..])));
-        assert_eq!(lines.next_line().ok().flatten(), Some((3, &b""[..])));
-        assert!(matches!(lines.next_line(), Err(LineError::TooLong(4))));
-        // A byte-order mark is dropped from the first line only.
-        let text = b"\xEF\xBB\xBFq1\n\xEF\xBB\xBFq1\n";
-        let mut lines = Lines::new(&text[..]);
-        assert_eq!(lines.next_line().ok().flatten(), Some((1, &b"q1"[..])));
-        assert_eq!(
-            lines.next_line().ok().flatten(),
-            Some((2, &b"\xEF\xBB\xBFq1"[..]))
-        );
-        // Exactly at the cap, with its CRLF: read.
-        let mut text = vec![b'1'; MAX_LINE_BYTES];
-        text.extend_from_slice(b"\r\n");
-        let mut lines = Lines::new(&text[..]);
-        assert_eq!(
-            lines.next_line().ok().flatten().map(|(n, l)| (n, l.len())),
-            Some((1, MAX_LINE_BYTES))
-        );
-        assert!(matches!(lines.next_line(), Ok(None)));
     }
 }

@@ -43,6 +43,15 @@ struct Header {
 
 impl Header {
     fn new(names: Vec<String>) -> Result<Self, String> {
+        let numeric = |n: &String| n.trim().replace(',', ".").parse::<f64>().is_ok();
+        if !names.is_empty() && names.iter().all(numeric) {
+            return Err(format!(
+                "the header row is missing: the first row holds numbers ({}, …), no column \
+                 names; a table starts with a header naming its columns (q1, …, qn, x, y, z, \
+                 and qw, qx, qy, qz or r11 … r33 in the plain form)",
+                names[0].trim()
+            ));
+        }
         let mut at = HashMap::new();
         for (i, name) in names.iter().enumerate() {
             let key = name.trim().to_lowercase();

@@ -71,7 +71,8 @@ use kinedec_lie::{Se3, Vector3};
 use serde::Serialize;
 
 use crate::DriverError;
-use fields::{LineError, Lines, split};
+use crate::lines::{CappedLines, LineError};
+use fields::split;
 use layout::Layout;
 pub use mapping::{
     AngleUnit, Column, Decimal, EulerFrame, JointUnit, JointUnits, LengthUnit, MAPPING_MAX_BYTES,
@@ -170,6 +171,19 @@ pub struct Format {
     pub ignored: Vec<String>,
 }
 
+/// What [`Campaign::stream`] read besides the rows it handed on.
+#[derive(Debug, Clone)]
+pub struct CampaignSummary {
+    /// The file (or the name given to [`Campaign::stream`]).
+    pub path: PathBuf,
+    /// The rows handed on.
+    pub rows: usize,
+    /// The bad rows left out ([`InvalidRows::Skip`]); empty otherwise.
+    pub skipped: Vec<BadRow>,
+    /// How the file was read.
+    pub format: Format,
+}
+
 /// A campaign read from a table.
 #[derive(Debug, Clone)]
 pub struct Campaign {
@@ -206,6 +220,30 @@ impl Campaign {
         mapping: &Mapping,
         options: ReadOptions,
     ) -> Result<Self, DriverError> {
+        let mut rows = Vec::new();
+        let summary = Self::stream(name, reader, mapping, options, |row| {
+            rows.push(row);
+            Ok(())
+        })?;
+        Ok(Campaign {
+            path: summary.path,
+            rows,
+            skipped: summary.skipped,
+            format: summary.format,
+        })
+    }
+
+    /// Reads a table from `reader` (named `name` in messages) through `mapping` as a stream:
+    /// every good row is handed to `keep` as soon as it is read (which may refuse it, e.g. for
+    /// a memory budget), so a reader that keeps less than a [`CampaignRow`] per row (the
+    /// observation loader) never holds the whole table twice.
+    pub fn stream(
+        name: impl AsRef<Path>,
+        reader: impl BufRead,
+        mapping: &Mapping,
+        options: ReadOptions,
+        mut keep: impl FnMut(CampaignRow) -> Result<(), DriverError>,
+    ) -> Result<CampaignSummary, DriverError> {
         let path = name.as_ref();
         let at = |line: usize, reason: String| DriverError::Line {
             path: path.to_path_buf(),
@@ -215,18 +253,28 @@ impl Campaign {
         mapping.check().map_err(|r| {
             DriverError::Invalid(format!("{}: the column mapping: {r}", path.display()))
         })?;
-        let mut lines = Lines::new(reader);
+        let mut lines = CappedLines::new(reader);
         // The next non-blank line: its number and its text (`Err`: not UTF-8, a bad row).
-        let next = |lines: &mut Lines<_>| -> Result<Option<Text>, DriverError> {
-            loop {
-                match lines.next_line() {
-                    Ok(None) => return Ok(None),
-                    Ok(Some((_, bytes))) if bytes.iter().all(u8::is_ascii_whitespace) => {}
-                    Ok(Some((n, bytes))) => {
-                        let text = std::str::from_utf8(bytes)
-                            .map(str::to_owned)
+        let next = |lines: &mut CappedLines<_>| -> Result<Option<Text>, DriverError> {
+            for raw in lines.by_ref() {
+                match raw {
+                    Ok(raw) => {
+                        let number = raw.number;
+                        let mut bytes = raw.bytes;
+                        if bytes.last() == Some(&b'\r') {
+                            bytes.pop();
+                        }
+                        // Spreadsheets often start a UTF-8 export with a byte-order mark; it
+                        // is not part of the first column's name.
+                        if number == 1 && bytes.starts_with(b"\xEF\xBB\xBF") {
+                            bytes.drain(..3);
+                        }
+                        if bytes.iter().all(u8::is_ascii_whitespace) {
+                            continue;
+                        }
+                        let text = String::from_utf8(bytes)
                             .map_err(|_| "the line is not UTF-8 text".to_owned());
-                        return Ok(Some((n, text)));
+                        return Ok(Some((number, text)));
                     }
                     Err(LineError::Io(source)) => {
                         return Err(DriverError::File {
@@ -235,14 +283,10 @@ impl Campaign {
                             source,
                         });
                     }
-                    Err(LineError::TooLong(n)) => {
-                        return Err(at(
-                            n,
-                            format!("a line longer than {} bytes", crate::MAX_LINE_BYTES),
-                        ));
-                    }
+                    Err(e @ LineError::TooLong { number }) => return Err(at(number, e.reason())),
                 }
             }
+            Ok(None)
         };
         let mut separator = mapping.separator;
         let mut pending = None;
@@ -274,7 +318,7 @@ impl Campaign {
         let layout =
             Layout::new(mapping, header.map(|(_, h)| h)).map_err(|r| at(header_line, r))?;
 
-        let mut rows = Vec::new();
+        let mut kept = 0usize;
         let mut bad = Vec::new();
         let mut bad_count = 0usize;
         while let Some((n, text)) = match pending.take() {
@@ -285,7 +329,10 @@ impl Campaign {
                 .and_then(|t| split(&t, sep))
                 .and_then(|f| layout.row(n, &f))
             {
-                Ok(row) => rows.push(row),
+                Ok(row) => {
+                    kept += 1;
+                    keep(row)?;
+                }
                 Err(reason) => {
                     bad_count += 1;
                     if options.invalid_rows == InvalidRows::Skip || bad.len() < ROWS_SHOWN {
@@ -301,7 +348,7 @@ impl Campaign {
                 rows: bad,
             });
         }
-        if rows.is_empty() {
+        if kept == 0 {
             return Err(DriverError::Invalid(format!(
                 "{}: no rows{}",
                 path.display(),
@@ -336,9 +383,9 @@ impl Campaign {
                 .collect(),
             ignored: layout.ignored.clone(),
         };
-        Ok(Campaign {
+        Ok(CampaignSummary {
             path: path.to_path_buf(),
-            rows,
+            rows: kept,
             skipped: bad,
             format,
         })
