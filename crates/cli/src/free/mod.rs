@@ -117,6 +117,9 @@ const MAX_FREE_ORDER: usize = 8;
 /// The most `--restarts` of a free fit.
 const MAX_RESTARTS: usize = 256;
 
+/// A parser of a number option.
+type Parser = fn(&str) -> Result<f64, String>;
+
 /// Checks the free-fit fields of `request` as the command line's parsers do, so a replayed
 /// request file is held to the same bounds as the options.
 fn check_request(request: &LearnRequest) -> Result<()> {
@@ -131,7 +134,7 @@ fn check_request(request: &LearnRequest) -> Result<()> {
     {
         bail!("--restarts {n}: give 1 to {MAX_RESTARTS}");
     }
-    let checks: [(&str, Option<f64>, fn(&str) -> Result<f64, String>); 4] = [
+    let checks: [(&str, Option<f64>, Parser); 4] = [
         ("--ridge", request.ridge, parse_ridge),
         ("--rotation-weight", request.rotation_weight, parse_positive),
         (

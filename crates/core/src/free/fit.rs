@@ -447,13 +447,13 @@ fn finish<M: PoseModel>(
     let pb = &s.pb;
     let d = pb.d();
     let offsets = reflector_offsets(data)?;
-    for j in 0..d {
+    for (j, wj) in w.iter().enumerate().take(d) {
         let weights = if pb.is_point_block(j) {
             let q = pb.q(j);
             let mut full = last_full.clone();
             let o = &offsets;
             for a in 0..pb.p[j] {
-                let c = |r: usize, m: usize| w[j][a * q + 3 * r + m];
+                let c = |r: usize, m: usize| wj[a * q + 3 * r + m];
                 for m in 0..3 {
                     full[a * 12 + 9 + m] = c(0, m);
                 }
@@ -471,7 +471,7 @@ fn finish<M: PoseModel>(
             }
             full
         } else {
-            w[j].clone()
+            wj.clone()
         };
         model.models_mut()[j]
             .set_linear_weights(weights)

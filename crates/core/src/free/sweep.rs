@@ -115,8 +115,8 @@ impl<'a> Sweeper<'a> {
                         }
                         e[k] += ak * rhs;
                         let dk = d2 * ak;
-                        for kk in k..q {
-                            gm[o] += dk * row[kk];
+                        for &akk in &row[k..q] {
+                            gm[o] += dk * akk;
                             o += 1;
                         }
                     }
