@@ -694,7 +694,8 @@ mod tests {
     use super::LearnArgs;
 
     /// The options of `kinedec learn` that are not request fields: where the robot comes
-    /// from, where the model goes, and the request file itself.
+    /// from (and how a table of free observations is read, `--mapping`), where the model and
+    /// the learning curve go, and the request file itself.
     const NOT_FIELDS: &[&str] = &[
         "robot",
         "preset",
@@ -709,11 +710,13 @@ mod tests {
         "move-timeout",
         "request",
         "out",
+        "mapping",
+        "learning-curve",
     ];
 
     #[test]
     fn every_learning_option_is_a_request_field_and_every_field_an_option() {
-        let command = LearnArgs::augment_args(Command::new("learn"));
+        let mut command = LearnArgs::augment_args(Command::new("learn"));
         let mut options: Vec<String> = command
             .get_arguments()
             .filter_map(|a| a.get_long())
@@ -725,7 +728,9 @@ mod tests {
         fields.sort();
         assert_eq!(options, fields);
         // Every learning option belongs to the group `--request` excludes, --max-memory aside
-        // (a budget, shared with other commands, that may replace the request's).
+        // (a budget, shared with other commands, that may replace the request's). Arguments
+        // join their groups when the command is built.
+        command.build();
         let group: Vec<String> = command
             .get_groups()
             .find(|g| g.get_id() == "learning")

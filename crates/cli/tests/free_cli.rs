@@ -424,3 +424,70 @@ fn refusals_name_the_numbers_in_one_line() {
         panic!("a held joint must not fail the fit: {stderr}");
     }
 }
+
+#[test]
+fn a_free_fit_saves_its_request_and_the_request_replays_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    four_joint_tables(d, false);
+    let first = run_ok(
+        &[
+            "learn",
+            "--observations",
+            "train.csv",
+            "--holdout",
+            "0.25",
+            "--ridge",
+            "1e-8",
+            "--seed",
+            "3",
+            "--out",
+            "m.json",
+        ],
+        d,
+    );
+    assert_eq!(first["request"], "m.request.json", "{first}");
+    let request: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("m.request.json")).unwrap()).unwrap();
+    // The default learner of free observations is written out, with the fit's options.
+    assert_eq!(request["learner"], "fourier", "{request}");
+    assert_eq!(request["holdout"], 0.25);
+    assert_eq!(request["ridge"], 1e-8);
+    assert_eq!(request["seed"], 3);
+    let again = run_ok(
+        &[
+            "learn",
+            "--observations",
+            "train.csv",
+            "--request",
+            "m.request.json",
+            "--out",
+            "again.json",
+        ],
+        d,
+    );
+    assert_eq!(again["held_out"], first["held_out"]);
+    assert_eq!(
+        std::fs::read(d.join("again.json")).unwrap(),
+        std::fs::read(d.join("m.json")).unwrap()
+    );
+    // A replayed request is held to the options' bounds.
+    write(
+        d,
+        "bad.request.json",
+        r#"{"learner": "fourier", "holdout": 1.5}"#,
+    );
+    run_bad(
+        &[
+            "learn",
+            "--observations",
+            "train.csv",
+            "--request",
+            "bad.request.json",
+            "--out",
+            "bad.json",
+        ],
+        d,
+        "not a fraction",
+    );
+}

@@ -38,8 +38,8 @@ pub(crate) fn builtin() -> Vec<Registration> {
             .linear(),
         Registration::learner::<GmmSpec>(&["gmm"], gmm_specs).argument("a component count"),
         Registration::learner::<LocalPsomSpec>(&["local-psom"], local_psom_specs),
-        Registration::learner::<FourierSpec>(&["fourier", "hybrid"], fourier_specs).linear(),
         Registration::model::<Gauged<AnyModel>>(),
+        Registration::learner::<FourierSpec>(&["fourier", "hybrid"], fourier_specs).linear(),
     ]
 }
 

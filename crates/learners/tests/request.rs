@@ -3,8 +3,8 @@
 //! learners by name and kind and refuses what it does not know.
 
 use kinedec_learners::{
-    AnyModel, AnySpec, LearnRequest, LocalPsomSpec, PsomSpec, Registration, RobotFacts, Spelling,
-    by_kind, register, registered,
+    AnyModel, AnySpec, FourierJoint, FourierSpec, LearnRequest, LocalPsomSpec, PsomSpec,
+    Registration, RobotFacts, Spelling, by_kind, register, registered,
 };
 
 fn full_request() -> LearnRequest {
@@ -130,6 +130,38 @@ fn a_request_becomes_one_spec_per_block_of_the_chosen_learner() {
         vec![3, 2]
     );
     assert!(run.registration.linear);
+}
+
+#[test]
+fn fourier_is_a_registered_learner_and_free_fit_fields_are_refused_on_planned_learning() {
+    let robot = RobotFacts::joints(&[true, false]);
+    let mut r = LearnRequest::default();
+    r.learner = "fourier".into();
+    r.order = Some(2);
+    let run = r.validate(&robot, Spelling::Cli).unwrap();
+    assert_eq!((run.specs.len(), run.specs[0].kind()), (2, "fourier"));
+    let spec = run.specs[1].downcast_ref::<FourierSpec>().unwrap();
+    assert_eq!((spec.order, spec.degree), (2, 2));
+    assert_eq!(spec.joints, vec![FourierJoint::Prismatic]);
+    assert!(run.registration.linear);
+    assert_eq!(by_kind("fourier").unwrap().names, ["fourier", "hybrid"]);
+    // hybrid starts from a calibration: a fit of free observations only.
+    r.learner = "hybrid".into();
+    let e = r.validate(&robot, Spelling::Cli).unwrap_err().to_string();
+    assert!(e.contains("hybrid fits free observations"), "{e}");
+    // The free-fit fields are refused on planned learning, named as the caller spells them.
+    r.learner = "psom".into();
+    r.order = None;
+    r.holdout = Some(0.2);
+    let e = r
+        .validate(&robot, Spelling::Python)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("holdout is for fitting free observations"),
+        "{e}"
+    );
+    assert_eq!(r.first_free_field(), Some("holdout"));
 }
 
 #[test]

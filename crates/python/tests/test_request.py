@@ -16,10 +16,12 @@ from conftest import RANGES, UR5E
 URDF = ["--urdf", UR5E, "--base", "base_link", "--tip", "tool0"]
 CLI_RANGES = ",".join(["-1:1"] * 6)
 # The options of `kinedec learn` that are not request fields: where the robot comes from
-# (Python passes a robot object instead), where the model goes (Python returns it), and the
+# (Python passes a robot object instead; a table of free observations is read through
+# --mapping), where the model and the learning curve go (Python returns the model), and the
 # request file itself (Python: request=).
 NOT_FIELDS = {"robot", "preset", "urdf", "base", "tip", "driver", "observations", "dof",
-              "record", "resume", "move_timeout", "out", "request", "help"}
+              "record", "resume", "move_timeout", "out", "request", "help", "mapping",
+              "learning_curve"}
 
 
 def test_learn_takes_every_request_field_and_the_cli_has_the_same_options(cli):

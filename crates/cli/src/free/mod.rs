@@ -29,6 +29,7 @@ use crate::source::Model;
 
 /// Options of a free-observation fit and its validation (`kinedec learn --observations`).
 #[derive(Debug, Clone, Args)]
+#[group(skip)]
 pub struct FreeArgs {
     /// The column mapping of the observations table (JSON: separator, decimal mark, which
     /// columns are the joints, position, rotation and its convention, units, standard
