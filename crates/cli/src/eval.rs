@@ -72,9 +72,11 @@ pub fn run(args: EvalArgs) -> Result<()> {
     args.source.model_beside_observations()?;
     args.source.check_files(&[], &[("--model", &args.model)])?;
     if let Some(path) = &args.source.observations {
-        if args.mapping.is_some() || args.positions_only || !crate::free::is_record_file(path)? {
-            // A table (plain CSV or through --mapping), or positions only: the error on every
-            // row, outliers by file line.
+        let loader_reads_it =
+            crate::free::is_record_file(path)? || crate::free::table_has_rotation(path)?;
+        if args.mapping.is_some() || args.positions_only || !loader_reads_it {
+            // A table through --mapping, of positions, or positions only asked: the error on
+            // every row, outliers by file line.
             return crate::free::eval(
                 &args.model,
                 path,
@@ -82,7 +84,8 @@ pub fn run(args: EvalArgs) -> Result<()> {
                 args.positions_only,
             );
         }
-        // Recorded observations: the error on every row, no movement made.
+        // Recorded observations or a plain table of poses: the error on every row within the
+        // memory budget, no movement made.
         let model = load_model(&args.model)?;
         let observations = load_observations_for_eval(path, &args.memory.budget())?;
         if model.dof() != observations.dof() {

@@ -485,7 +485,7 @@ fn a_free_fit_saves_its_request_and_the_request_replays_it() {
             "--request",
             "bad.request.json",
             "--out",
-            "bad.json",
+            "wrong.json",
         ],
         d,
         "not a fraction",

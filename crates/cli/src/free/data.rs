@@ -57,6 +57,23 @@ pub fn is_record_file(path: &Path) -> Result<bool> {
     Ok(head.iter().find(|c| !c.is_ascii_whitespace()) == Some(&b'{'))
 }
 
+/// Whether the table `path` (the plain CSV form) names a rotation in its header (`qw` or
+/// `r11`): a table of poses that the record loader reads too. Only the file's first
+/// [`HEAD_BYTES`] are read.
+pub fn table_has_rotation(path: &Path) -> Result<bool> {
+    use std::io::Read;
+    let mut head = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(HEAD_BYTES).read_to_end(&mut head))
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let text = String::from_utf8_lossy(&head);
+    let header = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+    Ok(header
+        .split([',', ';', '\t'])
+        .map(|c| c.trim().trim_start_matches('\u{feff}'))
+        .any(|c| c == "qw" || c == "r11"))
+}
+
 impl FreeData {
     /// Reads `path`: a record file (JSON lines, first character `{`) or a table through
     /// `mapping` (the plain CSV form when `None`). With `positions_only`, measured poses are

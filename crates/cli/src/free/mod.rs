@@ -20,7 +20,7 @@ use kinedec_core::{Blocks, DEFAULT_FREE_RIDGE, FreeFitOptions};
 use kinedec_learners::{FourierSpec, LearnRequest};
 use serde_json::json;
 
-pub use data::{FreeData, is_record_file};
+pub use data::{FreeData, is_record_file, table_has_rotation};
 pub use fit::FreeLearner;
 use fit::{FreeRequest, HYBRID_RIDGE};
 

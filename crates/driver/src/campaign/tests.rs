@@ -344,3 +344,13 @@ fn read_bytes(bytes: &[u8]) -> String {
         .unwrap_err()
         .to_string()
 }
+
+#[test]
+fn a_byte_order_mark_before_the_header_is_dropped() {
+    // Spreadsheets start a UTF-8 export with one: not part of the first column's name.
+    let c = read("{}", "\u{feff}q1,x,y,z\n1,2,3,4\n").unwrap();
+    assert_eq!(c.rows[0].joints, [1.0]);
+    assert_eq!(c.rows[0].line, 2);
+    // Only before the first line: elsewhere it stays (and is not a number).
+    assert!(err("{}", "q1,x,y,z\n\u{feff}1,2,3,4\n").contains("line 2"));
+}
