@@ -1,6 +1,7 @@
 //! The built-in registrations: how a [`crate::LearnRequest`] becomes per-block specs for the
-//! PSOM family (`psom`, `psom-chebyshev`, `psom-trig`), `gmm` / `gmm:K`, `local-psom`, and
-//! the `gauged` wrapper files hold after a change of reference. One function per learner; the
+//! PSOM family (`psom`, `psom-chebyshev`, `psom-trig`), `gmm` / `gmm:K`, `local-psom`,
+//! `fourier` (also named `hybrid`, which front ends fit on free observations), and the
+//! `gauged` wrapper files hold after a change of reference. One function per learner; the
 //! options a learner does not use are refused by it, naming them as the caller spells them.
 
 use kinedec_core::Gauged;

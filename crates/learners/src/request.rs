@@ -65,8 +65,8 @@ impl Spelling {
 #[serde(default, deny_unknown_fields)]
 #[non_exhaustive]
 pub struct LearnRequest {
-    /// The learner by name (`psom`, `psom-trig`, `gmm:40`, `local-psom`, `calib`, ...:
-    /// [`registry::learner_names`]).
+    /// The learner by name (`psom`, `psom-trig`, `gmm:40`, `local-psom`, `fourier`, `calib`,
+    /// ...: [`registry::learner_names`]; `hybrid` fits free observations only).
     pub learner: String,
     /// Nodes per joint: one count for every joint or one per joint.
     pub nodes: Option<Vec<usize>>,

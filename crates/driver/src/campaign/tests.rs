@@ -304,8 +304,12 @@ fn mappings_are_checked() {
 fn hostile_input_is_an_error_not_a_panic() {
     // A line over the cap, with or without a header before it.
     let long = "1,".repeat(crate::MAX_LINE_BYTES / 2 + 1);
-    assert!(err("{}", &long).contains("t.csv:1: a line longer than 1048576 bytes"));
-    assert!(err("{}", &format!("q1,x,y,z\n{long}\n")).contains("t.csv:2: a line longer"));
+    let e = err("{}", &long);
+    assert!(
+        e.contains("t.csv:1: the line is longer than 1048576 bytes"),
+        "{e}"
+    );
+    assert!(err("{}", &format!("q1,x,y,z\n{long}\n")).contains("t.csv:2: the line is longer"));
     // Binary: a header that is not text, a row that is not.
     let e = read_bytes(b"\xff\xfe\x00q1,x\n");
     assert!(
@@ -352,5 +356,6 @@ fn a_byte_order_mark_before_the_header_is_dropped() {
     assert_eq!(c.rows[0].joints, [1.0]);
     assert_eq!(c.rows[0].line, 2);
     // Only before the first line: elsewhere it stays (and is not a number).
-    assert!(err("{}", "q1,x,y,z\n\u{feff}1,2,3,4\n").contains("line 2"));
+    let e = err("{}", "q1,x,y,z\n\u{feff}1,2,3,4\n");
+    assert!(e.contains("t.csv:2"), "{e}");
 }
