@@ -17,6 +17,7 @@ use serde_json::json;
 use crate::common::{
     MemoryArgs, check_finite, load_observations, print_json, repeats_json, save_model,
 };
+use crate::free::{FreeArgs, FreeLearn};
 use crate::io::read_input;
 use crate::source::{Model, SourceArgs};
 
@@ -35,6 +36,23 @@ record and moves only for the missing movements), or recorded observations (--ob
 FILE, in the --record format or CSV, any row order; give the same options as for `kinedec \
 plan` and --ranges; the plan's movements are checked up front). Without a robot model \
 (driver, observations) psom-trig treats every joint as revolute.\n\n\
+Free observations (any joint configurations with measured poses or positions, e.g. a laser-tracker \
+campaign; used when --observations comes without a planned --learner and without --ranges): a \
+plain CSV (header q1..qn,x,y,z for positions only, or with qw,qx,qy,qz; metres, radians, joints \
+over any range, several reflectors as x1,y1,z1,x2,...) or any table through --mapping FILE \
+(separator, decimal comma, named columns, units, Euler conventions; examples/campaigns/). All \
+blocks are fitted jointly (alternating least squares, then Levenberg–Marquardt) on the product \
+of Fourier blocks (--order, default 1: exact for a rigid chain; default one block per joint). \
+With --robot/--preset/--urdf beside the data the fit starts from that nominal robot's exact \
+conversion; without one, from seeded random starts (--restarts) until two agree, or it says \
+that none was found. The tracker's frame and the probe's offset are absorbed by the first and \
+last blocks. --learner calib calibrates the nominal robot instead (Levenberg–Marquardt over \
+every joint frame, the tip, the tracker frame and the probe offsets); --learner hybrid starts \
+the Fourier model from that calibration with a ridge toward it. --holdout, --folds and \
+--learning-curve report held-out errors; rows whose residual exceeds 5 × the median are \
+listed by file line. Refused up front, naming the numbers: fewer samples than identifiable \
+parameters, rows with the same joints that disagree (--duplicate-tolerance); a joint that \
+never moves is reported and held constant.\n\n\
 Learners: psom (equidistant nodes, the paper's), psom-chebyshev (C-PSOM), psom-trig \
 (trigonometric basis on revolute joints, 2 linear nodes on prismatic ones: exact with 3 nodes), \
 gmm or gmm:K (Gaussian mixture regression with K components; grid data from --nodes, or \
@@ -74,7 +92,12 @@ kinedec learn --driver \"kinedec-sim-driver --preset ur5\" --ranges -1:1,-1:1,-1
 kinedec learn --observations ur5.jsonl --ranges -1:1,-1:1,-1:1,-1:1,-1:1,-1:1 --learner psom-trig \
 --out ur5.json\n  \
 kinedec learn --preset ur5 --learner calib --samples 200 --out calib.json\n  \
-kinedec learn --preset paper-arm-8 --request model.request.json --out again.json";
+kinedec learn --preset paper-arm-8 --request model.request.json --out again.json\n  \
+kinedec learn --observations train.csv --out m.json\n  \
+kinedec learn --observations measurements.csv --mapping examples/campaigns/ipa-ur10.json \
+--positions-only --holdout 0.25 --learning-curve curve.svg --out ur10.json\n  \
+kinedec learn --observations measurements.csv --mapping examples/campaigns/ipa-ur10.json \
+--positions-only --preset ur10 --learner calib --out calib.json";
 
 /// Arguments of `kinedec learn`: the robot, `--out`, and the fields of a [`LearnRequest`]
 /// (the argument group `learning`, each option named as its field with dashes), or
@@ -93,9 +116,11 @@ pub struct LearnArgs {
     #[arg(long, value_name = "FILE", conflicts_with = "learning")]
     request: Option<PathBuf>,
 
-    /// psom, psom-chebyshev, psom-trig, gmm or gmm:K, local-psom, calib.
-    #[arg(long, default_value = "psom", group = "learning")]
-    learner: String,
+    /// psom, psom-chebyshev, psom-trig, gmm or gmm:K, local-psom, calib, fourier (planned
+    /// learning; default psom); fourier, calib or hybrid on free observations (default
+    /// fourier).
+    #[arg(long, group = "learning")]
+    learner: Option<String>,
 
     /// Nodes per joint: one number for all joints, or one per joint (5,5,4,...).
     /// Default 5 (3 for psom-trig).
@@ -236,9 +261,27 @@ pub struct LearnArgs {
     #[arg(long, default_value_t = 0, group = "learning")]
     seed: u64,
 
+    #[command(flatten)]
+    free: FreeArgs,
+
     /// Where to write the model (plan: the plan, instead of stdout).
     #[arg(long, value_name = "FILE", required = true)]
     out: Option<PathBuf>,
+}
+
+/// The learner of free observations when none is named (a registered name).
+const DEFAULT_FREE_LEARNER: &str = "fourier";
+
+/// Whether `request` on `--observations` asks for a fit of free observations rather than the
+/// learning of a plan's records: `hybrid`, or `fourier` or `calib` without `--ranges` (a plan
+/// is defined by its learner and ranges; a request without a learner on observations without
+/// ranges names `fourier`, [`LearnArgs::request`]).
+fn is_free_fit(request: &LearnRequest) -> bool {
+    match request.learner.as_str() {
+        "hybrid" => true,
+        "fourier" | "calib" => request.ranges.is_none(),
+        _ => false,
+    }
 }
 
 /// `--projection`, mapped onto [`OutputProjection`].
@@ -357,7 +400,14 @@ impl LearnArgs {
                     ),
                 };
                 let mut r = LearnRequest::default();
-                r.learner = self.learner.clone();
+                r.learner = match &self.learner {
+                    Some(name) => name.clone(),
+                    // Free observations default to a free fit, all else to the paper's PSOM.
+                    None if self.source.observations.is_some() && self.ranges.is_none() => {
+                        DEFAULT_FREE_LEARNER.to_owned()
+                    }
+                    None => r.learner,
+                };
                 r.nodes = self.nodes.clone();
                 r.blocks = self.blocks.clone();
                 r.chains = self.chains;
@@ -375,6 +425,17 @@ impl LearnArgs {
                 r.refine_weight = self.refine_weight;
                 r.noise = noise;
                 r.seed = self.seed;
+                let f = &self.free;
+                r.positions_only = f.positions_only;
+                r.order = f.order.map(usize::from);
+                r.ridge = f.ridge;
+                r.rotation_weight = f.rotation_weight;
+                r.use_sigmas = f.use_sigmas;
+                r.restarts = f.restarts.map(usize::from);
+                r.duplicate_tolerance = f.duplicate_tolerance;
+                r.holdout = f.holdout;
+                r.folds = f.folds;
+                r.curve_sizes = f.curve_sizes.clone();
                 r
             }
         };
@@ -440,6 +501,9 @@ pub fn plan(args: LearnArgs) -> Result<()> {
     if request.noise.is_some() {
         bail!("--noise is for learning on a simulated robot; a plan has no observations");
     }
+    if let Some(name) = args.free.first_given() {
+        bail!("{name} is for learning from free observations; a plan has none");
+    }
     let model = args.source.model.load()?;
     let (limits, rotary) = match (&model, args.source.dof) {
         (Some(model), _) => (model.limits(), model.rotary()),
@@ -494,6 +558,33 @@ pub fn run(args: LearnArgs) -> Result<()> {
         &replayed,
     )?;
     let request = args.request()?;
+    if let Some(path) = &args.source.observations
+        && is_free_fit(&request)
+    {
+        if request.noise.is_some() {
+            bail!("--noise is for simulated robots; recorded observations carry their own");
+        }
+        return crate::free::learn(
+            &args.free,
+            &request,
+            FreeLearn {
+                path,
+                nominal: args.source.model.load()?,
+                out: &out,
+                request_out: &request_out,
+            },
+        );
+    }
+    if let Some(name) = args.free.first_given() {
+        bail!("{name} is for free observations (--observations FILE without a plan's --ranges)");
+    }
+    if let Some(field) = request.first_free_field() {
+        bail!(
+            "{} is for free observations (--observations FILE without a plan's --ranges)",
+            Spelling::Cli.name(field)
+        );
+    }
+    args.source.model_beside_observations()?;
     let noise = request
         .checked_noise(Spelling::Cli)?
         .map(|(position_sigma, orientation_sigma)| ObservationNoise {
@@ -606,7 +697,8 @@ mod tests {
     use super::LearnArgs;
 
     /// The options of `kinedec learn` that are not request fields: where the robot comes
-    /// from, where the model goes, the request file itself, and clap's `--help`.
+    /// from (and how a table of free observations is read, `--mapping`), where the model and
+    /// the learning curve go, and the request file itself.
     const NOT_FIELDS: &[&str] = &[
         "help",
         "robot",
@@ -622,14 +714,13 @@ mod tests {
         "move-timeout",
         "request",
         "out",
+        "mapping",
+        "learning-curve",
     ];
 
     #[test]
     fn every_learning_option_is_a_request_field_and_every_field_an_option() {
         let mut command = LearnArgs::augment_args(Command::new("learn"));
-        // Group membership given on the arguments (`group = "learning"`) is filled in by
-        // the build.
-        command.build();
         let mut options: Vec<String> = command
             .get_arguments()
             .filter_map(|a| a.get_long())
@@ -641,7 +732,9 @@ mod tests {
         fields.sort();
         assert_eq!(options, fields);
         // Every learning option belongs to the group `--request` excludes, --max-memory aside
-        // (a budget, shared with other commands, that may replace the request's).
+        // (a budget, shared with other commands, that may replace the request's). Arguments
+        // join their groups when the command is built.
+        command.build();
         let group: Vec<String> = command
             .get_groups()
             .find(|g| g.get_id() == "learning")

@@ -150,7 +150,9 @@ impl ModelArgs {
 }
 
 /// The robot of `learn`, `eval`, `adapt` and `plan`: exactly one of a simulated model, a
-/// driver, recorded observations (learn, adapt) or a bare joint count (plan).
+/// driver, recorded observations (learn, adapt) or a bare joint count (plan); `learn` on free
+/// observations takes a model beside them as the nominal robot (the others refuse it,
+/// [`SourceArgs::model_beside_observations`]).
 #[derive(Debug, Clone, Args)]
 #[group(skip)]
 #[command(group(clap::ArgGroup::new("robot-source")
@@ -200,6 +202,29 @@ pub struct SourceArgs {
     /// Driver only: seconds to wait for each answer (and for the hello line).
     #[arg(long, value_name = "SECONDS", default_value_t = 60.0, value_parser = parse_timeout)]
     pub move_timeout: f64,
+}
+
+impl SourceArgs {
+    /// Refuses a robot model given beside `--observations` (only `learn` on free
+    /// observations uses one, as the nominal robot).
+    pub fn model_beside_observations(&self) -> Result<()> {
+        let m = &self.model;
+        // Beside a ROS 2 bag a robot names the bag's joints (crate::bag).
+        let bag = self
+            .observations
+            .as_deref()
+            .is_some_and(kinedec_bag::is_bag);
+        if self.observations.is_some()
+            && !bag
+            && (m.robot.is_some() || m.preset.is_some() || m.urdf.is_some())
+        {
+            bail!(
+                "--observations is the robot here: drop --robot, --preset or --urdf (a nominal \
+                 robot goes beside free observations in `kinedec learn` only)"
+            );
+        }
+        Ok(())
+    }
 }
 
 /// Longest `--move-timeout`: 10⁹ s (about 32 years; beyond it a deadline overflows the

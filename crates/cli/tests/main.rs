@@ -11,6 +11,7 @@ mod core_cli;
 mod data_loss;
 mod driver_cli;
 mod fk;
+mod free_cli;
 mod hardening_cli;
 mod limits_cli;
 mod noise_cli;

@@ -1,13 +1,15 @@
 //! The built-in registrations: how a [`crate::LearnRequest`] becomes per-block specs for the
-//! PSOM family (`psom`, `psom-chebyshev`, `psom-trig`), `gmm` / `gmm:K`, `local-psom`, and
-//! the `gauged` wrapper files hold after a change of reference. One function per learner; the
+//! PSOM family (`psom`, `psom-chebyshev`, `psom-trig`), `gmm` / `gmm:K`, `local-psom`,
+//! `fourier` (also named `hybrid`, which front ends fit on free observations), and the
+//! `gauged` wrapper files hold after a change of reference. One function per learner; the
 //! options a learner does not use are refused by it, naming them as the caller spells them.
 
 use kinedec_core::Gauged;
 
 use crate::{
-    AnyModel, AnySpec, AxisKind, GmmInputs, GmmModel, GmmSpec, LearnedModel, LearnerError,
-    LocalPsomModel, LocalPsomSpec, PsomModel, PsomSamples, PsomSpec, Registration, SpecRequest,
+    AnyModel, AnySpec, AxisKind, FourierJoint, FourierModel, FourierSpec, GmmInputs, GmmModel,
+    GmmSpec, LearnedModel, LearnerError, LocalPsomModel, LocalPsomSpec, MAX_ORDER, PsomModel,
+    PsomSamples, PsomSpec, Registration, SpecRequest,
 };
 
 impl LearnedModel for PsomModel {
@@ -22,6 +24,10 @@ impl LearnedModel for LocalPsomModel {
     const KIND: &'static str = "local-psom";
 }
 
+impl LearnedModel for FourierModel {
+    const KIND: &'static str = "fourier";
+}
+
 impl LearnedModel for Gauged<AnyModel> {
     const KIND: &'static str = "gauged";
 }
@@ -34,7 +40,55 @@ pub(crate) fn builtin() -> Vec<Registration> {
         Registration::learner::<GmmSpec>(&["gmm"], gmm_specs).argument("a component count"),
         Registration::learner::<LocalPsomSpec>(&["local-psom"], local_psom_specs),
         Registration::model::<Gauged<AnyModel>>(),
+        Registration::learner::<FourierSpec>(&["fourier", "hybrid"], fourier_specs).linear(),
     ]
+}
+
+/// Fourier blocks (`fourier`): harmonics up to `order` (default 1) on revolute joints, a
+/// polynomial of that degree on prismatic ones, learned from their interpolation grid.
+/// `hybrid` (a Fourier model started from a calibration of the nominal robot) exists for free
+/// observations only, where the front end fits it.
+fn fourier_specs(r: &SpecRequest<'_>) -> Result<Vec<AnySpec>, LearnerError> {
+    if r.name == "hybrid" {
+        return Err(LearnerError::BadRequest(format!(
+            "{} hybrid fits free observations (a table of measured joints and poses or \
+             positions) from a calibration of the nominal robot; for planned learning use \
+             fourier",
+            r.option("learner")
+        )));
+    }
+    let grids = "psom, psom-chebyshev, psom-trig, local-psom or gmm";
+    r.refuse("nodes", r.request.nodes.is_some(), grids)?;
+    r.refuse("samples", r.request.samples.is_some(), grids)?;
+    r.refuse("gmm_samples", r.request.gmm_samples.is_some(), "gmm")?;
+    r.refuse("window", r.request.window.is_some(), "local-psom")?;
+    let order = r.request.order.unwrap_or(1);
+    if !(1..=MAX_ORDER).contains(&order) {
+        return Err(LearnerError::BadRequest(format!(
+            "{} {order}: give 1 to {MAX_ORDER}",
+            r.option("order")
+        )));
+    }
+    Ok(r.blocks
+        .ranges()
+        .into_iter()
+        .map(|range| {
+            let joints = r.robot.rotary[range]
+                .iter()
+                .map(|&rotates| {
+                    if rotates {
+                        FourierJoint::Revolute
+                    } else {
+                        FourierJoint::Prismatic
+                    }
+                })
+                .collect();
+            FourierSpec::new(order)
+                .with_degree(order)
+                .with_joints(joints)
+                .into()
+        })
+        .collect())
 }
 
 /// The PSOM grid of every block: equidistant (`psom`), Chebyshev (`psom-chebyshev`) or

@@ -65,8 +65,8 @@ impl Spelling {
 #[serde(default, deny_unknown_fields)]
 #[non_exhaustive]
 pub struct LearnRequest {
-    /// The learner by name (`psom`, `psom-trig`, `gmm:40`, `local-psom`, `calib`, ...:
-    /// [`registry::learner_names`]).
+    /// The learner by name (`psom`, `psom-trig`, `gmm:40`, `local-psom`, `fourier`, `calib`,
+    /// ...: [`registry::learner_names`]; `hybrid` fits free observations only).
     pub learner: String,
     /// Nodes per joint: one count for every joint or one per joint.
     pub nodes: Option<Vec<usize>>,
@@ -105,6 +105,55 @@ pub struct LearnRequest {
     pub seed: u64,
     /// The most memory the run may need, in bytes (default: the memory available).
     pub max_memory: Option<u64>,
+    /// Free observations: use the measured positions only, even where orientations are
+    /// measured too.
+    pub positions_only: bool,
+    /// Fourier learners: the highest harmonic of revolute joints (the polynomial degree of
+    /// prismatic ones), 1..=[`crate::MAX_ORDER`]; default 1 (exact for a rigid chain).
+    pub order: Option<usize>,
+    /// Free fit: the ridge toward the start, relative to each block's normal equations
+    /// (default: the core's free-fit ridge; larger for `hybrid`).
+    pub ridge: Option<f64>,
+    /// Free fit on poses: metres per radian on the rotation residuals (default 1).
+    pub rotation_weight: Option<f64>,
+    /// Free fit: weight each sample by its stated position standard deviations.
+    pub use_sigmas: bool,
+    /// Free fit without a nominal robot: the most seeded random starts tried (default 8).
+    pub restarts: Option<usize>,
+    /// Free observations: how far (mm; the orientation in as many degrees) the same joints
+    /// measured twice may disagree before the rows are refused (default 1).
+    pub duplicate_tolerance: Option<f64>,
+    /// Free fit: the fraction of samples held out (seeded) and reported on.
+    pub holdout: Option<f64>,
+    /// Free fit: K-fold cross-validation.
+    pub folds: Option<usize>,
+    /// Free fit: the training sizes of the learning curve.
+    pub curve_sizes: Option<Vec<usize>>,
+}
+
+impl LearnRequest {
+    /// The fields only a fit of free observations reads, each with whether it is given.
+    pub fn free_fields(&self) -> [(&'static str, bool); 10] {
+        [
+            ("positions_only", self.positions_only),
+            ("order", self.order.is_some()),
+            ("ridge", self.ridge.is_some()),
+            ("rotation_weight", self.rotation_weight.is_some()),
+            ("use_sigmas", self.use_sigmas),
+            ("restarts", self.restarts.is_some()),
+            ("duplicate_tolerance", self.duplicate_tolerance.is_some()),
+            ("holdout", self.holdout.is_some()),
+            ("folds", self.folds.is_some()),
+            ("curve_sizes", self.curve_sizes.is_some()),
+        ]
+    }
+
+    /// The first field given that only a fit of free observations reads.
+    pub fn first_free_field(&self) -> Option<&'static str> {
+        self.free_fields()
+            .into_iter()
+            .find_map(|(field, given)| given.then_some(field))
+    }
 }
 
 impl Default for LearnRequest {
@@ -129,6 +178,16 @@ impl Default for LearnRequest {
             noise: None,
             seed: 0,
             max_memory: None,
+            positions_only: false,
+            order: None,
+            ridge: None,
+            rotation_weight: None,
+            use_sigmas: false,
+            restarts: None,
+            duplicate_tolerance: None,
+            holdout: None,
+            folds: None,
+            curve_sizes: None,
         }
     }
 }
@@ -304,6 +363,16 @@ impl LearnRequest {
         "noise",
         "seed",
         "max_memory",
+        "positions_only",
+        "order",
+        "ridge",
+        "rotation_weight",
+        "use_sigmas",
+        "restarts",
+        "duplicate_tolerance",
+        "holdout",
+        "folds",
+        "curve_sizes",
     ];
 
     /// Where the request of the model file `model` is saved: `m.json` → `m.request.json`
@@ -425,6 +494,17 @@ impl LearnRequest {
             return Err(unknown());
         };
         self.check_values(n, spelling)?;
+        if let Some(field) = self
+            .free_fields()
+            .into_iter()
+            .find_map(|(field, given)| (given && field != "order").then_some(field))
+        {
+            return Err(LearnerError::BadRequest(format!(
+                "{} is for fitting free observations (a table of measured joints and poses or \
+                 positions); planned learning does not read it",
+                spelling.name(field)
+            )));
+        }
         let blocks = if registration.whole_chain {
             let blocks = Blocks::requested(self.blocks.as_deref(), self.chains, n)
                 .map_err(LearnerError::Split);

@@ -124,8 +124,12 @@ fn the_file_form_is_checked_before_allocating() {
     let json = serde_json::to_string(&model).unwrap();
     let back: FourierModel = serde_json::from_str(&json).unwrap();
     assert_eq!(back, model);
-    // Too few weights for the axes.
-    let short = json.replace(",\"weights\":[", ",\"weights\":[0.0,");
+    // One weight too many, and one too few, for the axes.
+    let long = json.replace(",\"weights\":[", ",\"weights\":[0.0,");
+    assert!(serde_json::from_str::<FourierModel>(&long).is_err());
+    let at = json.find("\"weights\":[").unwrap() + "\"weights\":[".len();
+    let comma = at + json[at..].find(',').unwrap();
+    let short = format!("{}{}", &json[..at], &json[comma + 1..]);
     assert!(serde_json::from_str::<FourierModel>(&short).is_err());
     // Axes whose tensor basis would be astronomically large are refused from the axes alone.
     let huge = format!(

@@ -131,6 +131,24 @@ pub struct Options<'a, 'py> {
     pub seed: u64,
     pub max_memory: Option<u64>,
     pub request: Option<PathBuf>,
+    pub free: FreeKeywords,
+}
+
+/// The keywords of a fit of free observations (the request's free-fit fields); `learn` takes
+/// them so a request carries them both ways, and the request refuses them where a robot is
+/// learned by planned movements (`order` aside: the order of `fourier` blocks).
+#[derive(Default)]
+pub struct FreeKeywords {
+    pub positions_only: bool,
+    pub order: Option<usize>,
+    pub ridge: Option<f64>,
+    pub rotation_weight: Option<f64>,
+    pub use_sigmas: bool,
+    pub restarts: Option<usize>,
+    pub duplicate_tolerance: Option<f64>,
+    pub holdout: Option<f64>,
+    pub folds: Option<usize>,
+    pub curve_sizes: Option<Vec<usize>>,
 }
 
 /// A joint vector keyword (`reference`, `prefix`), if given: one finite vector (its length
@@ -182,6 +200,17 @@ impl Options<'_, '_> {
         r.refine_weight = self.refine_weight;
         r.noise = self.noise;
         r.seed = self.seed;
+        let f = &self.free;
+        r.positions_only = f.positions_only;
+        r.order = f.order;
+        r.ridge = f.ridge;
+        r.rotation_weight = f.rotation_weight;
+        r.use_sigmas = f.use_sigmas;
+        r.restarts = f.restarts;
+        r.duplicate_tolerance = f.duplicate_tolerance;
+        r.holdout = f.holdout;
+        r.folds = f.folds;
+        r.curve_sizes = f.curve_sizes.clone();
         let mut request = match &self.request {
             None => r,
             Some(path) => {
@@ -240,11 +269,15 @@ fn validate(
 /// from that many random movements per block; ``gmm_samples``: random GMM samples per block.
 /// ``noise``: ``(position_sigma_m, orientation_sigma_rad)`` for a simulated robot.
 /// ``max_memory``: bytes. ``request``: a saved request file (``m.request.json``, written by
-/// :meth:`Model.save` and ``kinedec learn``) instead of the learning keywords.
+/// :meth:`Model.save` and ``kinedec learn``) instead of the learning keywords. ``order``:
+/// the harmonic order of ``learner="fourier"`` blocks (default 1). ``positions_only``,
+/// ``ridge``, ``rotation_weight``, ``use_sigmas``, ``restarts``, ``duplicate_tolerance``,
+/// ``holdout``, ``folds``, ``curve_sizes``: the options of a fit of free observations
+/// (``kinedec learn --observations``), carried by requests; learning a robot refuses them.
 ///
 /// The GIL is released while learning (taken back only to call a Python robot object).
 #[pyfunction]
-#[pyo3(signature = (robot, learner="psom", nodes=None, blocks=None, chains=None, ranges=None, reference=None, seed=0, *, prefix=None, projection="gram-schmidt", per_sample_prefix=false, alternative=false, gmm_samples=None, samples=None, window=None, reference_observations=None, refine=None, refine_weight=None, noise=None, max_memory=None, request=None))]
+#[pyo3(signature = (robot, learner="psom", nodes=None, blocks=None, chains=None, ranges=None, reference=None, seed=0, *, prefix=None, projection="gram-schmidt", per_sample_prefix=false, alternative=false, gmm_samples=None, samples=None, window=None, reference_observations=None, refine=None, refine_weight=None, noise=None, max_memory=None, request=None, positions_only=false, order=None, ridge=None, rotation_weight=None, use_sigmas=false, restarts=None, duplicate_tolerance=None, holdout=None, folds=None, curve_sizes=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn learn(
     py: Python<'_>,
@@ -269,6 +302,16 @@ pub fn learn(
     noise: Option<(f64, f64)>,
     max_memory: Option<u64>,
     request: Option<PathBuf>,
+    positions_only: bool,
+    order: Option<usize>,
+    ridge: Option<f64>,
+    rotation_weight: Option<f64>,
+    use_sigmas: bool,
+    restarts: Option<usize>,
+    duplicate_tolerance: Option<f64>,
+    holdout: Option<f64>,
+    folds: Option<usize>,
+    curve_sizes: Option<Vec<usize>>,
 ) -> PyResult<PyModel> {
     let options = Options {
         learner,
@@ -291,6 +334,18 @@ pub fn learn(
         seed,
         max_memory,
         request,
+        free: FreeKeywords {
+            positions_only,
+            order,
+            ridge,
+            rotation_weight,
+            use_sigmas,
+            restarts,
+            duplicate_tolerance,
+            holdout,
+            folds,
+            curve_sizes,
+        },
     };
     // The request first: the robot is opened with its checked noise.
     let request = options.request()?;
@@ -376,6 +431,7 @@ pub fn plan<'py>(
         seed,
         max_memory,
         request: None,
+        free: FreeKeywords::default(),
     };
     let request = options.request()?;
     let movements = plan_movements(py, &rotary, &request)?;
@@ -501,6 +557,7 @@ pub fn learn_from_observations(
         seed,
         max_memory,
         request: None,
+        free: FreeKeywords::default(),
     };
     let request = options.request()?;
     let plan = plan_movements(py, &rotary, &request)?;
