@@ -721,10 +721,16 @@ mod tests {
     #[test]
     fn every_learning_option_is_a_request_field_and_every_field_an_option() {
         let mut command = LearnArgs::augment_args(Command::new("learn"));
+        // How a ROS 2 bag given as --observations is read, and --record-mcap (an output like
+        // --record): source options, not learning ones.
+        let bag = crate::bag::RecordMcapArgs::augment_args(crate::bag::BagArgs::augment_args(
+            Command::new("bag"),
+        ));
+        let bag_options: Vec<&str> = bag.get_arguments().filter_map(|a| a.get_long()).collect();
         let mut options: Vec<String> = command
             .get_arguments()
             .filter_map(|a| a.get_long())
-            .filter(|long| !NOT_FIELDS.contains(long))
+            .filter(|long| !NOT_FIELDS.contains(long) && !bag_options.contains(long))
             .map(|long| long.replace('-', "_"))
             .collect();
         options.sort();

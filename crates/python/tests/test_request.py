@@ -18,10 +18,13 @@ CLI_RANGES = ",".join(["-1:1"] * 6)
 # The options of `kinedec learn` that are not request fields: where the robot comes from
 # (Python passes a robot object instead; a table of free observations is read through
 # --mapping), where the model and the learning curve go (Python returns the model), and the
-# request file itself (Python: request=).
+# request file itself (Python: request=); how a ROS 2 bag given as --observations is read
+# (Python: observations_from_bag) and --record-mcap, an output like --record.
 NOT_FIELDS = {"robot", "preset", "urdf", "base", "tip", "driver", "observations", "dof",
               "record", "resume", "move_timeout", "out", "request", "help", "mapping",
-              "learning_curve"}
+              "learning_curve", "joint_names", "joint_topic", "pose_topic", "tf_frames",
+              "settle_speed", "settle_time", "clock_offset", "max_gap", "min_tracker_samples",
+              "steady_position", "steady_rotation", "plan_tolerance", "record_mcap"}
 
 
 def test_learn_takes_every_request_field_and_the_cli_has_the_same_options(cli):
