@@ -83,7 +83,11 @@ pub fn observations_from_bag<'py>(
         py,
         s,
         n,
-        settled.samples.iter().flat_map(|s| s.joints.clone()).collect(),
+        settled
+            .samples
+            .iter()
+            .flat_map(|s| s.joints.clone())
+            .collect(),
     )?
     .into_any();
     let measured = if settled.positions_only() {
