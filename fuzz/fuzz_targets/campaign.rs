@@ -72,4 +72,3 @@ fuzz_target!(|data: &[u8]| {
         }
     }
 });
-
